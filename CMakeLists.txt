@@ -1,0 +1,62 @@
+cmake_minimum_required(VERSION 3.21)
+project(canopy VERSION 0.1.0 LANGUAGES CXX)
+
+option(CANOPY_BUILD_TESTS "Build the GoogleTest suite" ${PROJECT_IS_TOP_LEVEL})
+option(CANOPY_BUILD_BENCHMARKS "Build the canopy_bench_* programs" ON)
+option(CANOPY_WERROR "Treat warnings as errors (CI)" OFF)
+set(CANOPY_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
+    "Third-party test data (see ../shared/data/README.md); realdata tests skip when absent")
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+list(APPEND CMAKE_MODULE_PATH "${PROJECT_SOURCE_DIR}/toolchains/cmake")
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/bin")
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+
+include(GNUInstallDirs)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+# SuiteSparse is required: CCOLAMD/COLAMD give the (constrained) orderings, CHOLMOD the batch
+# solver. Debian 12 ships 5.12 without a CMake config: toolchains/cmake/FindSuiteSparse.cmake.
+find_package(SuiteSparse REQUIRED COMPONENTS CCOLAMD COLAMD CHOLMOD)
+
+# Per-target warnings; errors only when CANOPY_WERROR is on (CI).
+add_library(canopy_warnings INTERFACE)
+target_compile_options(canopy_warnings INTERFACE -Wall -Wextra -Wpedantic
+                       $<$<BOOL:${CANOPY_WERROR}>:-Werror>)
+
+add_subdirectory(core)
+add_subdirectory(datasets)
+add_subdirectory(tools)
+if(CANOPY_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()
+
+if(CANOPY_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()
+
+# ---- install / export: find_package(canopy) from a user's project --------------------------
+include(CMakePackageConfigHelpers)
+install(TARGETS canopy_core canopy_datasets canopy_warnings EXPORT canopyTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY core datasets DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/canopy
+        FILES_MATCHING PATTERN "*.h")
+install(EXPORT canopyTargets NAMESPACE canopy:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/canopy)
+configure_package_config_file(toolchains/cmake/canopyConfig.cmake.in
+                              ${PROJECT_BINARY_DIR}/canopyConfig.cmake
+                              INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/canopy)
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/canopyConfigVersion.cmake
+                                 COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/canopyConfig.cmake ${PROJECT_BINARY_DIR}/canopyConfigVersion.cmake
+              toolchains/cmake/FindSuiteSparse.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/canopy)
+
+message(STATUS "Canopy ${PROJECT_VERSION}: build type ${CMAKE_BUILD_TYPE}, tests ${CANOPY_BUILD_TESTS}, "
+               "benchmarks ${CANOPY_BUILD_BENCHMARKS}, Werror ${CANOPY_WERROR}, data ${CANOPY_DATA_DIR}")

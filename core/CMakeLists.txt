@@ -1,0 +1,29 @@
+add_library(canopy_core
+  common/check.cc
+  common/status.cc
+  manifold/rot3.cc
+  manifold/pose3.cc
+  manifold/nav_state.cc
+  graph/key.cc
+  graph/values.cc
+  graph/noise_model.cc
+  graph/vector_factors.cc
+  graph/factor_graph.cc
+  linear/jacobian_factor.cc
+  linear/hessian_factor.cc
+  linear/sparse_normal_equations.cc
+  linear/sparse_cholesky.cc
+  inference/ordering.cc
+  batch/batch_solver.cc
+  bayes_tree/symbolic_elimination.cc
+  bayes_tree/clique_elimination.cc
+  bayes_tree/bayes_tree.cc
+  isam2/isam2.cc
+)
+add_library(canopy::core ALIAS canopy_core)
+set_target_properties(canopy_core PROPERTIES EXPORT_NAME core)
+target_compile_features(canopy_core PUBLIC cxx_std_17)
+target_include_directories(canopy_core PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/canopy>)
+target_link_libraries(canopy_core PUBLIC Eigen3::Eigen
+  PRIVATE SuiteSparse::CCOLAMD SuiteSparse::COLAMD SuiteSparse::CHOLMOD canopy_warnings)

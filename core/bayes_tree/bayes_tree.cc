@@ -1,0 +1,286 @@
+#include "core/bayes_tree/bayes_tree.h"
+
+#include <algorithm>
+#include <sstream>
+
+#include "core/common/check.h"
+
+namespace canopy {
+
+Clique* BayesTree::cliqueOf(Key key) const {
+  auto it = clique_of_.find(key);
+  return it == clique_of_.end() ? nullptr : it->second;
+}
+
+void BayesTree::collectTop(const std::vector<Key>& keys, std::vector<Key>* top_keys) const {
+  std::unordered_set<const Clique*> top;
+  for (Key k : keys) {
+    for (const Clique* c = cliqueOf(k); c != nullptr && top.insert(c).second; c = c->parent) {
+      for (int i = 0; i < c->numFrontals(); ++i) top_keys->push_back(c->frontal(i));
+    }
+  }
+}
+
+void BayesTree::removeTop(const std::vector<Key>& keys, std::vector<Key>* top_keys,
+                          std::vector<std::unique_ptr<Clique>>* orphans,
+                          std::vector<std::unique_ptr<Clique>>* removed) {
+  std::unordered_set<Clique*> top;
+  std::vector<Clique*> order;
+  for (Key k : keys) {
+    for (Clique* c = cliqueOf(k); c != nullptr && top.insert(c).second; c = c->parent) {
+      order.push_back(c);
+    }
+  }
+  // Orphans: children of removed cliques that are not removed themselves. Every removed
+  // clique is moved into `dead` (its owner is a removed clique or the root list) and freed
+  // only at the end, once nothing refers to it.
+  num_cliques_ -= static_cast<int>(order.size());
+  std::vector<std::unique_ptr<Clique>> dead;
+  for (Clique* c : order) {
+    for (int i = 0; i < c->numFrontals(); ++i) {
+      top_keys->push_back(c->frontal(i));
+      clique_of_.erase(c->frontal(i));
+    }
+    for (auto& child : c->children) {
+      if (top.count(child.get()) == 0) {
+        child->parent = nullptr;
+        orphans->push_back(std::move(child));
+      } else {
+        dead.push_back(std::move(child));
+      }
+    }
+    c->children.clear();
+  }
+  for (auto& r : roots_) {
+    if (top.count(r.get()) != 0) dead.push_back(std::move(r));
+  }
+  roots_.erase(std::remove(roots_.begin(), roots_.end(), nullptr), roots_.end());
+  if (removed != nullptr) {
+    for (auto& d : dead) removed->push_back(std::move(d));
+  }
+}
+
+Clique* BayesTree::attach(std::unique_ptr<Clique> clique, Clique* parent) {
+  Clique* raw = clique.get();
+  raw->parent = parent;
+  if (parent == nullptr) {
+    roots_.push_back(std::move(clique));
+  } else {
+    parent->children.push_back(std::move(clique));
+  }
+  return raw;
+}
+
+void BayesTree::registerFrontals(Clique* clique) {
+  ++num_cliques_;
+  for (int i = 0; i < clique->numFrontals(); ++i) clique_of_[clique->frontal(i)] = clique;
+}
+
+void solveClique(const Clique& clique, BayesTree::DeltaMap* delta) {
+  const CliqueLayout& L = clique.layout;
+  const int nf = L.frontalDim();
+  const int n = L.dim();
+  // rhs = d - R_FS·δ_S
+  Eigen::VectorXd rhs = clique.conditional.col(n);
+  for (std::size_t k = L.num_frontals; k < L.keys.size(); ++k) {
+    const Eigen::VectorXd& ds = delta->at(L.keys[k]);
+    rhs.noalias() -= clique.conditional.middleCols(L.offsets[k], ds.size()) * ds;
+  }
+  clique.conditional.leftCols(nf).triangularView<Eigen::Upper>().solveInPlace(rhs);
+  for (int k = 0; k < L.num_frontals; ++k) {
+    (*delta)[L.keys[k]] = rhs.segment(L.offsets[k], L.offsets[k + 1] - L.offsets[k]);
+  }
+}
+
+int BayesTree::backSubstitute(const std::unordered_set<const Clique*>& replaced, double threshold,
+                              DeltaMap* delta, std::unordered_set<Key>* changed) const {
+  std::unordered_set<Key> moved;  // keys whose δ changed by more than the threshold
+  int solved = 0;
+  std::vector<const Clique*> stack;
+  for (const auto& r : roots_) stack.push_back(r.get());
+  Eigen::VectorXd old;
+  while (!stack.empty()) {
+    const Clique* c = stack.back();
+    stack.pop_back();
+    bool needed = replaced.count(c) != 0;
+    for (std::size_t k = c->layout.num_frontals; !needed && k < c->layout.keys.size(); ++k) {
+      needed = moved.count(c->layout.keys[k]) != 0;
+    }
+    if (!needed) continue;  // wildfire: this subtree is left as it is
+    // Remember the frontals' δ to measure the change.
+    std::vector<Eigen::VectorXd> before(c->numFrontals());
+    for (int i = 0; i < c->numFrontals(); ++i) {
+      auto it = delta->find(c->frontal(i));
+      if (it != delta->end()) before[i] = it->second;
+    }
+    solveClique(*c, delta);
+    ++solved;
+    for (int i = 0; i < c->numFrontals(); ++i) {
+      const Eigen::VectorXd& now = delta->at(c->frontal(i));
+      const bool is_new = before[i].size() != now.size();
+      if (is_new || (now - before[i]).cwiseAbs().maxCoeff() > threshold) {
+        moved.insert(c->frontal(i));
+        if (changed != nullptr) changed->insert(c->frontal(i));
+      }
+    }
+    for (const auto& child : c->children) stack.push_back(child.get());
+  }
+  return solved;
+}
+
+void BayesTree::solveAll(DeltaMap* delta) const {
+  for (const Clique* c : cliquesTopDown()) solveClique(*c, delta);
+}
+
+std::vector<const Clique*> BayesTree::cliquesTopDown() const {
+  std::vector<const Clique*> out;
+  for (const auto& r : roots_) out.push_back(r.get());
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    for (const auto& child : out[i]->children) out.push_back(child.get());
+  }
+  return out;
+}
+
+Eigen::MatrixXd BayesTree::marginalCovariance(Key key) const {
+  const Clique* target = cliqueOf(key);
+  CANOPY_CHECK(target != nullptr) << "marginal covariance of " << key
+                                  << ", which is not in the tree";
+  std::vector<const Clique*> path;
+  for (const Clique* c = target; c != nullptr; c = c->parent) path.push_back(c);
+  std::reverse(path.begin(), path.end());
+
+  // Σ over the kept keys K (with their dimensions), built down the path.
+  std::vector<Key> K;
+  std::vector<int> Kdim;
+  Eigen::MatrixXd Sigma;
+  auto offsetsOf = [&](const std::vector<Key>& keys, std::vector<int>* idx) {
+    // Scalar indices into Σ of the given keys, in order.
+    idx->clear();
+    for (Key k : keys) {
+      int off = 0;
+      std::size_t p = 0;
+      for (; p < K.size() && K[p] != k; ++p) off += Kdim[p];
+      CANOPY_CHECK(p < K.size()) << "separator key " << k << " missing on the path";
+      for (int d = 0; d < Kdim[p]; ++d) idx->push_back(off + d);
+    }
+  };
+  std::vector<int> sep_idx;
+  for (std::size_t step = 0; step < path.size(); ++step) {
+    const Clique& c = *path[step];
+    const int nf = c.layout.frontalDim();
+    const int ns = c.layout.separatorDim();
+    const auto R = c.conditional.leftCols(nf).triangularView<Eigen::Upper>();
+    const std::vector<Key> sep(c.layout.keys.begin() + c.layout.num_frontals, c.layout.keys.end());
+    offsetsOf(sep, &sep_idx);
+    const int nk = static_cast<int>(Sigma.rows());
+    // Rinv·Rinvᵀ, and G = R⁻¹·R_FS.
+    Eigen::MatrixXd Rinv = Eigen::MatrixXd::Identity(nf, nf);
+    R.solveInPlace(Rinv);
+    Eigen::MatrixXd Sigma_FF = Rinv * Rinv.transpose();
+    Eigen::MatrixXd Sigma_FK = Eigen::MatrixXd::Zero(nf, nk);
+    if (ns > 0) {
+      Eigen::MatrixXd G = c.conditional.middleCols(nf, ns);
+      R.solveInPlace(G);
+      Eigen::MatrixXd Sigma_SK(ns, nk);
+      for (int i = 0; i < ns; ++i) Sigma_SK.row(i) = Sigma.row(sep_idx[i]);
+      Eigen::MatrixXd Sigma_SS(ns, ns);
+      for (int j = 0; j < ns; ++j) Sigma_SS.col(j) = Sigma_SK.col(sep_idx[j]);
+      Sigma_FK = -G * Sigma_SK;
+      Sigma_FF += G * Sigma_SS * G.transpose();
+    }
+    Eigen::MatrixXd grown(nk + nf, nk + nf);
+    grown.topLeftCorner(nk, nk) = Sigma;
+    grown.bottomLeftCorner(nf, nk) = Sigma_FK;
+    grown.topRightCorner(nk, nf) = Sigma_FK.transpose();
+    grown.bottomRightCorner(nf, nf) = Sigma_FF;
+    for (int i = 0; i < c.numFrontals(); ++i) {
+      K.push_back(c.frontal(i));
+      Kdim.push_back(c.layout.offsets[i + 1] - c.layout.offsets[i]);
+    }
+    Sigma = std::move(grown);
+    // Keep only what the rest of the path (or the answer) needs.
+    std::unordered_set<Key> needed = {key};
+    for (std::size_t later = step + 1; later < path.size(); ++later) {
+      const CliqueLayout& L = path[later]->layout;
+      needed.insert(L.keys.begin() + L.num_frontals, L.keys.end());
+    }
+    std::vector<Key> keepK;
+    std::vector<int> keepDim;
+    for (std::size_t p = 0; p < K.size(); ++p) {
+      if (needed.count(K[p]) != 0) {
+        keepK.push_back(K[p]);
+        keepDim.push_back(Kdim[p]);
+      }
+    }
+    if (keepK.size() != K.size()) {
+      std::vector<int> idx;
+      offsetsOf(keepK, &idx);
+      Eigen::MatrixXd pruned(idx.size(), idx.size());
+      for (std::size_t a = 0; a < idx.size(); ++a) {
+        for (std::size_t b = 0; b < idx.size(); ++b) pruned(a, b) = Sigma(idx[a], idx[b]);
+      }
+      Sigma = std::move(pruned);
+      K = std::move(keepK);
+      Kdim = std::move(keepDim);
+    }
+  }
+  std::vector<int> idx;
+  offsetsOf({key}, &idx);
+  Eigen::MatrixXd out(idx.size(), idx.size());
+  for (std::size_t a = 0; a < idx.size(); ++a) {
+    for (std::size_t b = 0; b < idx.size(); ++b) out(a, b) = Sigma(idx[a], idx[b]);
+  }
+  return 0.5 * (out + out.transpose());
+}
+
+BayesTreeStats BayesTree::stats() const {
+  BayesTreeStats s;
+  std::vector<std::pair<const Clique*, int>> stack;
+  for (const auto& r : roots_) stack.push_back({r.get(), 1});
+  while (!stack.empty()) {
+    auto [c, depth] = stack.back();
+    stack.pop_back();
+    ++s.cliques;
+    s.max_clique_frontals = std::max(s.max_clique_frontals, c->numFrontals());
+    s.max_clique_dim = std::max(s.max_clique_dim, c->layout.dim());
+    s.height = std::max(s.height, depth);
+    for (const auto& child : c->children) stack.push_back({child.get(), depth + 1});
+  }
+  return s;
+}
+
+std::string BayesTree::checkInvariants() const {
+  std::ostringstream err;
+  std::unordered_set<Key> seen;
+  for (const Clique* c : cliquesTopDown()) {
+    const CliqueLayout& L = c->layout;
+    if (L.num_frontals <= 0) err << "a clique without frontals; ";
+    if (static_cast<int>(c->conditional.rows()) != L.frontalDim() ||
+        static_cast<int>(c->conditional.cols()) != L.dim() + 1) {
+      err << "conditional of " << c->frontal(0) << " has the wrong shape; ";
+    }
+    for (int i = 0; i < L.num_frontals; ++i) {
+      if (!seen.insert(L.keys[i]).second) err << L.keys[i] << " is frontal twice; ";
+      if (cliqueOf(L.keys[i]) != c) err << L.keys[i] << " maps to another clique; ";
+    }
+    for (const auto& child : c->children) {
+      if (child->parent != c) err << "child of " << c->frontal(0) << " has a wrong parent; ";
+    }
+    if (c->parent == nullptr) {
+      if (L.num_frontals != static_cast<int>(L.keys.size()))
+        err << "root of " << c->frontal(0) << " has a separator; ";
+      continue;
+    }
+    for (std::size_t k = L.num_frontals; k < L.keys.size(); ++k) {
+      if (c->parent->layout.find(L.keys[k]) < 0) {
+        err << "separator key " << L.keys[k] << " of " << c->frontal(0)
+            << " is not in its parent; ";
+      }
+    }
+  }
+  if (seen.size() != clique_of_.size())
+    err << "key map has " << clique_of_.size() << " keys, tree " << seen.size() << "; ";
+  return err.str();
+}
+
+}  // namespace canopy

@@ -1,0 +1,104 @@
+// BayesTree: the square-root information matrix of a linearized factor graph, organized
+// as a tree of cliques (Kaess et al., "iSAM2", IJRR 2012; seed §C.3–C.6). Each clique holds
+// the Gaussian conditional p(F | S) of its frontal variables F given its separator S
+// (a subset of its parent's variables) and the marginal factor on S that its elimination
+// passed up, cached so that an unchanged subtree (an orphan) need not be re-eliminated.
+//
+// Ownership: the tree owns its roots, every clique owns its children.
+#pragma once
+
+#include <Eigen/Core>
+#include <memory>
+#include <unordered_map>
+#include <unordered_set>
+#include <variant>
+#include <vector>
+
+#include "core/bayes_tree/clique_elimination.h"
+#include "core/common/status.h"
+#include "core/graph/key.h"
+
+namespace canopy {
+
+struct Clique {
+  CliqueLayout layout;          // frontals then separator
+  Eigen::MatrixXd conditional;  // [R_FF R_FS | d], frontalDim() rows
+  CliqueMarginal marginal;      // on the separator, passed to the parent
+  Clique* parent = nullptr;
+  std::vector<std::unique_ptr<Clique>> children;
+
+  int numFrontals() const { return layout.num_frontals; }
+  Key frontal(int i) const { return layout.keys[i]; }
+};
+
+struct BayesTreeStats {
+  int cliques = 0;
+  int max_clique_frontals = 0;  // most frontal variables in one clique
+  int max_clique_dim = 0;       // largest frontal + separator dimension
+  int height = 0;               // longest root-to-leaf path, in cliques
+};
+
+class BayesTree {
+ public:
+  using DeltaMap = std::unordered_map<Key, Eigen::VectorXd>;
+
+  bool empty() const { return roots_.empty(); }
+  const std::vector<std::unique_ptr<Clique>>& roots() const { return roots_; }
+  // The clique in which `key` is frontal, or nullptr.
+  Clique* cliqueOf(Key key) const;
+  std::size_t numKeys() const { return clique_of_.size(); }
+  int numCliques() const { return num_cliques_; }
+
+  // Detaches every clique on a path from a clique holding one of `keys` to its root.
+  // Returns the detached cliques' frontal keys (the "top") in *top_keys and the subtrees
+  // hanging off the removed cliques (the orphans, which keep their cached marginals).
+  // Keys not in the tree are ignored.
+  void removeTop(const std::vector<Key>& keys, std::vector<Key>* top_keys,
+                 std::vector<std::unique_ptr<Clique>>* orphans,
+                 std::vector<std::unique_ptr<Clique>>* removed = nullptr);
+  // Lists the keys removeTop(keys) would detach, without changing anything.
+  void collectTop(const std::vector<Key>& keys, std::vector<Key>* top_keys) const;
+
+  // Adds `clique` (with its subtree) as a child of `parent`, or as a root when nullptr.
+  // Its subtree's keys must already be registered (an orphan's are); a new clique's
+  // frontals are registered with registerFrontals().
+  Clique* attach(std::unique_ptr<Clique> clique, Clique* parent);
+  void registerFrontals(Clique* clique);
+
+  // Back-substitution δ_F = R_FF⁻¹(d - R_FS·δ_S), from the roots down. Cliques in
+  // `replaced` are always solved; others only when a separator variable changed by more
+  // than `threshold` (wildfire, §C.10); threshold 0 with an empty set of replaced cliques
+  // still recomputes everything that any change reaches. Returns the number of cliques
+  // solved; keys whose δ changed are added to *changed when non-null.
+  int backSubstitute(const std::unordered_set<const Clique*>& replaced, double threshold,
+                     DeltaMap* delta, std::unordered_set<Key>* changed = nullptr) const;
+  // Full back-substitution of every clique.
+  void solveAll(DeltaMap* delta) const;
+
+  // Marginal covariance of `key`'s tangent, computed down the path from the root to the
+  // key's clique (only the variables that later cliques on the path need are kept).
+  Eigen::MatrixXd marginalCovariance(Key key) const;
+
+  BayesTreeStats stats() const;
+  // Structural invariants (for tests): every key frontal in exactly one clique, separators
+  // contained in the parent's variables, the key map consistent. Empty string when valid.
+  std::string checkInvariants() const;
+  // Every clique, parents before children.
+  std::vector<const Clique*> cliquesTopDown() const;
+
+  void clear() {
+    roots_.clear();
+    clique_of_.clear();
+    num_cliques_ = 0;
+  }
+
+ private:
+  std::vector<std::unique_ptr<Clique>> roots_;
+  std::unordered_map<Key, Clique*> clique_of_;
+  int num_cliques_ = 0;
+};
+
+// δ_F of one clique from its conditional and the separator's δ (in `delta`).
+void solveClique(const Clique& clique, BayesTree::DeltaMap* delta);
+
+}  // namespace canopy

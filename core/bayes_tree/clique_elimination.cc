@@ -1,0 +1,236 @@
+#include "core/bayes_tree/clique_elimination.h"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <Eigen/QR>
+#include <cmath>
+#include <string>
+
+#include "core/common/check.h"
+
+namespace canopy {
+
+GatheredFactor gathered(const CliqueMarginal& marginal) {
+  GatheredFactor g;
+  if (const auto* j = std::get_if<JacobianFactor>(&marginal)) g.jacobian = j;
+  if (const auto* h = std::get_if<HessianFactor>(&marginal)) g.hessian = h;
+  CANOPY_CHECK(g.jacobian != nullptr || g.hessian != nullptr) << "an empty clique marginal";
+  return g;
+}
+
+int CliqueLayout::find(Key key) const {
+  for (std::size_t i = 0; i < keys.size(); ++i) {
+    if (keys[i] == key) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+namespace {
+
+// The positions in the clique of a factor's keys.
+void positionsOf(const CliqueLayout& layout, const std::vector<Key>& keys, std::vector<int>* pos) {
+  pos->resize(keys.size());
+  for (std::size_t k = 0; k < keys.size(); ++k) {
+    (*pos)[k] = layout.find(keys[k]);
+    CANOPY_CHECK((*pos)[k] >= 0) << "factor key " << keys[k] << " is not in the clique";
+  }
+}
+
+// Adds the symmetric augmented information I = [G g; gᵀ f] of a factor (whose key k has
+// dimension dims(k) at offset offset(k) in I) to the lower triangle of W, in clique order.
+template <class F>
+void scatterAugmented(const CliqueLayout& layout, const F& factor, const Eigen::MatrixXd& I,
+                      const std::vector<int>& pos, Eigen::MatrixXd* W) {
+  const int n = layout.dim();
+  const int fn = factor.cols();
+  for (int a = 0; a < factor.numKeys(); ++a) {
+    const int ra = layout.offsets[pos[a]];
+    for (int b = 0; b < factor.numKeys(); ++b) {
+      const int cb = layout.offsets[pos[b]];
+      if (ra < cb) continue;  // lower triangle only
+      W->block(ra, cb, factor.dim(a), factor.dim(b)) +=
+          I.block(factor.offset(a), factor.offset(b), factor.dim(a), factor.dim(b));
+    }
+    W->block(n, ra, 1, factor.dim(a)) += I.block(fn, factor.offset(a), 1, factor.dim(a));
+  }
+  (*W)(n, n) += I(fn, fn);
+}
+
+// Adds a gathered factor's augmented information to the lower triangle of W. `work` is
+// scratch space for a Jacobian factor's [A b]ᵀ[A b], which is formed at the factor's own
+// size and then scattered (never at the clique's size).
+void addToAugmented(const CliqueLayout& layout, const GatheredFactor& factor, Eigen::MatrixXd* W,
+                    std::vector<int>* pos, Eigen::MatrixXd* work) {
+  positionsOf(layout, factor.keys(), pos);
+  if (const JacobianFactor* jf = factor.jacobian) {
+    if (jf->rows() == 0) return;
+    const int m = jf->cols() + 1;
+    work->setZero(m, m);
+    work->selfadjointView<Eigen::Lower>().rankUpdate(jf->matrix().transpose());
+    work->triangularView<Eigen::StrictlyUpper>() = work->transpose();
+    scatterAugmented(layout, *jf, *work, *pos, W);
+    return;
+  }
+  scatterAugmented(layout, *factor.hessian, factor.hessian->augmentedInformation(), *pos, W);
+}
+
+// First pivot index at which an unblocked Cholesky of the lower-triangular symmetric M
+// breaks down (only called after Eigen's LLT failed, to name the variable).
+int failingPivot(const Eigen::MatrixXd& M_lower, int n) {
+  Eigen::MatrixXd L = M_lower.topLeftCorner(n, n).triangularView<Eigen::Lower>();
+  for (int j = 0; j < n; ++j) {
+    const double d = L(j, j) - L.row(j).head(j).squaredNorm();
+    if (!(d > 0.0)) return j;
+    L(j, j) = std::sqrt(d);
+    for (int i = j + 1; i < n; ++i)
+      L(i, j) = (L(i, j) - L.row(i).head(j).dot(L.row(j).head(j))) / L(j, j);
+  }
+  return n - 1;
+}
+
+Status notPositiveDefinite(const CliqueLayout& layout, int scalar) {
+  int k = 0;
+  while (k + 1 < static_cast<int>(layout.keys.size()) && layout.offsets[k + 1] <= scalar) ++k;
+  return Status(StatusCode::kNotPositiveDefinite, "the system is singular or indefinite at key " +
+                                                      layout.keys[k].toString() +
+                                                      " (not enough factors constrain it)");
+}
+
+Status eliminateCholesky(const CliqueLayout& layout, const std::vector<GatheredFactor>& factors,
+                         Eigen::MatrixXd* conditional, CliqueMarginal* marginal) {
+  const int n = layout.dim();
+  const int nf = layout.frontalDim();
+  const int ns = n - nf;
+  Eigen::MatrixXd W = Eigen::MatrixXd::Zero(n + 1, n + 1);
+  std::vector<int> pos;
+  Eigen::MatrixXd work;
+  for (const GatheredFactor& f : factors) addToAugmented(layout, f, &W, &pos, &work);
+  if (!W.allFinite()) {
+    return Status(StatusCode::kNonFinite,
+                  "non-finite information gathered on key " + layout.keys.front().toString());
+  }
+  // Partial Cholesky: W_FF = L·Lᵀ, then [R_FS d] = L⁻¹·[W_SF; W_bF]ᵀ and the Schur
+  // complement on (S, b) is W_(S,b)(S,b) - [R_FS d]ᵀ[R_FS d].
+  Eigen::Ref<Eigen::MatrixXd> W_FF = W.topLeftCorner(nf, nf);
+  Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>, Eigen::Lower> llt(W_FF);
+  if (llt.info() != Eigen::Success) {
+    Eigen::MatrixXd fresh = Eigen::MatrixXd::Zero(n + 1, n + 1);
+    for (const GatheredFactor& f : factors) addToAugmented(layout, f, &fresh, &pos, &work);
+    return notPositiveDefinite(layout, failingPivot(fresh, nf));
+  }
+  const auto L = W.topLeftCorner(nf, nf).triangularView<Eigen::Lower>();
+  // B = W_(S,b),F (ns+1 x nf); solve B·L⁻ᵀ, i.e. (L⁻¹·Bᵀ)ᵀ.
+  auto B = W.bottomLeftCorner(ns + 1, nf);
+  L.transpose().solveInPlace<Eigen::OnTheRight>(B);  // B ← B·L⁻ᵀ
+  conditional->resize(nf, n + 1);
+  conditional->leftCols(nf) = W.topLeftCorner(nf, nf).transpose().triangularView<Eigen::Upper>();
+  conditional->rightCols(ns + 1) = B.transpose();
+  if (ns == 0) return Status::ok();
+  Eigen::MatrixXd schur = W.bottomRightCorner(ns + 1, ns + 1);
+  schur.selfadjointView<Eigen::Lower>().rankUpdate(B, -1.0);
+  schur.triangularView<Eigen::StrictlyUpper>() = schur.transpose();
+  std::vector<Key> sep_keys(layout.keys.begin() + layout.num_frontals, layout.keys.end());
+  std::vector<int> sep_dims;
+  for (std::size_t k = layout.num_frontals; k < layout.keys.size(); ++k) {
+    sep_dims.push_back(layout.offsets[k + 1] - layout.offsets[k]);
+  }
+  *marginal = HessianFactor(sep_keys, sep_dims, schur.topLeftCorner(ns, ns), schur.col(ns).head(ns),
+                            schur(ns, ns));
+  return Status::ok();
+}
+
+// Rows [R | d] of a Jacobian factor equivalent to a Hessian factor: from the eigen-
+// decomposition of the (positive semidefinite) augmented information.
+void hessianToRows(const HessianFactor& hf, Eigen::MatrixXd* rows) {
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(hf.augmentedInformation());
+  const Eigen::VectorXd& lambda = es.eigenvalues();
+  const double tol = 1e-12 * std::max(1.0, lambda.cwiseAbs().maxCoeff());
+  int r = 0;
+  for (int i = 0; i < lambda.size(); ++i) r += lambda[i] > tol ? 1 : 0;
+  rows->resize(r, lambda.size());
+  int k = 0;
+  for (int i = 0; i < lambda.size(); ++i) {
+    if (lambda[i] > tol)
+      rows->row(k++) = std::sqrt(lambda[i]) * es.eigenvectors().col(i).transpose();
+  }
+}
+
+Status eliminateQr(const CliqueLayout& layout, const std::vector<GatheredFactor>& factors,
+                   Eigen::MatrixXd* conditional, CliqueMarginal* marginal) {
+  const int n = layout.dim();
+  const int nf = layout.frontalDim();
+  const int ns = n - nf;
+  int total_rows = 0;
+  std::vector<Eigen::MatrixXd> converted(factors.size());
+  for (std::size_t i = 0; i < factors.size(); ++i) {
+    if (const JacobianFactor* jf = factors[i].jacobian) {
+      total_rows += jf->rows();
+    } else {
+      hessianToRows(*factors[i].hessian, &converted[i]);
+      total_rows += static_cast<int>(converted[i].rows());
+    }
+  }
+  Eigen::MatrixXd Ab = Eigen::MatrixXd::Zero(std::max(total_rows, n + 1), n + 1);
+  std::vector<int> pos;
+  int row = 0;
+  for (std::size_t i = 0; i < factors.size(); ++i) {
+    positionsOf(layout, factors[i].keys(), &pos);
+    if (const JacobianFactor* jf = factors[i].jacobian) {
+      for (int k = 0; k < jf->numKeys(); ++k) {
+        Ab.block(row, layout.offsets[pos[k]], jf->rows(), jf->dim(k)) = jf->A(k);
+      }
+      Ab.block(row, n, jf->rows(), 1) = jf->b();
+      row += jf->rows();
+    } else {
+      const HessianFactor& hf = *factors[i].hessian;
+      const Eigen::MatrixXd& R = converted[i];
+      for (int k = 0; k < hf.numKeys(); ++k) {
+        Ab.block(row, layout.offsets[pos[k]], R.rows(), hf.dim(k)) =
+            R.middleCols(hf.offset(k), hf.dim(k));
+      }
+      Ab.block(row, n, R.rows(), 1) = R.col(hf.cols());
+      row += static_cast<int>(R.rows());
+    }
+  }
+  if (!Ab.allFinite()) {
+    return Status(StatusCode::kNonFinite,
+                  "non-finite Jacobian gathered on key " + layout.keys.front().toString());
+  }
+  Eigen::HouseholderQR<Eigen::Ref<Eigen::MatrixXd>> qr(Ab);
+  const Eigen::MatrixXd R = Ab.topRows(n + 1).triangularView<Eigen::Upper>();
+  const double scale = std::max(1.0, R.diagonal().head(nf).cwiseAbs().maxCoeff());
+  for (int j = 0; j < nf; ++j) {
+    if (!(std::abs(R(j, j)) > 1e-12 * scale)) return notPositiveDefinite(layout, j);
+  }
+  conditional->resize(nf, n + 1);
+  for (int j = 0; j < nf; ++j) {
+    // Positive diagonal, as Cholesky gives: flip the sign of the whole row.
+    conditional->row(j) = R(j, j) < 0.0 ? (-R.row(j)).eval() : R.row(j);
+  }
+  if (ns == 0) return Status::ok();
+  JacobianFactor jf;
+  std::vector<Key> sep_keys(layout.keys.begin() + layout.num_frontals, layout.keys.end());
+  std::vector<int> sep_dims;
+  for (std::size_t k = layout.num_frontals; k < layout.keys.size(); ++k) {
+    sep_dims.push_back(layout.offsets[k + 1] - layout.offsets[k]);
+  }
+  // Rows nf..n of R: the separator's block and the residual row (zero rows where fewer
+  // measurements than unknowns were stacked, which is harmless).
+  jf.reset(sep_keys, sep_dims, ns + 1);
+  jf.matrix() = R.block(nf, nf, ns + 1, ns + 1);
+  *marginal = std::move(jf);
+  return Status::ok();
+}
+
+}  // namespace
+
+Status eliminateClique(const CliqueLayout& layout, const std::vector<GatheredFactor>& factors,
+                       Factorization factorization, Eigen::MatrixXd* conditional,
+                       CliqueMarginal* marginal) {
+  *marginal = std::monostate();
+  return factorization == Factorization::kCholesky
+             ? eliminateCholesky(layout, factors, conditional, marginal)
+             : eliminateQr(layout, factors, conditional, marginal);
+}
+
+}  // namespace canopy

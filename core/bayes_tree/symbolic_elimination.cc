@@ -1,0 +1,78 @@
+#include "core/bayes_tree/symbolic_elimination.h"
+
+#include <algorithm>
+#include <iterator>
+
+#include "core/common/check.h"
+
+namespace canopy {
+
+SymbolicBayesTree eliminateSymbolic(int n, const std::vector<std::vector<int>>& factors) {
+  SymbolicBayesTree out;
+  // Factors by first variable.
+  std::vector<std::vector<int>> factors_at(n);
+  out.clique_of_factor.assign(factors.size(), -1);
+  std::vector<int> first_of_factor(factors.size(), -1);
+  for (std::size_t f = 0; f < factors.size(); ++f) {
+    CANOPY_CHECK(!factors[f].empty()) << "factor " << f << " has no variables";
+    const int first = *std::min_element(factors[f].begin(), factors[f].end());
+    CANOPY_CHECK(first >= 0 && *std::max_element(factors[f].begin(), factors[f].end()) < n)
+        << "factor " << f << " refers to a variable outside [0, " << n << ")";
+    first_of_factor[f] = first;
+    factors_at[first].push_back(static_cast<int>(f));
+  }
+
+  // Column structures S_j and elimination-tree parents.
+  std::vector<std::vector<int>> S(n);
+  std::vector<int> parent(n, -1);
+  std::vector<std::vector<int>> children(n);
+  for (int j = 0; j < n; ++j) {
+    std::vector<int>& s = S[j];
+    for (int f : factors_at[j]) s.insert(s.end(), factors[f].begin(), factors[f].end());
+    for (int c : children[j]) {
+      // S_c \ {j}: j is min S_c, the first entry.
+      s.insert(s.end(), S[c].begin() + 1, S[c].end());
+    }
+    std::sort(s.begin(), s.end());
+    s.erase(std::unique(s.begin(), s.end()), s.end());
+    if (!s.empty() && s.front() == j) s.erase(s.begin());
+    if (!s.empty()) {
+      parent[j] = s.front();
+      children[s.front()].push_back(j);
+    }
+  }
+
+  // Supernodes: j joins its parent p's clique when S_j = {p} ∪ S_p (S_j \ {p} ⊆ S_p always
+  // holds, so comparing sizes suffices), and p has not already taken another child.
+  std::vector<int> merge_child(n, -1);  // the child merged into p's clique
+  for (int j = 0; j < n; ++j) {
+    const int p = parent[j];
+    if (p >= 0 && S[j].size() == S[p].size() + 1 && merge_child[p] < 0) merge_child[p] = j;
+  }
+  // A clique is identified by its last (highest) variable: a variable that is not merged
+  // into its parent. Walk down the merge chain to collect the frontals.
+  out.clique_of_variable.assign(n, -1);
+  for (int j = 0; j < n; ++j) {
+    const int p = parent[j];
+    const bool merged_up = p >= 0 && merge_child[p] == j;
+    if (merged_up) continue;
+    SymbolicClique clique;
+    for (int v = j; v >= 0; v = merge_child[v]) clique.frontals.push_back(v);
+    std::reverse(clique.frontals.begin(), clique.frontals.end());
+    clique.separator = S[j];
+    const int id = static_cast<int>(out.cliques.size());
+    for (int v : clique.frontals) out.clique_of_variable[v] = id;
+    out.cliques.push_back(std::move(clique));
+  }
+  // Cliques were created in increasing order of their top variable, so every clique comes
+  // before its parent (whose variables are all higher).
+  for (auto& clique : out.cliques) {
+    if (!clique.separator.empty()) clique.parent = out.clique_of_variable[clique.separator.front()];
+  }
+  for (std::size_t f = 0; f < factors.size(); ++f) {
+    out.clique_of_factor[f] = out.clique_of_variable[first_of_factor[f]];
+  }
+  return out;
+}
+
+}  // namespace canopy

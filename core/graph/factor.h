@@ -1,0 +1,46 @@
+// NonlinearFactor: one term ½‖r(x)‖²_Σ (or ρ(·) when robust) of the objective, on the
+// variables named by keys(). Most factors derive from FixedSizeFactor (fixed_size_factor.h)
+// and write only a fixed-size evaluate(); this interface is for the rest.
+//
+// Linearization is around the current Values with the right retraction of each key's type
+// (see core/manifold/rot3.h): r(x ⊞ δ) ≈ r(x) + J·δ, written whitened (and robustly
+// reweighted) into a JacobianFactor with A = J, b = -r.
+#pragma once
+
+#include <Eigen/Core>
+#include <utility>
+#include <vector>
+
+#include "core/common/status.h"
+#include "core/graph/key.h"
+#include "core/graph/noise_model.h"
+#include "core/graph/values.h"
+#include "core/linear/jacobian_factor.h"
+
+namespace canopy {
+
+class NonlinearFactor {
+ public:
+  NonlinearFactor(std::vector<Key> keys, NoiseModel noise)
+      : keys_(std::move(keys)), noise_(std::move(noise)) {}
+  virtual ~NonlinearFactor() = default;
+  NonlinearFactor(const NonlinearFactor&) = delete;
+  NonlinearFactor& operator=(const NonlinearFactor&) = delete;
+
+  const std::vector<Key>& keys() const { return keys_; }
+  const NoiseModel& noiseModel() const { return noise_; }
+  int residualDim() const { return noise_.dim(); }
+
+  // The factor's error at `values` (≥ 0). Errors (a missing key, a wrong type, a residual
+  // that is not finite) are reported as a Status; *error is then unspecified.
+  virtual Status error(const Values& values, double* error) const = 0;
+  // Whitened linearization at `values`, into *out (its storage is reused when the shape is
+  // unchanged). Same errors as error().
+  virtual Status linearize(const Values& values, JacobianFactor* out) const = 0;
+
+ private:
+  std::vector<Key> keys_;
+  NoiseModel noise_;
+};
+
+}  // namespace canopy

@@ -1,0 +1,58 @@
+#include "core/graph/values.h"
+
+namespace canopy {
+
+int tangentDim(const Value& value) {
+  return std::visit(
+      [](const auto& v) -> int {
+        using T = std::decay_t<decltype(v)>;
+        if constexpr (std::is_same_v<T, Eigen::VectorXd>) {
+          return static_cast<int>(v.size());
+        } else {
+          return ManifoldTraits<T>::kDim;
+        }
+      },
+      value);
+}
+
+const char* typeName(const Value& value) {
+  return std::visit([](const auto& v) { return ManifoldTraits<std::decay_t<decltype(v)>>::name; },
+                    value);
+}
+
+void boxplusInPlace(Value* value, const double* delta) {
+  std::visit(
+      [delta](auto& v) {
+        using T = std::decay_t<decltype(v)>;
+        if constexpr (std::is_same_v<T, Eigen::VectorXd>) {
+          v += Eigen::Map<const Eigen::VectorXd>(delta, v.size());
+        } else {
+          using Tangent = typename ManifoldTraits<T>::Tangent;
+          v = ManifoldTraits<T>::boxplus(v, Eigen::Map<const Tangent>(delta));
+        }
+      },
+      *value);
+}
+
+const Value* Values::findValue(Key key) const {
+  auto it = values_.find(key);
+  return it == values_.end() ? nullptr : &it->second;
+}
+
+int Values::dim(Key key) const {
+  const Value* v = findValue(key);
+  return v == nullptr ? 0 : tangentDim(*v);
+}
+
+void Values::boxplusInPlace(Key key, const double* delta) {
+  auto it = values_.find(key);
+  CANOPY_CHECK(it != values_.end()) << "boxplus on key " << key << ", which has no value";
+  canopy::boxplusInPlace(&it->second, delta);
+}
+
+Status Values::wrongType(Key key, const Value& stored, const char* wanted) const {
+  return Status(StatusCode::kWrongType,
+                "key " + key.toString() + " holds a " + typeName(stored) + ", not a " + wanted);
+}
+
+}  // namespace canopy

@@ -1,0 +1,528 @@
+#include "core/isam2/isam2.h"
+
+#include <algorithm>
+#include <chrono>
+#include <memory>
+#include <string>
+#include <unordered_set>
+
+#include "core/bayes_tree/symbolic_elimination.h"
+#include "core/inference/ordering.h"
+
+namespace canopy {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double secondsSince(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+const std::vector<FactorSlot> kNoSlots;
+
+}  // namespace
+
+// Everything an update computes before it changes the solver, so that a failure can be
+// undone: θ of relinearized variables (with their old values), the new variables, the
+// linear factors of the top, and the new cliques.
+struct Isam2::Staged {
+  const Isam2UpdateParams* params = nullptr;
+  const Values* new_values = nullptr;
+  std::vector<std::unique_ptr<NonlinearFactor>> new_factors;
+  std::vector<Key> new_keys;
+  std::unordered_set<FactorSlot> removed;
+  std::unordered_set<Key> relin;
+  std::vector<std::pair<Key, Value>> theta_undo;
+  std::unordered_set<Key> observed;  // keys of new factors
+  std::vector<Key> marked;
+  std::unordered_set<Key> affected;
+  bool full = false;
+
+  // Linear factors of the top: existing slots (cached or relinearized) and new factors.
+  std::vector<FactorSlot> top_slots;
+  std::vector<JacobianFactor> top_slot_linear;  // parallel to top_slots, only where fresh
+  std::vector<char> top_slot_fresh;
+  std::vector<JacobianFactor> new_linear;  // parallel to new_factors
+
+  std::vector<const Clique*> orphans;  // subtrees that survive
+  std::vector<Key> order;              // eliminated variables, in elimination order
+  std::vector<Key> unused_keys;
+  std::vector<std::unique_ptr<Clique>> cliques;  // new cliques, children before parents
+  std::vector<int> clique_parent;                // index into cliques, -1 for a root
+  std::vector<int> orphan_parent;                // index into cliques, per orphan
+  int factors_recalculated = 0;
+  double seconds_relinearize = 0.0;
+  double seconds_ordering = 0.0;
+  double seconds_eliminate = 0.0;
+};
+
+Isam2::Isam2(const Isam2Options& options) : options_(options) {
+  graph_.setReuseSlots(options_.find_unused_factor_slots);
+}
+
+const std::vector<FactorSlot>& Isam2::factorsOf(Key key) const {
+  auto it = variable_index_.find(key);
+  return it == variable_index_.end() ? kNoSlots : it->second;
+}
+
+Status Isam2::thresholdFor(Key key, int dim, Eigen::VectorXd* threshold) const {
+  if (options_.relinearize_thresholds.empty()) {
+    threshold->setConstant(dim, options_.relinearize_threshold);
+    return Status::ok();
+  }
+  auto it = options_.relinearize_thresholds.find(key.chr());
+  if (it == options_.relinearize_thresholds.end()) {
+    return Status(StatusCode::kInvalidArgument,
+                  "no relinearization threshold for key " + key.toString() + " (character '" +
+                      std::string(1, key.chr()) + "' is not in relinearize_thresholds)");
+  }
+  if (it->second.size() != dim) {
+    return Status(StatusCode::kInvalidArgument,
+                  "relinearization threshold for '" + std::string(1, key.chr()) + "' has " +
+                      std::to_string(it->second.size()) + " entries, key " + key.toString() +
+                      " has dimension " + std::to_string(dim));
+  }
+  *threshold = it->second;
+  return Status::ok();
+}
+
+Status Isam2::validate(const FactorGraph& new_factors, const Values& new_values,
+                       const Isam2UpdateParams& params) const {
+  std::unordered_set<Key> used_new;
+  for (const auto& [key, value] : new_values) {
+    if (theta_.exists(key)) {
+      return Status(StatusCode::kAlreadyExists,
+                    "new value for " + key.toString() + ", which the solver already has");
+    }
+  }
+  for (FactorSlot s = 0; s < new_factors.numSlots(); ++s) {
+    const NonlinearFactor* f = new_factors.at(s);
+    if (f == nullptr) continue;
+    for (Key k : f->keys()) {
+      if (new_values.exists(k)) {
+        used_new.insert(k);
+      } else if (!theta_.exists(k)) {
+        return Status(StatusCode::kNotFound, "new factor " + std::to_string(s) + " uses key " +
+                                                 k.toString() + ", which has no value");
+      }
+    }
+  }
+  for (const auto& [key, value] : new_values) {
+    if (used_new.count(key) == 0) {
+      return Status(StatusCode::kInvalidArgument,
+                    "new value for " + key.toString() + " is not used by any new factor");
+    }
+  }
+  std::unordered_set<FactorSlot> seen;
+  for (FactorSlot s : params.remove_factor_slots) {
+    if (graph_.at(s) == nullptr) {
+      return Status(StatusCode::kNotFound,
+                    "cannot remove factor slot " + std::to_string(s) + ": it is empty");
+    }
+    if (!seen.insert(s).second) {
+      return Status(StatusCode::kInvalidArgument,
+                    "factor slot " + std::to_string(s) + " is removed twice");
+    }
+  }
+  for (const auto& [key, group] : params.constrained_keys) {
+    if (group < 0) {
+      return Status(
+          StatusCode::kInvalidArgument,
+          "constrained key " + key.toString() + " has negative group " + std::to_string(group));
+    }
+  }
+  if (!options_.relinearize_thresholds.empty()) {
+    Eigen::VectorXd thr;
+    for (const Values* v : {&theta_, &new_values}) {
+      for (const auto& [key, value] : *v)
+        CANOPY_RETURN_IF_ERROR(thresholdFor(key, tangentDim(value), &thr));
+    }
+  }
+  return Status::ok();
+}
+
+Isam2Result Isam2::update(FactorGraph&& new_factors, const Values& new_values,
+                          const Isam2UpdateParams& params) {
+  const auto t0 = Clock::now();
+  Isam2Result result;
+  result.status = validate(new_factors, new_values, params);
+  if (!result.status.isOk()) return result;
+  if (options_.evaluate_nonlinear_error) {
+    double e = 0.0;
+    if (graph_.error(theta_, &e).isOk()) result.error_before = e;
+  }
+
+  Staged staged;
+  staged.params = &params;
+  staged.new_values = &new_values;
+  for (FactorSlot s = 0; s < new_factors.numSlots(); ++s) {
+    std::unique_ptr<NonlinearFactor> f;
+    if (new_factors.remove(s, &f).isOk()) staged.new_factors.push_back(std::move(f));
+  }
+  for (const auto& [key, value] : new_values) staged.new_keys.push_back(key);
+  staged.removed.insert(params.remove_factor_slots.begin(), params.remove_factor_slots.end());
+
+  // Fluid relinearization (§C.9): variables whose δ is over the threshold.
+  const auto t_relin = Clock::now();
+  const bool check_relin = options_.enable_relinearization &&
+                           (params.force_relinearize || options_.relinearize_skip <= 1 ||
+                            update_count_ % options_.relinearize_skip == 0);
+  if (check_relin) {
+    const std::unordered_set<Key> no_relin(params.no_relin_keys.begin(),
+                                           params.no_relin_keys.end());
+    Eigen::VectorXd thr;
+    for (const auto& [key, d] : delta_) {
+      if (no_relin.count(key) != 0) continue;
+      if (!thresholdFor(key, static_cast<int>(d.size()), &thr).isOk()) continue;  // validated above
+      if ((d.cwiseAbs().array() > thr.array()).any()) staged.relin.insert(key);
+    }
+  }
+  result.seconds_relinearize += secondsSince(t_relin);
+
+  result.status = stageAndEliminate(&staged);
+  if (!result.status.isOk()) {
+    rollback(&staged);
+    return result;
+  }
+  commit(&staged, &result);
+  ++update_count_;
+  if (options_.evaluate_nonlinear_error) {
+    double e = 0.0;
+    if (graph_.error(theta_, &e).isOk()) result.error_after = e;
+  }
+  result.seconds_total = secondsSince(t0);
+  return result;
+}
+
+void Isam2::rollback(Staged* staged) {
+  for (auto& [key, value] : staged->theta_undo) theta_.insertOrAssign(key, value);
+  for (Key k : staged->new_keys) theta_.erase(k);
+}
+
+Status Isam2::stageAndEliminate(Staged* st) {
+  const auto t_relin = Clock::now();
+  // Marked variables: touched by new or removed factors, relinearized, or asked for, plus
+  // every variable sharing a factor with a relinearized one (those factors change).
+  std::unordered_set<Key> marked;
+  for (const auto& f : st->new_factors) {
+    for (Key k : f->keys()) {
+      marked.insert(k);
+      st->observed.insert(k);
+    }
+  }
+  for (FactorSlot s : st->removed) {
+    for (Key k : graph_.at(s)->keys()) marked.insert(k);
+  }
+  for (Key k : st->relin) {
+    marked.insert(k);
+    for (FactorSlot s : factorsOf(k)) {
+      for (Key j : graph_.at(s)->keys()) marked.insert(j);
+    }
+  }
+  for (Key k : st->params->extra_reelim_keys) {
+    if (theta_.exists(k)) marked.insert(k);
+  }
+  st->marked.assign(marked.begin(), marked.end());
+
+  // The affected top: every clique on a path from a marked variable to the root (§C.8).
+  std::vector<Key> top_keys;
+  tree_.collectTop(st->marked, &top_keys);
+  st->affected.insert(top_keys.begin(), top_keys.end());
+  st->affected.insert(st->new_keys.begin(), st->new_keys.end());
+  const std::size_t total = theta_.size() + st->new_keys.size();
+  if (static_cast<double>(st->affected.size()) > options_.full_reelimination_fraction * total) {
+    st->full = true;
+  }
+  if (st->full) {
+    for (const auto& [key, value] : theta_) st->affected.insert(key);
+    st->marked.clear();
+    for (const auto& [key, value] : theta_) st->marked.push_back(key);
+  }
+
+  // Relinearize: θ ← θ ⊞ δ for the relinearized variables (undone on failure).
+  for (Key k : st->relin) {
+    st->theta_undo.emplace_back(k, *theta_.findValue(k));
+    theta_.boxplusInPlace(k, delta_.at(k).data());
+  }
+  for (const auto& [key, value] : *st->new_values) theta_.insertOrAssign(key, value);
+
+  // Orphans: children of top cliques that are not in the top themselves.
+  if (!st->full) {
+    std::unordered_set<const Clique*> top;
+    for (Key k : top_keys) top.insert(tree_.cliqueOf(k));
+    for (const Clique* c : top) {
+      for (const auto& child : c->children) {
+        if (top.count(child.get()) == 0) st->orphans.push_back(child.get());
+      }
+    }
+  }
+
+  // Factors of the top: those whose variables are all affected (the others' information is
+  // inside the orphans' cached marginals).
+  std::unordered_set<FactorSlot> candidates;
+  for (Key k : st->affected) {
+    for (FactorSlot s : factorsOf(k)) {
+      if (st->removed.count(s) == 0) candidates.insert(s);
+    }
+  }
+  for (FactorSlot s : candidates) {
+    bool inside = true;
+    for (Key k : graph_.at(s)->keys()) inside = inside && st->affected.count(k) != 0;
+    if (inside) st->top_slots.push_back(s);
+  }
+  std::sort(st->top_slots.begin(), st->top_slots.end());  // deterministic order
+  st->top_slot_linear.resize(st->top_slots.size());
+  st->top_slot_fresh.assign(st->top_slots.size(), 0);
+  for (std::size_t i = 0; i < st->top_slots.size(); ++i) {
+    const FactorSlot s = st->top_slots[i];
+    const NonlinearFactor* f = graph_.at(s);
+    bool stale =
+        !options_.cache_linearized_factors || s >= linear_valid_.size() || !linear_valid_[s];
+    for (Key k : f->keys()) stale = stale || st->relin.count(k) != 0;
+    if (!stale) continue;
+    st->top_slot_fresh[i] = 1;
+    const Status ls = f->linearize(theta_, &st->top_slot_linear[i]);
+    if (!ls.isOk())
+      return Status(ls.code(), "factor slot " + std::to_string(s) + ": " + ls.message());
+    ++st->factors_recalculated;
+  }
+  // New factors, linearized at θ (which now holds the new values).
+  st->new_linear.resize(st->new_factors.size());
+  for (std::size_t i = 0; i < st->new_factors.size(); ++i) {
+    const Status ls = st->new_factors[i]->linearize(theta_, &st->new_linear[i]);
+    if (!ls.isOk())
+      return Status(ls.code(), "new factor " + std::to_string(i) + ": " + ls.message());
+    ++st->factors_recalculated;
+  }
+  st->seconds_relinearize = secondsSince(t_relin);
+  return eliminateTop(st);
+}
+
+Status Isam2::eliminateTop(Staged* st) {
+  const auto t_order = Clock::now();
+  // The top problem: its factors (existing, new, and the orphans' marginals) as lists of
+  // local variable indices.
+  std::unordered_map<Key, int> local;
+  std::vector<Key> vars;
+  auto localOf = [&](Key k) {
+    auto [it, inserted] = local.try_emplace(k, static_cast<int>(vars.size()));
+    if (inserted) vars.push_back(k);
+    return it->second;
+  };
+  std::vector<std::vector<int>> lists;
+  auto addList = [&](const std::vector<Key>& keys, std::size_t begin) {
+    std::vector<int> l;
+    for (std::size_t i = begin; i < keys.size(); ++i) l.push_back(localOf(keys[i]));
+    lists.push_back(std::move(l));
+  };
+  for (FactorSlot s : st->top_slots) addList(graph_.at(s)->keys(), 0);
+  for (const auto& f : st->new_factors) addList(f->keys(), 0);
+  for (const Clique* o : st->orphans) addList(o->layout.keys, o->layout.num_frontals);
+  // Affected variables that no factor mentions any more are dropped from the system.
+  for (Key k : st->affected) {
+    if (local.count(k) == 0) st->unused_keys.push_back(k);
+  }
+  std::sort(st->unused_keys.begin(), st->unused_keys.end());
+  const int n = static_cast<int>(vars.size());
+
+  // Constrained ordering: user groups first, and inside each group the variables touched
+  // by new factors last, so that they end up near the root where the next update will
+  // touch them again (Kaess et al. 2012, §4.1).
+  std::vector<int> groups(n, 0);
+  for (int v = 0; v < n; ++v) {
+    auto it = st->params->constrained_keys.find(vars[v]);
+    const int user = it == st->params->constrained_keys.end() ? 0 : it->second;
+    groups[v] = 2 * user + (st->observed.count(vars[v]) != 0 ? 1 : 0);
+  }
+  // CCOLAMD wants groups in [0, n): compress them, keeping their order.
+  std::vector<int> distinct = groups;
+  std::sort(distinct.begin(), distinct.end());
+  distinct.erase(std::unique(distinct.begin(), distinct.end()), distinct.end());
+  for (int& g : groups) {
+    g = static_cast<int>(std::lower_bound(distinct.begin(), distinct.end(), g) - distinct.begin());
+  }
+  Expected<std::vector<int>> order = ccolamdOrdering(n, lists, groups);
+  if (!order.isOk()) return order.status();
+  std::vector<int> position(n);
+  for (int p = 0; p < n; ++p) position[(*order)[p]] = p;
+  st->order.resize(n);
+  for (int v = 0; v < n; ++v) st->order[position[v]] = vars[v];
+  for (auto& l : lists) {
+    for (int& v : l) v = position[v];
+  }
+  const SymbolicBayesTree symbolic = eliminateSymbolic(n, lists);
+  st->seconds_ordering = secondsSince(t_order);
+
+  // Numeric elimination, children before parents (§C.27).
+  const auto t_elim = Clock::now();
+  const std::size_t num_top = st->top_slots.size();
+  const std::size_t num_new = st->new_factors.size();
+  std::vector<std::vector<int>> factors_of_clique(symbolic.cliques.size());
+  for (std::size_t f = 0; f < lists.size(); ++f) {
+    factors_of_clique[symbolic.clique_of_factor[f]].push_back(static_cast<int>(f));
+  }
+  std::vector<std::vector<int>> children_of(symbolic.cliques.size());
+  st->cliques.resize(symbolic.cliques.size());
+  st->clique_parent.resize(symbolic.cliques.size());
+  std::vector<GatheredFactor> gathered_factors;
+  for (std::size_t c = 0; c < symbolic.cliques.size(); ++c) {
+    const SymbolicClique& sc = symbolic.cliques[c];
+    st->clique_parent[c] = sc.parent;
+    if (sc.parent >= 0) children_of[sc.parent].push_back(static_cast<int>(c));
+    auto clique = std::make_unique<Clique>();
+    CliqueLayout& L = clique->layout;
+    L.num_frontals = static_cast<int>(sc.frontals.size());
+    L.offsets.push_back(0);
+    auto addKey = [&](int p) {
+      L.keys.push_back(st->order[p]);
+      L.offsets.push_back(L.offsets.back() + theta_.dim(st->order[p]));
+    };
+    for (int p : sc.frontals) addKey(p);
+    for (int p : sc.separator) addKey(p);
+    gathered_factors.clear();
+    for (int f : factors_of_clique[c]) {
+      GatheredFactor g;
+      if (static_cast<std::size_t>(f) < num_top) {
+        g.jacobian =
+            st->top_slot_fresh[f] ? &st->top_slot_linear[f] : &linear_cache_[st->top_slots[f]];
+      } else if (static_cast<std::size_t>(f) < num_top + num_new) {
+        g.jacobian = &st->new_linear[f - num_top];
+      } else {
+        g = gathered(st->orphans[f - num_top - num_new]->marginal);
+      }
+      gathered_factors.push_back(g);
+    }
+    for (int child : children_of[c])
+      gathered_factors.push_back(gathered(st->cliques[child]->marginal));
+    const Status es = eliminateClique(L, gathered_factors, options_.factorization,
+                                      &clique->conditional, &clique->marginal);
+    if (!es.isOk()) return es;
+    st->cliques[c] = std::move(clique);
+  }
+  st->orphan_parent.resize(st->orphans.size());
+  for (std::size_t o = 0; o < st->orphans.size(); ++o) {
+    st->orphan_parent[o] = symbolic.clique_of_factor[num_top + num_new + o];
+  }
+  st->seconds_eliminate = secondsSince(t_elim);
+  return Status::ok();
+}
+
+void Isam2::commit(Staged* st, Isam2Result* result) {
+  // Factors: removals, then additions (which may reuse the freed slots).
+  std::unordered_set<Key> removed_keys;
+  for (FactorSlot s : st->removed) {
+    for (Key k : graph_.at(s)->keys()) {
+      removed_keys.insert(k);
+      auto& slots = variable_index_[k];
+      slots.erase(std::remove(slots.begin(), slots.end(), s), slots.end());
+    }
+    linear_valid_[s] = 0;
+    (void)graph_.remove(s);
+  }
+  result->keys_with_removed_factors.assign(removed_keys.begin(), removed_keys.end());
+  std::sort(result->keys_with_removed_factors.begin(), result->keys_with_removed_factors.end());
+  for (std::size_t i = 0; i < st->top_slots.size(); ++i) {
+    if (st->top_slot_fresh[i]) linear_cache_[st->top_slots[i]] = std::move(st->top_slot_linear[i]);
+    linear_valid_[st->top_slots[i]] = 1;
+  }
+  for (std::size_t i = 0; i < st->new_factors.size(); ++i) {
+    const FactorSlot s = graph_.add(std::move(st->new_factors[i]));
+    for (Key k : graph_.at(s)->keys()) variable_index_[k].push_back(s);
+    if (linear_cache_.size() <= s) {
+      linear_cache_.resize(s + 1);
+      linear_valid_.resize(s + 1, 0);
+    }
+    linear_cache_[s] = std::move(st->new_linear[i]);
+    linear_valid_[s] = 1;
+    result->new_factor_slots.push_back(s);
+  }
+
+  // The tree: replace the top by the new cliques and hang the orphans under them.
+  std::vector<Key> top_keys;
+  std::vector<std::unique_ptr<Clique>> orphans;
+  if (st->full) {
+    tree_.clear();
+  } else {
+    tree_.removeTop(st->marked, &top_keys, &orphans);
+  }
+  std::vector<Clique*> raw(st->cliques.size(), nullptr);
+  std::unordered_set<const Clique*> replaced;
+  for (std::size_t c = st->cliques.size(); c-- > 0;) {
+    Clique* parent = st->clique_parent[c] >= 0 ? raw[st->clique_parent[c]] : nullptr;
+    raw[c] = tree_.attach(std::move(st->cliques[c]), parent);
+    tree_.registerFrontals(raw[c]);
+    replaced.insert(raw[c]);
+  }
+  std::unordered_map<const Clique*, std::size_t> orphan_index;
+  for (std::size_t o = 0; o < st->orphans.size(); ++o) orphan_index[st->orphans[o]] = o;
+  for (auto& o : orphans) {
+    const std::size_t idx = orphan_index.at(o.get());
+    tree_.attach(std::move(o), raw[st->orphan_parent[idx]]);
+  }
+
+  // Variables: drop the unused ones, zero δ where θ moved or is new.
+  for (Key k : st->unused_keys) {
+    theta_.erase(k);
+    delta_.erase(k);
+    variable_index_.erase(k);
+  }
+  result->unused_keys = st->unused_keys;
+  for (Key k : st->relin) delta_[k].setZero();
+  for (Key k : st->new_keys) delta_[k] = Eigen::VectorXd::Zero(theta_.dim(k));
+
+  const auto t_back = Clock::now();
+  result->cliques_solved = tree_.backSubstitute(replaced, options_.wildfire_threshold, &delta_);
+  result->seconds_backsubstitute = secondsSince(t_back);
+
+  result->variables_relinearized = static_cast<int>(st->relin.size());
+  result->variables_reeliminated = static_cast<int>(st->order.size());
+  result->factors_recalculated = st->factors_recalculated;
+  result->cliques_reeliminated = static_cast<int>(raw.size());
+  result->cliques = tree_.numCliques();
+  result->full_reelimination = st->full;
+  result->seconds_relinearize += st->seconds_relinearize;
+  result->seconds_ordering = st->seconds_ordering;
+  result->seconds_eliminate = st->seconds_eliminate;
+  if (options_.enable_detailed_results) {
+    for (Key k : st->new_keys) result->detail[k].is_new = true;
+    for (Key k : st->relin) {
+      result->detail[k].above_relin_threshold = true;
+      result->detail[k].relinearized = true;
+    }
+    for (Key k : st->order) result->detail[k].reeliminated = true;
+    for (Key k : st->observed) result->detail[k].observed = true;
+  }
+}
+
+Values Isam2::calculateEstimate() const {
+  Values out = theta_;
+  for (const auto& [key, d] : delta_) out.boxplusInPlace(key, d.data());
+  return out;
+}
+
+Status Isam2::calculateEstimate(Key key, Value* out) const {
+  const Value* v = theta_.findValue(key);
+  if (v == nullptr)
+    return Status(StatusCode::kNotFound, "key " + key.toString() + " is not in the solver");
+  *out = *v;
+  auto it = delta_.find(key);
+  if (it != delta_.end()) boxplusInPlace(out, it->second.data());
+  return Status::ok();
+}
+
+Values Isam2::calculateBestEstimate() const {
+  BayesTree::DeltaMap full = delta_;
+  tree_.solveAll(&full);
+  Values out = theta_;
+  for (const auto& [key, d] : full) out.boxplusInPlace(key, d.data());
+  return out;
+}
+
+Status Isam2::marginalCovariance(Key key, Eigen::MatrixXd* covariance) const {
+  if (tree_.cliqueOf(key) == nullptr) {
+    return Status(StatusCode::kNotFound, "key " + key.toString() + " is not in the solver");
+  }
+  *covariance = tree_.marginalCovariance(key);
+  return Status::ok();
+}
+
+}  // namespace canopy

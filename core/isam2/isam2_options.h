@@ -1,0 +1,89 @@
+// Options, per-update parameters and results of Isam2 (isam2.h). Names follow GTSAM's
+// ISAM2Params / ISAM2UpdateParams / ISAM2Result where the meaning is the same.
+#pragma once
+
+#include <Eigen/Core>
+#include <map>
+#include <optional>
+#include <unordered_map>
+#include <vector>
+
+#include "core/bayes_tree/clique_elimination.h"
+#include "core/common/status.h"
+#include "core/graph/factor_graph.h"
+#include "core/graph/key.h"
+
+namespace canopy {
+
+struct Isam2Options {
+  // A variable is relinearized when its δ exceeds the threshold (fluid relinearization,
+  // seed §C.9): with the scalar form when max |δ_i| > relinearize_threshold; with the
+  // per-character form (used whenever it is non-empty) when any |δ_i| > thresholds[chr][i],
+  // e.g. {'x': (rot, rot, rot, trans, trans, trans), 'v': ..., 'b': ...}. A key whose
+  // character is missing from a non-empty map, or whose vector has the wrong size, makes
+  // update() fail with kInvalidArgument (state unchanged).
+  double relinearize_threshold = 0.1;
+  std::map<char, Eigen::VectorXd> relinearize_thresholds;
+  // Check for relinearization only every relinearize_skip-th update.
+  int relinearize_skip = 10;
+  bool enable_relinearization = true;
+  // Back-substitution stops descending where δ changed by less than this (seed §C.10).
+  double wildfire_threshold = 0.001;
+  Factorization factorization = Factorization::kCholesky;
+  // Keep the linearization of factors whose variables were not relinearized.
+  bool cache_linearized_factors = true;
+  // Put new factors into the slots of removed ones (bounded slot numbers).
+  bool find_unused_factor_slots = true;
+  // Compute the nonlinear error of the whole graph before and after each update (O(N)).
+  bool evaluate_nonlinear_error = false;
+  bool enable_detailed_results = false;
+  // Re-eliminate the whole tree when the affected top holds more than this fraction of the
+  // variables (1.0: only when it holds them all anyway).
+  double full_reelimination_fraction = 1.0;
+};
+
+struct Isam2UpdateParams {
+  std::vector<FactorSlot> remove_factor_slots;
+  // key → group ≥ 0: inside the re-eliminated top, variables of a group are eliminated
+  // before those of any higher group (higher groups end up nearer the root).
+  std::unordered_map<Key, int> constrained_keys;
+  // Never relinearized in this update, whatever their δ.
+  std::vector<Key> no_relin_keys;
+  // Re-eliminated even if no new factor touches them.
+  std::vector<Key> extra_reelim_keys;
+  // Check every variable for relinearization now, ignoring relinearize_skip.
+  bool force_relinearize = false;
+};
+
+struct Isam2KeyDetail {
+  bool is_new = false;
+  bool above_relin_threshold = false;
+  bool relinearized = false;
+  bool reeliminated = false;
+  bool observed = false;  // touched by a new factor
+};
+
+struct Isam2Result {
+  Status status;
+  // The slot of each new factor, in the order of the new graph's slots.
+  std::vector<FactorSlot> new_factor_slots;
+  int variables_relinearized = 0;
+  int variables_reeliminated = 0;
+  int factors_recalculated = 0;  // factors linearized anew in this update
+  int cliques_reeliminated = 0;  // the affected top
+  int cliques_solved = 0;        // by back-substitution
+  int cliques = 0;               // in the tree after the update
+  bool full_reelimination = false;
+  std::vector<Key> keys_with_removed_factors;
+  std::vector<Key> unused_keys;  // left with no factors, and removed from the system
+  std::optional<double> error_before;
+  std::optional<double> error_after;
+  std::unordered_map<Key, Isam2KeyDetail> detail;  // when enable_detailed_results
+  double seconds_total = 0.0;
+  double seconds_relinearize = 0.0;  // finding keys and relinearizing factors
+  double seconds_ordering = 0.0;     // CCOLAMD + symbolic elimination
+  double seconds_eliminate = 0.0;    // numeric elimination of the top
+  double seconds_backsubstitute = 0.0;
+};
+
+}  // namespace canopy

@@ -1,0 +1,54 @@
+#include "core/linear/hessian_factor.h"
+
+#include "core/common/check.h"
+
+namespace canopy {
+
+void HessianFactor::setKeys(const std::vector<Key>& keys, const std::vector<int>& dims) {
+  CANOPY_CHECK(keys.size() == dims.size()) << keys.size() << " keys but " << dims.size() << " dims";
+  keys_ = keys;
+  offsets_.resize(keys.size() + 1);
+  offsets_[0] = 0;
+  for (std::size_t i = 0; i < dims.size(); ++i) offsets_[i + 1] = offsets_[i] + dims[i];
+}
+
+HessianFactor::HessianFactor(const JacobianFactor& jf) {
+  std::vector<int> dims(jf.numKeys());
+  for (int i = 0; i < jf.numKeys(); ++i) dims[i] = jf.dim(i);
+  setKeys(jf.keys(), dims);
+  const int n = cols() + 1;
+  info_.resize(n, n);
+  // [A b]ᵀ[A b] = [AᵀA Aᵀb; bᵀA bᵀb]: one symmetric rank update of the whole matrix.
+  info_.setZero();
+  info_.selfadjointView<Eigen::Upper>().rankUpdate(jf.matrix().transpose());
+  info_.triangularView<Eigen::StrictlyLower>() = info_.transpose();
+}
+
+HessianFactor::HessianFactor(const std::vector<Key>& keys, const std::vector<int>& dims,
+                             const Eigen::MatrixXd& G, const Eigen::VectorXd& g, double f) {
+  setKeys(keys, dims);
+  const int n = cols();
+  CANOPY_CHECK(G.rows() == n && G.cols() == n && g.size() == n)
+      << "HessianFactor: G is " << G.rows() << "x" << G.cols() << ", g has " << g.size()
+      << " entries, keys span " << n;
+  info_.resize(n + 1, n + 1);
+  info_.topLeftCorner(n, n) = G;
+  info_.topRightCorner(n, 1) = g;
+  info_.bottomLeftCorner(1, n) = g.transpose();
+  info_(n, n) = f;
+}
+
+double HessianFactor::error(const VectorValues& delta) const {
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(cols());
+  for (int i = 0; i < numKeys(); ++i) {
+    if (const Eigen::VectorXd* d = delta.find(keys_[i])) {
+      CANOPY_CHECK(d->size() == dim(i)) << "delta of " << keys_[i] << " has size " << d->size();
+      x.segment(offsets_[i], dim(i)) = *d;
+    }
+  }
+  const int n = cols();
+  const double quad = x.dot(info_.topLeftCorner(n, n) * x);
+  return 0.5 * (quad - 2.0 * x.dot(info_.topRightCorner(n, 1).col(0)) + f());
+}
+
+}  // namespace canopy

@@ -1,0 +1,54 @@
+// HessianFactor: a linear Gaussian factor in information form,
+//   E(δ) = ½ (δᵀ·G·δ - 2·gᵀ·δ + f),
+// stored as the symmetric augmented matrix [G g; gᵀ f] over the stacked δ of its keys.
+// From a JacobianFactor: G = AᵀA, g = Aᵀb, f = bᵀb (the same quadratic). Smart factors
+// (landmark eliminated by a Schur complement) and marginals produce this form.
+#pragma once
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "core/graph/key.h"
+#include "core/linear/jacobian_factor.h"
+#include "core/linear/vector_values.h"
+
+namespace canopy {
+
+class HessianFactor {
+ public:
+  HessianFactor() = default;
+  explicit HessianFactor(const JacobianFactor& jf);
+  // G and g over keys of dimensions `dims`, f the constant term. G must be symmetric.
+  HessianFactor(const std::vector<Key>& keys, const std::vector<int>& dims,
+                const Eigen::MatrixXd& G, const Eigen::VectorXd& g, double f);
+
+  int numKeys() const { return static_cast<int>(keys_.size()); }
+  const std::vector<Key>& keys() const { return keys_; }
+  Key key(int i) const { return keys_[i]; }
+  int dim(int i) const { return offsets_[i + 1] - offsets_[i]; }
+  int offset(int i) const { return offsets_[i]; }
+  int cols() const { return offsets_.empty() ? 0 : offsets_.back(); }
+
+  // Block (i, j) of G, dim(i) x dim(j).
+  Eigen::Block<const Eigen::MatrixXd> G(int i, int j) const {
+    return info_.block(offsets_[i], offsets_[j], dim(i), dim(j));
+  }
+  Eigen::Block<const Eigen::MatrixXd> g(int i) const {
+    return info_.block(offsets_[i], cols(), dim(i), 1);
+  }
+  double f() const { return info_(cols(), cols()); }
+  // [G g; gᵀ f], (cols()+1) x (cols()+1).
+  const Eigen::MatrixXd& augmentedInformation() const { return info_; }
+
+  // Keys missing from `delta` count as δ = 0.
+  double error(const VectorValues& delta) const;
+
+ private:
+  void setKeys(const std::vector<Key>& keys, const std::vector<int>& dims);
+
+  std::vector<Key> keys_;
+  std::vector<int> offsets_;
+  Eigen::MatrixXd info_;
+};
+
+}  // namespace canopy

@@ -1,0 +1,38 @@
+include(GoogleTest)
+
+# Shared test helpers (numerical Jacobians, data paths).
+add_library(canopy_test_support INTERFACE)
+target_include_directories(canopy_test_support INTERFACE ${PROJECT_SOURCE_DIR})
+target_link_libraries(canopy_test_support INTERFACE canopy::core GTest::gtest GTest::gtest_main)
+target_compile_definitions(canopy_test_support INTERFACE
+  CANOPY_DATA_DIR="${CANOPY_DATA_DIR}")
+
+# canopy_add_test(<name> SOURCES <files...> LABELS <labels...> [LIBS <targets...>] [TIMEOUT s])
+# One executable per call; every test case it holds is registered with ctest, labelled and
+# given a timeout (a hang, e.g. under qemu, must fail rather than stall CI).
+function(canopy_add_test name)
+  cmake_parse_arguments(T "" "TIMEOUT" "SOURCES;LABELS;LIBS" ${ARGN})
+  if(NOT T_TIMEOUT)
+    set(T_TIMEOUT 300)
+  endif()
+  add_executable(${name} ${T_SOURCES})
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
+  target_link_libraries(${name} PRIVATE canopy_test_support canopy_warnings ${T_LIBS})
+  if(CMAKE_CROSSCOMPILING)
+    math(EXPR T_TIMEOUT "${T_TIMEOUT} * 3")  # emulated
+  endif()
+  # gtest_discover_tests flattens a list passed in PROPERTIES (CMake 3.25), so the labels are
+  # set by an include file that ctest runs after discovery.
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 120
+                       TEST_LIST ${name}_TESTS PROPERTIES TIMEOUT ${T_TIMEOUT})
+  set(labels_file "${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake")
+  file(WRITE "${labels_file}"
+       "foreach(t IN LISTS ${name}_TESTS)\n"
+       "  set_tests_properties(\"\${t}\" PROPERTIES LABELS \"${T_LABELS}\")\n"
+       "endforeach()\n")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${labels_file}")
+endfunction()
+
+add_subdirectory(core)
+add_subdirectory(datasets)
+add_subdirectory(install)

@@ -1,0 +1,20 @@
+# Unit tests of canopy::core (STYLE.md §6). One executable per file, labelled `core` and
+# `unit`; every test case is registered with ctest by canopy_add_test (tests/CMakeLists.txt).
+# Each file runs in well under a second natively, so that the suite stays quick under qemu.
+
+canopy_add_test(canopy_test_check         SOURCES check_test.cc         LABELS core unit)
+canopy_add_test(canopy_test_test_support  SOURCES test_support_test.cc  LABELS core unit)
+canopy_add_test(canopy_test_rot3          SOURCES rot3_test.cc          LABELS core unit)
+canopy_add_test(canopy_test_pose3         SOURCES pose3_test.cc         LABELS core unit)
+canopy_add_test(canopy_test_nav_state     SOURCES nav_state_test.cc     LABELS core unit)
+canopy_add_test(canopy_test_key_values    SOURCES key_values_test.cc    LABELS core unit)
+canopy_add_test(canopy_test_noise_model   SOURCES noise_model_test.cc   LABELS core unit)
+canopy_add_test(canopy_test_factor        SOURCES factor_test.cc        LABELS core unit)
+canopy_add_test(canopy_test_factor_graph  SOURCES factor_graph_test.cc  LABELS core unit)
+canopy_add_test(canopy_test_linear_factor SOURCES linear_factor_test.cc LABELS core unit)
+
+canopy_add_test(canopy_test_ordering     SOURCES ordering_test.cc      LABELS core unit)
+canopy_add_test(canopy_test_sparse_normal_equations SOURCES sparse_normal_equations_test.cc
+                LABELS core unit)
+canopy_add_test(canopy_test_batch_solver SOURCES batch_solver_test.cc  LABELS core unit
+                LIBS canopy::datasets)

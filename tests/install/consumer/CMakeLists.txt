@@ -1,0 +1,5 @@
+cmake_minimum_required(VERSION 3.21)
+project(canopy_consumer LANGUAGES CXX)
+find_package(canopy 0.1 REQUIRED)
+add_executable(canopy_consumer main.cc)
+target_link_libraries(canopy_consumer PRIVATE canopy::core canopy::datasets)
