@@ -1,3 +1,6 @@
 add_executable(canopy_bench_batch bench_batch.cc)
 target_link_libraries(canopy_bench_batch PRIVATE canopy::core canopy::datasets canopy_warnings)
 target_compile_definitions(canopy_bench_batch PRIVATE CANOPY_DATA_DIR="${CANOPY_DATA_DIR}")
+add_executable(canopy_bench_isam2 bench_isam2.cc)
+target_link_libraries(canopy_bench_isam2 PRIVATE canopy::core canopy::datasets canopy_warnings)
+target_compile_definitions(canopy_bench_isam2 PRIVATE CANOPY_DATA_DIR="${CANOPY_DATA_DIR}")

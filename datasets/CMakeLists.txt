@@ -1,6 +1,7 @@
 add_library(canopy_datasets
   g2o/g2o_reader.cc
   synthetic/sphere_pose_graph.cc
+  synthetic/lattice_pose_graph.cc
 )
 add_library(canopy::datasets ALIAS canopy_datasets)
 set_target_properties(canopy_datasets PROPERTIES EXPORT_NAME datasets)

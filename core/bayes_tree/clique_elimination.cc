@@ -88,6 +88,19 @@ int failingPivot(const Eigen::MatrixXd& M_lower, int n) {
   return n - 1;
 }
 
+// A pivot is accepted when it keeps at least this fraction of the information its variable
+// had before elimination (R_jj² ≥ kPivotTolerance·H_jj). A variable the other factors do
+// not determine keeps only rounding noise, ~1e-16 of it; genuinely ill-conditioned but
+// determined variables keep far more.
+constexpr double kPivotTolerance = 1e-12;
+
+void separatorOf(const CliqueLayout& layout, std::vector<Key>* keys, std::vector<int>* dims) {
+  for (std::size_t k = layout.num_frontals; k < layout.keys.size(); ++k) {
+    keys->push_back(layout.keys[k]);
+    dims->push_back(layout.offsets[k + 1] - layout.offsets[k]);
+  }
+}
+
 Status notPositiveDefinite(const CliqueLayout& layout, int scalar) {
   int k = 0;
   while (k + 1 < static_cast<int>(layout.keys.size()) && layout.offsets[k + 1] <= scalar) ++k;
@@ -111,12 +124,16 @@ Status eliminateCholesky(const CliqueLayout& layout, const std::vector<GatheredF
   }
   // Partial Cholesky: W_FF = L·Lᵀ, then [R_FS d] = L⁻¹·[W_SF; W_bF]ᵀ and the Schur
   // complement on (S, b) is W_(S,b)(S,b) - [R_FS d]ᵀ[R_FS d].
+  const Eigen::VectorXd H_diag = W.diagonal().head(nf);
   Eigen::Ref<Eigen::MatrixXd> W_FF = W.topLeftCorner(nf, nf);
   Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>, Eigen::Lower> llt(W_FF);
   if (llt.info() != Eigen::Success) {
     Eigen::MatrixXd fresh = Eigen::MatrixXd::Zero(n + 1, n + 1);
     for (const GatheredFactor& f : factors) addToAugmented(layout, f, &fresh, &pos, &work);
     return notPositiveDefinite(layout, failingPivot(fresh, nf));
+  }
+  for (int j = 0; j < nf; ++j) {
+    if (!(W(j, j) * W(j, j) >= kPivotTolerance * H_diag[j])) return notPositiveDefinite(layout, j);
   }
   const auto L = W.topLeftCorner(nf, nf).triangularView<Eigen::Lower>();
   // B = W_(S,b),F (ns+1 x nf); solve B·L⁻ᵀ, i.e. (L⁻¹·Bᵀ)ᵀ.
@@ -129,11 +146,9 @@ Status eliminateCholesky(const CliqueLayout& layout, const std::vector<GatheredF
   Eigen::MatrixXd schur = W.bottomRightCorner(ns + 1, ns + 1);
   schur.selfadjointView<Eigen::Lower>().rankUpdate(B, -1.0);
   schur.triangularView<Eigen::StrictlyUpper>() = schur.transpose();
-  std::vector<Key> sep_keys(layout.keys.begin() + layout.num_frontals, layout.keys.end());
+  std::vector<Key> sep_keys;
   std::vector<int> sep_dims;
-  for (std::size_t k = layout.num_frontals; k < layout.keys.size(); ++k) {
-    sep_dims.push_back(layout.offsets[k + 1] - layout.offsets[k]);
-  }
+  separatorOf(layout, &sep_keys, &sep_dims);
   *marginal = HessianFactor(sep_keys, sep_dims, schur.topLeftCorner(ns, ns), schur.col(ns).head(ns),
                             schur(ns, ns));
   return Status::ok();
@@ -196,11 +211,13 @@ Status eliminateQr(const CliqueLayout& layout, const std::vector<GatheredFactor>
     return Status(StatusCode::kNonFinite,
                   "non-finite Jacobian gathered on key " + layout.keys.front().toString());
   }
+  const Eigen::VectorXd H_diag = Ab.leftCols(nf).colwise().squaredNorm().transpose();
   Eigen::HouseholderQR<Eigen::Ref<Eigen::MatrixXd>> qr(Ab);
   const Eigen::MatrixXd R = Ab.topRows(n + 1).triangularView<Eigen::Upper>();
-  const double scale = std::max(1.0, R.diagonal().head(nf).cwiseAbs().maxCoeff());
   for (int j = 0; j < nf; ++j) {
-    if (!(std::abs(R(j, j)) > 1e-12 * scale)) return notPositiveDefinite(layout, j);
+    if (!(R(j, j) * R(j, j) >= kPivotTolerance * H_diag[j]) || H_diag[j] == 0.0) {
+      return notPositiveDefinite(layout, j);
+    }
   }
   conditional->resize(nf, n + 1);
   for (int j = 0; j < nf; ++j) {
@@ -208,12 +225,10 @@ Status eliminateQr(const CliqueLayout& layout, const std::vector<GatheredFactor>
     conditional->row(j) = R(j, j) < 0.0 ? (-R.row(j)).eval() : R.row(j);
   }
   if (ns == 0) return Status::ok();
-  JacobianFactor jf;
-  std::vector<Key> sep_keys(layout.keys.begin() + layout.num_frontals, layout.keys.end());
+  std::vector<Key> sep_keys;
   std::vector<int> sep_dims;
-  for (std::size_t k = layout.num_frontals; k < layout.keys.size(); ++k) {
-    sep_dims.push_back(layout.offsets[k + 1] - layout.offsets[k]);
-  }
+  separatorOf(layout, &sep_keys, &sep_dims);
+  JacobianFactor jf;
   // Rows nf..n of R: the separator's block and the residual row (zero rows where fewer
   // measurements than unknowns were stacked, which is harmless).
   jf.reset(sep_keys, sep_dims, ns + 1);

@@ -42,12 +42,14 @@ SymbolicBayesTree eliminateSymbolic(int n, const std::vector<std::vector<int>>& 
     }
   }
 
-  // Supernodes: j joins its parent p's clique when S_j = {p} ∪ S_p (S_j \ {p} ⊆ S_p always
-  // holds, so comparing sizes suffices), and p has not already taken another child.
+  // Supernodes: j joins its parent p's clique when p = j + 1 (a clique's frontals are
+  // consecutive in the elimination order, so the order, and the constraint groups that shaped
+  // it, still hold clique by clique) and S_j = {p} ∪ S_p (S_j \ {p} ⊆ S_p always holds, so
+  // comparing sizes suffices).
   std::vector<int> merge_child(n, -1);  // the child merged into p's clique
-  for (int j = 0; j < n; ++j) {
+  for (int j = 0; j + 1 < n; ++j) {
     const int p = parent[j];
-    if (p >= 0 && S[j].size() == S[p].size() + 1 && merge_child[p] < 0) merge_child[p] = j;
+    if (p == j + 1 && S[j].size() == S[p].size() + 1) merge_child[p] = j;
   }
   // A clique is identified by its last (highest) variable: a variable that is not merged
   // into its parent. Walk down the merge chain to collect the frontals.

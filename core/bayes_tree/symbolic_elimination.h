@@ -7,8 +7,9 @@
 //
 // Column structures are computed by symbolic elimination: S_j = (keys of the factors whose
 // first variable is j) ∪ (S_c \ {c} over the children c) \ {j}; the elimination-tree parent
-// of j is min S_j. A variable merges into its parent's clique (a fundamental supernode)
-// when S_j = {p} ∪ S_p, i.e. its conditional's separator is everything its parent has.
+// of j is min S_j. A variable merges into its parent's clique (a supernode) when the parent
+// is the next variable, p = j + 1, and S_j = {p} ∪ S_p, i.e. its conditional's separator is
+// everything its parent has. A clique's frontals are therefore consecutive variables.
 #pragma once
 
 #include <vector>

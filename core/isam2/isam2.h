@@ -39,7 +39,8 @@ class Isam2 {
   Status calculateEstimate(Key key, Value* out) const;
   // θ ⊞ δ with a full back-substitution (no wildfire), as batch elimination would give.
   Values calculateBestEstimate() const;
-  // Marginal covariance of `key` in its tangent space at the linearization point.
+  // Marginal covariance of `key` in its tangent space at the linearization point (from the
+  // conditionals on the path from the root to the key's clique).
   Status marginalCovariance(Key key, Eigen::MatrixXd* covariance) const;
 
   const Values& linearizationPoint() const { return theta_; }
@@ -59,11 +60,15 @@ class Isam2 {
   Status eliminateTop(Staged* staged);
   void commit(Staged* staged, Isam2Result* result);
   void rollback(Staged* staged);
+  // Dogleg step from newton_ into delta_ (§C.12); returns the radius and trials in *result.
+  void doglegStep(Isam2Result* result);
 
   Isam2Options options_;
   FactorGraph graph_;
   Values theta_;
-  BayesTree::DeltaMap delta_;
+  BayesTree::DeltaMap delta_;   // the step: Gauss-Newton, or the dogleg step
+  BayesTree::DeltaMap newton_;  // dogleg only: the Gauss-Newton step (wildfire keeps it)
+  double dogleg_delta_ = 0.0;
   std::unordered_map<Key, std::vector<FactorSlot>> variable_index_;
   std::vector<JacobianFactor> linear_cache_;  // by slot
   std::vector<char> linear_valid_;            // by slot

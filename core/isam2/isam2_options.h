@@ -15,7 +15,21 @@
 
 namespace canopy {
 
+// Powell's dogleg on the Bayes tree (Rosen, Kaess, Dellaert, "Incremental trust-region
+// methods for robust SLAM", ICRA 2012; seed §C.12): the step is a combination of the
+// Gauss-Newton step and the steepest-descent (Cauchy) step inside a trust region whose
+// radius adapts to how well the linear model predicted the nonlinear error.
+struct DoglegOptions {
+  double initial_delta = 1.0;        // trust-region radius at the first update
+  double wildfire_threshold = 1e-5;  // for the Gauss-Newton back-substitution under dogleg
+  int max_trials = 10;               // radius reductions per update before giving up
+};
+
 struct Isam2Options {
+  enum class Optimizer { kGaussNewton, kDogleg };
+  Optimizer optimizer = Optimizer::kGaussNewton;
+  DoglegOptions dogleg;
+
   // A variable is relinearized when its δ exceeds the threshold (fluid relinearization,
   // seed §C.9): with the scalar form when max |δ_i| > relinearize_threshold; with the
   // per-character form (used whenever it is non-empty) when any |δ_i| > thresholds[chr][i],
@@ -84,6 +98,9 @@ struct Isam2Result {
   double seconds_ordering = 0.0;     // CCOLAMD + symbolic elimination
   double seconds_eliminate = 0.0;    // numeric elimination of the top
   double seconds_backsubstitute = 0.0;
+  // Dogleg only: the trust-region radius after the update and the steps tried.
+  double dogleg_delta = 0.0;
+  int dogleg_trials = 0;
 };
 
 }  // namespace canopy

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <memory>
 #include <set>
 #include <stdexcept>
@@ -124,8 +125,9 @@ TEST(CheckHandler, SetReturnsPreviousAndNullRestoresDefault) {
   EXPECT_EQ(setCheckFailureHandler(original), original);
 }
 
+// Death tests use gtest's default "fast" style (fork without exec): the "threadsafe" style
+// re-executes the binary, which fails under qemu-user for the cross-compiled ARM tests.
 TEST(CheckHandlerDeathTest, DefaultHandlerPrintsAndAborts) {
-  GTEST_FLAG_SET(death_test_style, "threadsafe");
   EXPECT_DEATH(
       {
         setCheckFailureHandler(nullptr);
@@ -134,14 +136,18 @@ TEST(CheckHandlerDeathTest, DefaultHandlerPrintsAndAborts) {
       "2 < 1.*the default handler");
 }
 
+void returningHandler(const std::string& message) {
+  std::fprintf(stderr, "handler returned after: %s\n", message.c_str());
+}
+
 TEST(CheckHandlerDeathTest, HandlerThatReturnsStillAborts) {
-  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  // The handler runs (its output is seen) and the process still dies.
   EXPECT_DEATH(
       {
-        setCheckFailureHandler([](const std::string&) {});
-        CANOPY_CHECK(false);
+        setCheckFailureHandler(&returningHandler);
+        CANOPY_CHECK(3 > 4) << "keep going?";
       },
-      "");
+      "handler returned after: .*3 > 4.*keep going\\?");
 }
 
 // ---- Status -----------------------------------------------------------------------------

@@ -258,10 +258,10 @@ TEST(NoiseModel, FromCovarianceRejectsBadMatrices) {
             StatusCode::kInvalidArgument);
 }
 
-// LIBRARY BUG (reported): the symmetry check in noise_model.cc scales the asymmetry by
-// max(1, max|M|), which makes it an *absolute* 1e-9 test for matrices whose entries are
-// below 1. Covariances of realistic size (IMU noise, σ ~ 1e-5, Σ ~ 1e-10) that are grossly
-// non-symmetric are then accepted, and the model is built from the lower triangle only.
+// Regression (library bug found by this test, since fixed): the symmetry check scaled the
+// asymmetry by max(1, max|M|), an *absolute* 1e-9 test for matrices whose entries are below
+// 1, so covariances of realistic size (IMU noise, σ ~ 1e-5, Σ ~ 1e-10) that were grossly
+// non-symmetric were accepted and the model was built from the lower triangle only.
 TEST(NoiseModel, FromCovarianceRejectsAsymmetricSmallMatrix) {
   Eigen::Matrix2d cov;
   cov << 1.0, 0.5,  //
@@ -337,21 +337,17 @@ TEST(RobustLoss, QuadraticNearZero) {
     EXPECT_NEAR(c.loss.weight(0.0), 1.0, 1e-15) << c.name;
     for (double f : {1e-6, 1e-4, 1e-2}) {
       const double e = f * c.threshold_e;
-      // ρ(e) = ½e² + O(e⁴): the relative deviation is O(e²). (Tukey's relative accuracy
-      // is the subject of TukeyLossRelativeAccuracyNearZero; here only to rounding of k²/6.)
-      const double tol = c.loss.kind == RobustLoss::Kind::kTukey
-                             ? 10.0 * f * f + 1e-15 * c.loss.k * c.loss.k / (0.5 * e * e)
-                             : 10.0 * f * f;
-      EXPECT_NEAR(c.loss.loss(e) / (0.5 * e * e), 1.0, tol) << c.name << " e " << e;
+      // ρ(e) = ½e² + O(e⁴): the relative deviation is O(e²).
+      EXPECT_NEAR(c.loss.loss(e) / (0.5 * e * e), 1.0, 10.0 * f * f + 1e-14) << c.name << " e " << e;
       EXPECT_NEAR(c.loss.weight(e), 1.0, 10.0 * f * f) << c.name << " e " << e;
     }
   }
 }
 
-// LIBRARY BUG (reported): Tukey's loss is computed as k²/6·(1 - u³) with u = 1 - (e/k)²,
-// which cancels catastrophically for e ≪ k: the relative error is about ε·(k/e)², 2e-5 at
-// e = 1e-6·k, and for e < 1e-8·k the loss is exactly 0 instead of ½e². The header promises
-// ρ(e) = ½e² + O(e⁴) near 0 for every kind.
+// Regression (library bug found by this test, since fixed): Tukey's loss computed as
+// k²/6·(1 - u³) with u = 1 - (e/k)² cancels catastrophically for e ≪ k: a relative error of
+// about ε·(k/e)², 2e-5 at e = 1e-6·k, and exactly 0 instead of ½e² for e < 1e-8·k. The
+// header promises ρ(e) = ½e² + O(e⁴) near 0 for every kind.
 TEST(RobustLoss, TukeyLossRelativeAccuracyNearZero) {
   for (double k : {0.5, 1.0, 4.685}) {
     const RobustLoss tukey = RobustLoss::tukey(k);
