@@ -237,7 +237,9 @@ Status Solver::run() {
     // Decreases below the floating-point resolution of the total error cannot be measured:
     // a step that predicts no more than that is taken (it is the model's best estimate) and
     // ends the iteration, instead of driving λ up against rounding noise.
-    const double resolution = 1e-12 * error;
+    // (The second term keeps the test meaningful once the error has fallen to rounding
+    // level, e.g. a graph whose factors are all satisfied exactly.)
+    const double resolution = 1e-12 * error + 1e-20 * summary_->initial_error;
     const bool at_resolution = valid && predicted <= resolution && new_error <= error + resolution;
     if (!valid || (new_error >= error && !at_resolution)) {
       if (!lm) {
