@@ -38,9 +38,9 @@ void positionsOf(const CliqueLayout& layout, const std::vector<Key>& keys, std::
 
 // Adds the symmetric augmented information I = [G g; gᵀ f] of a factor (whose key k has
 // dimension dims(k) at offset offset(k) in I) to the lower triangle of W, in clique order.
-template <class F>
+template <class F, class M>
 void scatterAugmented(const CliqueLayout& layout, const F& factor, const Eigen::MatrixXd& I,
-                      const std::vector<int>& pos, Eigen::MatrixXd* W) {
+                      const std::vector<int>& pos, M* W) {
   const int n = layout.dim();
   const int fn = factor.cols();
   for (int a = 0; a < factor.numKeys(); ++a) {
@@ -59,7 +59,8 @@ void scatterAugmented(const CliqueLayout& layout, const F& factor, const Eigen::
 // Adds a gathered factor's augmented information to the lower triangle of W. `work` is
 // scratch space for a Jacobian factor's [A b]ᵀ[A b], which is formed at the factor's own
 // size and then scattered (never at the clique's size).
-void addToAugmented(const CliqueLayout& layout, const GatheredFactor& factor, Eigen::MatrixXd* W,
+template <class M>
+void addToAugmented(const CliqueLayout& layout, const GatheredFactor& factor, M* W,
                     std::vector<int>* pos, Eigen::MatrixXd* work) {
   positionsOf(layout, factor.keys(), pos);
   if (const JacobianFactor* jf = factor.jacobian) {
@@ -114,7 +115,13 @@ Status eliminateCholesky(const CliqueLayout& layout, const std::vector<GatheredF
   const int n = layout.dim();
   const int nf = layout.frontalDim();
   const int ns = n - nf;
-  Eigen::MatrixXd W = Eigen::MatrixXd::Zero(n + 1, n + 1);
+  // The augmented Hessian lives in a per-thread buffer that only grows: a large clique is
+  // re-eliminated at most updates, and a fresh allocation of its matrix each time costs an
+  // mmap, page faults and an munmap.
+  thread_local std::vector<double> buffer;
+  if (buffer.size() < static_cast<std::size_t>((n + 1) * (n + 1))) buffer.resize((n + 1) * (n + 1));
+  Eigen::Map<Eigen::MatrixXd> W(buffer.data(), n + 1, n + 1);
+  W.setZero();
   std::vector<int> pos;
   Eigen::MatrixXd work;
   for (const GatheredFactor& f : factors) addToAugmented(layout, f, &W, &pos, &work);
@@ -143,14 +150,14 @@ Status eliminateCholesky(const CliqueLayout& layout, const std::vector<GatheredF
   conditional->leftCols(nf) = W.topLeftCorner(nf, nf).transpose().triangularView<Eigen::Upper>();
   conditional->rightCols(ns + 1) = B.transpose();
   if (ns == 0) return Status::ok();
-  Eigen::MatrixXd schur = W.bottomRightCorner(ns + 1, ns + 1);
+  // The Schur complement, in place in W's (S, b) block.
+  auto schur = W.bottomRightCorner(ns + 1, ns + 1);
   schur.selfadjointView<Eigen::Lower>().rankUpdate(B, -1.0);
   schur.triangularView<Eigen::StrictlyUpper>() = schur.transpose();
   std::vector<Key> sep_keys;
   std::vector<int> sep_dims;
   separatorOf(layout, &sep_keys, &sep_dims);
-  *marginal = HessianFactor(sep_keys, sep_dims, schur.topLeftCorner(ns, ns), schur.col(ns).head(ns),
-                            schur(ns, ns));
+  *marginal = HessianFactor(sep_keys, sep_dims, schur);
   return Status::ok();
 }
 

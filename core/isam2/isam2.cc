@@ -149,7 +149,7 @@ Isam2Result Isam2::update(FactorGraph&& new_factors, const Values& new_values,
   if (!result.status.isOk()) return result;
   if (options_.evaluate_nonlinear_error) {
     double e = 0.0;
-    if (graph_.error(theta_, &e).isOk()) result.error_before = e;
+    if (graph_.error(calculateEstimate(), &e).isOk()) result.error_before = e;
   }
 
   Staged staged;
@@ -188,7 +188,7 @@ Isam2Result Isam2::update(FactorGraph&& new_factors, const Values& new_values,
   ++update_count_;
   if (options_.evaluate_nonlinear_error) {
     double e = 0.0;
-    if (graph_.error(theta_, &e).isOk()) result.error_after = e;
+    if (graph_.error(calculateEstimate(), &e).isOk()) result.error_after = e;
   }
   result.seconds_total = secondsSince(t0);
   return result;

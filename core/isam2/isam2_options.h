@@ -48,7 +48,8 @@ struct Isam2Options {
   bool cache_linearized_factors = true;
   // Put new factors into the slots of removed ones (bounded slot numbers).
   bool find_unused_factor_slots = true;
-  // Compute the nonlinear error of the whole graph before and after each update (O(N)).
+  // Compute the nonlinear error of the whole graph at the estimate θ ⊞ δ before and after
+  // each update (O(N); the new factors count only after).
   bool evaluate_nonlinear_error = false;
   bool enable_detailed_results = false;
   // Re-eliminate the whole tree when the affected top holds more than this fraction of the

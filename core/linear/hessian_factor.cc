@@ -38,6 +38,15 @@ HessianFactor::HessianFactor(const std::vector<Key>& keys, const std::vector<int
   info_(n, n) = f;
 }
 
+HessianFactor::HessianFactor(const std::vector<Key>& keys, const std::vector<int>& dims,
+                             const Eigen::Ref<const Eigen::MatrixXd>& augmented) {
+  setKeys(keys, dims);
+  CANOPY_CHECK(augmented.rows() == cols() + 1 && augmented.cols() == cols() + 1)
+      << "HessianFactor: augmented information is " << augmented.rows() << "x" << augmented.cols()
+      << ", keys span " << cols();
+  info_ = augmented;
+}
+
 double HessianFactor::error(const VectorValues& delta) const {
   Eigen::VectorXd x = Eigen::VectorXd::Zero(cols());
   for (int i = 0; i < numKeys(); ++i) {

@@ -22,6 +22,10 @@ class HessianFactor {
   HessianFactor(const std::vector<Key>& keys, const std::vector<int>& dims,
                 const Eigen::MatrixXd& G, const Eigen::VectorXd& g, double f);
 
+  // From the augmented information [G g; gᵀ f] itself (symmetric, Σdims + 1 square).
+  HessianFactor(const std::vector<Key>& keys, const std::vector<int>& dims,
+                const Eigen::Ref<const Eigen::MatrixXd>& augmented);
+
   int numKeys() const { return static_cast<int>(keys_.size()); }
   const std::vector<Key>& keys() const { return keys_; }
   Key key(int i) const { return keys_[i]; }

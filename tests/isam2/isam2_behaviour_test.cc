@@ -898,7 +898,8 @@ TEST(Isam2Behaviour, EvaluateNonlinearError) {
   PoseChain chain(o);
   for (int i = 0; i < 10; ++i) ASSERT_TRUE(chain.append().status.isOk());
   // A loop closure that disagrees with the chain: the error is positive after it.
-  const double before = test::graphError(chain.isam.factors(), chain.isam.linearizationPoint());
+  // Both errors are at the estimate θ ⊞ δ (before: without the new factor).
+  const double before = test::graphError(chain.isam.factors(), chain.isam.calculateEstimate());
   FactorGraph g;
   g.emplace<BetweenFactor<Pose3>>(X(0), X(10), Pose3(), chain.noise);
   const Isam2Result r = chain.isam.update(std::move(g), Values());
@@ -906,7 +907,7 @@ TEST(Isam2Behaviour, EvaluateNonlinearError) {
   ASSERT_TRUE(r.error_before.has_value());
   ASSERT_TRUE(r.error_after.has_value());
   EXPECT_NEAR(*r.error_before, before, 1e-9 * std::max(1.0, before));
-  const double after = test::graphError(chain.isam.factors(), chain.isam.linearizationPoint());
+  const double after = test::graphError(chain.isam.factors(), chain.isam.calculateEstimate());
   EXPECT_NEAR(*r.error_after, after, 1e-9 * std::max(1.0, after));
   EXPECT_GT(after, 1.0);
 }
