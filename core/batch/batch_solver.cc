@@ -105,7 +105,6 @@ class Solver {
   Status run();
 
  private:
-  Status totalError(const Values& values, double* error) const;
   // Linearizes every factor at *values_ into system_.
   Status linearize();
   Status solveDamped(double lambda, Eigen::VectorXd* delta);
@@ -123,10 +122,6 @@ class Solver {
   SparseCholesky cholesky_;
   Eigen::VectorXd damping_;
 };
-
-Status Solver::totalError(const Values& values, double* error) const {
-  return graph_.error(values, error);
-}
 
 Status Solver::linearize() {
   const auto t0 = Clock::now();
@@ -195,7 +190,7 @@ Status Solver::run() {
   linearized_.resize(problem_.slots.size());
 
   double error = 0.0;
-  CANOPY_RETURN_IF_ERROR(totalError(*values_, &error));
+  CANOPY_RETURN_IF_ERROR(graph_.error(*values_, &error));
   summary_->initial_error = summary_->final_error = error;
   summary_->error_history.push_back(error);
   CANOPY_RETURN_IF_ERROR(linearize());
@@ -223,7 +218,7 @@ Status Solver::run() {
     Status evaluated = solved;
     if (solved.isOk()) {
       candidate = retract(delta);
-      evaluated = totalError(candidate, &new_error);
+      evaluated = graph_.error(candidate, &new_error);
       // A step into a region where a factor is undefined is a failed step for LM.
       if (!evaluated.isOk() && !lm) return evaluated;
     }

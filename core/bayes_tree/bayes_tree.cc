@@ -12,25 +12,27 @@ Clique* BayesTree::cliqueOf(Key key) const {
   return it == clique_of_.end() ? nullptr : it->second;
 }
 
-void BayesTree::collectTop(const std::vector<Key>& keys, std::vector<Key>* top_keys) const {
-  std::unordered_set<const Clique*> top;
+std::vector<Clique*> BayesTree::topOf(const std::vector<Key>& keys) const {
+  std::unordered_set<const Clique*> seen;
+  std::vector<Clique*> order;
   for (Key k : keys) {
-    for (const Clique* c = cliqueOf(k); c != nullptr && top.insert(c).second; c = c->parent) {
-      for (int i = 0; i < c->numFrontals(); ++i) top_keys->push_back(c->frontal(i));
+    for (Clique* c = cliqueOf(k); c != nullptr && seen.insert(c).second; c = c->parent) {
+      order.push_back(c);
     }
+  }
+  return order;
+}
+
+void BayesTree::collectTop(const std::vector<Key>& keys, std::vector<Key>* top_keys) const {
+  for (const Clique* c : topOf(keys)) {
+    for (int i = 0; i < c->numFrontals(); ++i) top_keys->push_back(c->frontal(i));
   }
 }
 
 void BayesTree::removeTop(const std::vector<Key>& keys, std::vector<Key>* top_keys,
-                          std::vector<std::unique_ptr<Clique>>* orphans,
-                          std::vector<std::unique_ptr<Clique>>* removed) {
-  std::unordered_set<Clique*> top;
-  std::vector<Clique*> order;
-  for (Key k : keys) {
-    for (Clique* c = cliqueOf(k); c != nullptr && top.insert(c).second; c = c->parent) {
-      order.push_back(c);
-    }
-  }
+                          std::vector<std::unique_ptr<Clique>>* orphans) {
+  const std::vector<Clique*> order = topOf(keys);
+  const std::unordered_set<const Clique*> top(order.begin(), order.end());
   // Orphans: children of removed cliques that are not removed themselves. Every removed
   // clique is moved into `dead` (its owner is a removed clique or the root list) and freed
   // only at the end, once nothing refers to it.
@@ -55,9 +57,6 @@ void BayesTree::removeTop(const std::vector<Key>& keys, std::vector<Key>* top_ke
     if (top.count(r.get()) != 0) dead.push_back(std::move(r));
   }
   roots_.erase(std::remove(roots_.begin(), roots_.end(), nullptr), roots_.end());
-  if (removed != nullptr) {
-    for (auto& d : dead) removed->push_back(std::move(d));
-  }
 }
 
 Clique* BayesTree::attach(std::unique_ptr<Clique> clique, Clique* parent) {

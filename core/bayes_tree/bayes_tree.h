@@ -54,8 +54,7 @@ class BayesTree {
   // hanging off the removed cliques (the orphans, which keep their cached marginals).
   // Keys not in the tree are ignored.
   void removeTop(const std::vector<Key>& keys, std::vector<Key>* top_keys,
-                 std::vector<std::unique_ptr<Clique>>* orphans,
-                 std::vector<std::unique_ptr<Clique>>* removed = nullptr);
+                 std::vector<std::unique_ptr<Clique>>* orphans);
   // Lists the keys removeTop(keys) would detach, without changing anything.
   void collectTop(const std::vector<Key>& keys, std::vector<Key>* top_keys) const;
 
@@ -93,6 +92,9 @@ class BayesTree {
   }
 
  private:
+  // The cliques on the paths from the cliques of `keys` to their roots, each once, in the
+  // order the walks first reach them.
+  std::vector<Clique*> topOf(const std::vector<Key>& keys) const;
   std::vector<std::unique_ptr<Clique>> roots_;
   std::unordered_map<Key, Clique*> clique_of_;
   int num_cliques_ = 0;
