@@ -4,6 +4,9 @@ project(canopy VERSION 0.1.0 LANGUAGES CXX)
 option(CANOPY_BUILD_TESTS "Build the GoogleTest suite" ${PROJECT_IS_TOP_LEVEL})
 option(CANOPY_BUILD_BENCHMARKS "Build the canopy_bench_* programs" ON)
 option(CANOPY_WERROR "Treat warnings as errors (CI)" OFF)
+option(CANOPY_BUILD_TOOLS "Build the command-line tools (canopy_simulate, canopy_evaluate, ...)" ON)
+# The ARM cross builds run only the `unit` tests under qemu: building the rest is wasted time.
+option(CANOPY_UNIT_TESTS_ONLY "Build only the test executables labelled unit" OFF)
 set(CANOPY_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
     "Third-party test data (see ../shared/data/README.md); realdata tests skip when absent")
 
@@ -28,8 +31,12 @@ target_compile_options(canopy_warnings INTERFACE -Wall -Wextra -Wpedantic
                        $<$<BOOL:${CANOPY_WERROR}>:-Werror>)
 
 add_subdirectory(core)
+add_subdirectory(smart_factors)
 add_subdirectory(datasets)
-add_subdirectory(tools)
+add_subdirectory(vio)
+if(CANOPY_BUILD_TOOLS)
+  add_subdirectory(tools)
+endif()
 if(CANOPY_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()
@@ -42,11 +49,12 @@ endif()
 
 # ---- install / export: find_package(canopy) from a user's project --------------------------
 include(CMakePackageConfigHelpers)
-install(TARGETS canopy_core canopy_datasets canopy_warnings EXPORT canopyTargets
+install(TARGETS canopy_core canopy_smart_factors canopy_datasets canopy_vio canopy_warnings
+        EXPORT canopyTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(DIRECTORY core datasets DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/canopy
+install(DIRECTORY core smart_factors datasets vio DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/canopy
         FILES_MATCHING PATTERN "*.h")
 install(EXPORT canopyTargets NAMESPACE canopy:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/canopy)
 configure_package_config_file(toolchains/cmake/canopyConfig.cmake.in
@@ -59,4 +67,5 @@ install(FILES ${PROJECT_BINARY_DIR}/canopyConfig.cmake ${PROJECT_BINARY_DIR}/can
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/canopy)
 
 message(STATUS "Canopy ${PROJECT_VERSION}: build type ${CMAKE_BUILD_TYPE}, tests ${CANOPY_BUILD_TESTS}, "
-               "benchmarks ${CANOPY_BUILD_BENCHMARKS}, Werror ${CANOPY_WERROR}, data ${CANOPY_DATA_DIR}")
+               "benchmarks ${CANOPY_BUILD_BENCHMARKS}, tools ${CANOPY_BUILD_TOOLS}, unit tests only "
+               "${CANOPY_UNIT_TESTS_ONLY}, Werror ${CANOPY_WERROR}, data ${CANOPY_DATA_DIR}")

@@ -4,3 +4,20 @@ target_compile_definitions(canopy_bench_batch PRIVATE CANOPY_DATA_DIR="${CANOPY_
 add_executable(canopy_bench_isam2 bench_isam2.cc)
 target_link_libraries(canopy_bench_isam2 PRIVATE canopy::core canopy::datasets canopy_warnings)
 target_compile_definitions(canopy_bench_isam2 PRIVATE CANOPY_DATA_DIR="${CANOPY_DATA_DIR}")
+
+# canopy_bench_<name> from bench_<name>.cc, when that source exists.
+function(canopy_add_bench name)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench_${name}.cc)
+    add_executable(canopy_bench_${name} bench_${name}.cc)
+    target_link_libraries(canopy_bench_${name} PRIVATE ${ARGN} canopy_warnings)
+    target_compile_definitions(canopy_bench_${name} PRIVATE CANOPY_DATA_DIR="${CANOPY_DATA_DIR}")
+  endif()
+endfunction()
+canopy_add_bench(smoother canopy::core canopy::datasets)
+canopy_add_bench(imu canopy::vio)
+canopy_add_bench(vio canopy::vio canopy::datasets)
+canopy_add_bench(smart_factors canopy::smart_factors)
+# canopy_bench_datasets: simulation (bench_datasets.cc) and evaluation (evaluation_part.cc).
+add_executable(canopy_bench_datasets bench_datasets.cc evaluation_part.cc)
+target_link_libraries(canopy_bench_datasets PRIVATE canopy::datasets canopy_warnings)
+target_compile_definitions(canopy_bench_datasets PRIVATE CANOPY_DATA_DIR="${CANOPY_DATA_DIR}")

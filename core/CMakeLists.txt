@@ -1,6 +1,7 @@
 add_library(canopy_core
   common/check.cc
   common/status.cc
+  io/yaml.cc
   manifold/rot3.cc
   manifold/pose3.cc
   manifold/nav_state.cc
@@ -8,7 +9,9 @@ add_library(canopy_core
   graph/values.cc
   graph/noise_model.cc
   graph/vector_factors.cc
+  graph/factor.cc
   graph/factor_graph.cc
+  graph/linearized_factor.cc
   linear/jacobian_factor.cc
   linear/hessian_factor.cc
   linear/sparse_normal_equations.cc
@@ -19,6 +22,7 @@ add_library(canopy_core
   bayes_tree/clique_elimination.cc
   bayes_tree/bayes_tree.cc
   isam2/isam2.cc
+  smoother/fixed_lag_smoother.cc
 )
 add_library(canopy::core ALIAS canopy_core)
 set_target_properties(canopy_core PROPERTIES EXPORT_NAME core)

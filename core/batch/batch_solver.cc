@@ -118,6 +118,7 @@ class Solver {
   BatchSummary* summary_;
   Problem problem_;
   std::vector<JacobianFactor> linearized_;
+  std::vector<HessianFactor> linearized_hessian_;  // for factors of LinearForm::kHessian
   SparseNormalEquations system_;
   SparseCholesky cholesky_;
   Eigen::VectorXd damping_;
@@ -127,12 +128,19 @@ Status Solver::linearize() {
   const auto t0 = Clock::now();
   system_.setZero();
   for (std::size_t f = 0; f < problem_.slots.size(); ++f) {
-    const Status st = graph_.at(problem_.slots[f])->linearize(*values_, &linearized_[f]);
+    const NonlinearFactor& factor = *graph_.at(problem_.slots[f]);
+    const bool hessian = factor.linearForm() == NonlinearFactor::LinearForm::kHessian;
+    const Status st = hessian ? factor.linearizeHessian(*values_, &linearized_hessian_[f])
+                              : factor.linearize(*values_, &linearized_[f]);
     if (!st.isOk()) {
       return Status(st.code(),
                     "factor slot " + std::to_string(problem_.slots[f]) + ": " + st.message());
     }
-    system_.addJacobianFactor(linearized_[f], problem_.positions[f].data());
+    if (hessian) {
+      system_.addHessianFactor(linearized_hessian_[f], problem_.positions[f].data());
+    } else {
+      system_.addJacobianFactor(linearized_[f], problem_.positions[f].data());
+    }
   }
   summary_->seconds_linearize += secondsSince(t0);
   return Status::ok();
@@ -188,6 +196,7 @@ Status Solver::run() {
   summary_->scalar_dim = system_.dim();
   CANOPY_RETURN_IF_ERROR(cholesky_.analyze(system_));
   linearized_.resize(problem_.slots.size());
+  linearized_hessian_.resize(problem_.slots.size());
 
   double error = 0.0;
   CANOPY_RETURN_IF_ERROR(graph_.error(*values_, &error));

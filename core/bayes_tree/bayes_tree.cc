@@ -70,6 +70,26 @@ Clique* BayesTree::attach(std::unique_ptr<Clique> clique, Clique* parent) {
   return raw;
 }
 
+std::unique_ptr<Clique> BayesTree::detach(Clique* clique) {
+  std::vector<std::unique_ptr<Clique>>& siblings =
+      clique->parent == nullptr ? roots_ : clique->parent->children;
+  auto it = std::find_if(siblings.begin(), siblings.end(),
+                         [clique](const std::unique_ptr<Clique>& c) { return c.get() == clique; });
+  CANOPY_CHECK(it != siblings.end()) << "detach: the clique is not in the tree";
+  std::unique_ptr<Clique> owned = std::move(*it);
+  siblings.erase(it);
+  owned->parent = nullptr;
+  std::vector<const Clique*> stack = {owned.get()};
+  while (!stack.empty()) {
+    const Clique* c = stack.back();
+    stack.pop_back();
+    --num_cliques_;
+    for (int i = 0; i < c->numFrontals(); ++i) clique_of_.erase(c->frontal(i));
+    for (const auto& child : c->children) stack.push_back(child.get());
+  }
+  return owned;
+}
+
 void BayesTree::registerFrontals(Clique* clique) {
   ++num_cliques_;
   for (int i = 0; i < clique->numFrontals(); ++i) clique_of_[clique->frontal(i)] = clique;

@@ -63,6 +63,9 @@ class BayesTree {
   // frontals are registered with registerFrontals().
   Clique* attach(std::unique_ptr<Clique> clique, Clique* parent);
   void registerFrontals(Clique* clique);
+  // Removes `clique` and its subtree from the tree (its parent's children or the roots) and
+  // unregisters their frontals; returns the subtree.
+  std::unique_ptr<Clique> detach(Clique* clique);
 
   // Back-substitution δ_F = R_FF⁻¹(d - R_FS·δ_S), from the roots down. Cliques in
   // `replaced` are always solved; others only when a separator variable changed by more

@@ -7,7 +7,10 @@
 
 namespace canopy {
 
-SymbolicBayesTree eliminateSymbolic(int n, const std::vector<std::vector<int>>& factors) {
+SymbolicBayesTree eliminateSymbolic(int n, const std::vector<std::vector<int>>& factors,
+                                    const std::vector<int>* merge_groups) {
+  CANOPY_CHECK(merge_groups == nullptr || static_cast<int>(merge_groups->size()) == n)
+      << "merge_groups has " << merge_groups->size() << " entries for " << n << " variables";
   SymbolicBayesTree out;
   // Factors by first variable.
   std::vector<std::vector<int>> factors_at(n);
@@ -49,7 +52,8 @@ SymbolicBayesTree eliminateSymbolic(int n, const std::vector<std::vector<int>>& 
   std::vector<int> merge_child(n, -1);  // the child merged into p's clique
   for (int j = 0; j + 1 < n; ++j) {
     const int p = parent[j];
-    if (p == j + 1 && S[j].size() == S[p].size() + 1) merge_child[p] = j;
+    const bool same_group = merge_groups == nullptr || (*merge_groups)[j] == (*merge_groups)[p];
+    if (p == j + 1 && S[j].size() == S[p].size() + 1 && same_group) merge_child[p] = j;
   }
   // A clique is identified by its last (highest) variable: a variable that is not merged
   // into its parent. Walk down the merge chain to collect the frontals.

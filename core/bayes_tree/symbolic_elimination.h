@@ -31,8 +31,12 @@ struct SymbolicBayesTree {
 
 // `factors[f]` lists the variables of factor f (any order, no duplicates needed).
 // Every variable must appear in at least one factor; variables that do not are their own
-// root cliques with an empty separator.
+// root cliques with an empty separator. When `merge_groups` is given (one entry per
+// variable), a variable only merges into its parent's clique when both have the same
+// group: the fixed-lag smoother uses this so that keys about to be marginalized never
+// share a clique with kept keys.
 SymbolicBayesTree eliminateSymbolic(int num_variables,
-                                    const std::vector<std::vector<int>>& factors);
+                                    const std::vector<std::vector<int>>& factors,
+                                    const std::vector<int>* merge_groups = nullptr);
 
 }  // namespace canopy

@@ -5,6 +5,11 @@
 // Linearization is around the current Values with the right retraction of each key's type
 // (see core/manifold/rot3.h): r(x ⊞ δ) ≈ r(x) + J·δ, written whitened (and robustly
 // reweighted) into a JacobianFactor with A = J, b = -r.
+//
+// Some factors are naturally quadratic rather than least-squares: a smart factor after the
+// Schur complement of its landmark, a marginal or frozen factor in information form. They
+// report LinearForm::kHessian, and solvers that can (Cholesky in Isam2, the batch solver)
+// ask them for linearizeHessian(); linearize() must still work (QR, generic callers).
 #pragma once
 
 #include <Eigen/Core>
@@ -15,6 +20,7 @@
 #include "core/graph/key.h"
 #include "core/graph/noise_model.h"
 #include "core/graph/values.h"
+#include "core/linear/hessian_factor.h"
 #include "core/linear/jacobian_factor.h"
 
 namespace canopy {
@@ -37,6 +43,13 @@ class NonlinearFactor {
   // Whitened linearization at `values`, into *out (its storage is reused when the shape is
   // unchanged). Same errors as error().
   virtual Status linearize(const Values& values, JacobianFactor* out) const = 0;
+
+  enum class LinearForm { kJacobian, kHessian };
+  // Which linearization a solver should prefer for this factor.
+  virtual LinearForm linearForm() const { return LinearForm::kJacobian; }
+  // The same quadratic model in information form ½(δᵀGδ - 2gᵀδ + f), into *out (storage
+  // reused when the shape is unchanged). The default forms it from linearize().
+  virtual Status linearizeHessian(const Values& values, HessianFactor* out) const;
 
  private:
   std::vector<Key> keys_;

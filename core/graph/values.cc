@@ -34,6 +34,25 @@ void boxplusInPlace(Value* value, const double* delta) {
       *value);
 }
 
+bool boxminus(const Value& y, const Value& x, double* out) {
+  if (y.index() != x.index()) return false;
+  return std::visit(
+      [&x, out](const auto& yv) {
+        using T = std::decay_t<decltype(yv)>;
+        const T& xv = std::get<T>(x);
+        if constexpr (std::is_same_v<T, Eigen::VectorXd>) {
+          if (xv.size() != yv.size()) return false;
+          Eigen::Map<Eigen::VectorXd>(out, yv.size()) = yv - xv;
+        } else {
+          using Tangent = typename ManifoldTraits<T>::Tangent;
+          Eigen::Map<Tangent> mapped(out);
+          mapped = ManifoldTraits<T>::boxminus(yv, xv);
+        }
+        return true;
+      },
+      y);
+}
+
 const Value* Values::findValue(Key key) const {
   auto it = values_.find(key);
   return it == values_.end() ? nullptr : &it->second;

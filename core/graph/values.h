@@ -29,6 +29,9 @@ int tangentDim(const Value& value);
 const char* typeName(const Value& value);
 // value ⊞ delta, in place; `delta` must have tangentDim(value) entries.
 void boxplusInPlace(Value* value, const double* delta);
+// y ⊟ x into out[0, tangentDim) when both hold the same type (and, for vectors, size);
+// false otherwise.
+bool boxminus(const Value& y, const Value& x, double* out);
 
 class Values {
  public:

@@ -3,10 +3,12 @@
 #include <algorithm>
 #include <chrono>
 #include <memory>
+#include <sstream>
 #include <string>
 #include <unordered_set>
 
 #include "core/bayes_tree/symbolic_elimination.h"
+#include "core/graph/linearized_factor.h"
 #include "core/inference/ordering.h"
 
 namespace canopy {
@@ -18,6 +20,16 @@ double secondsSince(Clock::time_point t0) {
 }
 
 const std::vector<FactorSlot> kNoSlots;
+
+// Linearizes `factor` at `theta` into the form the eliminator wants: Hessian-form factors
+// (smart factors, Hessian marginals) stay in information form under Cholesky.
+Status linearizeFor(const NonlinearFactor& factor, const Values& theta,
+                    Factorization factorization, CachedLinearization* out) {
+  out->is_hessian = factorization == Factorization::kCholesky &&
+                    factor.linearForm() == NonlinearFactor::LinearForm::kHessian;
+  return out->is_hessian ? factor.linearizeHessian(theta, &out->hessian)
+                         : factor.linearize(theta, &out->jacobian);
+}
 
 }  // namespace
 
@@ -39,9 +51,9 @@ struct Isam2::Staged {
 
   // Linear factors of the top: existing slots (cached or relinearized) and new factors.
   std::vector<FactorSlot> top_slots;
-  std::vector<JacobianFactor> top_slot_linear;  // parallel to top_slots, only where fresh
+  std::vector<CachedLinearization> top_slot_linear;  // parallel to top_slots, where fresh
   std::vector<char> top_slot_fresh;
-  std::vector<JacobianFactor> new_linear;  // parallel to new_factors
+  std::vector<CachedLinearization> new_linear;  // parallel to new_factors
 
   std::vector<const Clique*> orphans;  // subtrees that survive
   std::vector<Key> order;              // eliminated variables, in elimination order
@@ -98,6 +110,10 @@ Status Isam2::validate(const FactorGraph& new_factors, const Values& new_values,
   for (FactorSlot s = 0; s < new_factors.numSlots(); ++s) {
     const NonlinearFactor* f = new_factors.at(s);
     if (f == nullptr) continue;
+    if (f->keys().empty()) {
+      return Status(StatusCode::kInvalidArgument,
+                    "new factor " + std::to_string(s) + " has no keys");
+    }
     for (Key k : f->keys()) {
       if (new_values.exists(k)) {
         used_new.insert(k);
@@ -123,6 +139,11 @@ Status Isam2::validate(const FactorGraph& new_factors, const Values& new_values,
       return Status(StatusCode::kInvalidArgument,
                     "factor slot " + std::to_string(s) + " is removed twice");
     }
+  }
+  if (params.unconstrained_group < 0) {
+    return Status(StatusCode::kInvalidArgument,
+                  "unconstrained_group is negative (" + std::to_string(params.unconstrained_group) +
+                      ")");
   }
   for (const auto& [key, group] : params.constrained_keys) {
     if (group < 0) {
@@ -164,7 +185,7 @@ Isam2Result Isam2::update(FactorGraph&& new_factors, const Values& new_values,
 
   // Fluid relinearization (§C.9): variables whose δ is over the threshold.
   const auto t_relin = Clock::now();
-  const bool check_relin = options_.enable_relinearization &&
+  const bool check_relin = options_.enable_relinearization && !params.skip_relinearization &&
                            (params.force_relinearize || options_.relinearize_skip <= 1 ||
                             update_count_ % options_.relinearize_skip == 0);
   if (check_relin) {
@@ -281,7 +302,7 @@ Status Isam2::stageAndEliminate(Staged* st) {
     for (Key k : f->keys()) stale = stale || st->relin.count(k) != 0;
     if (!stale) continue;
     st->top_slot_fresh[i] = 1;
-    const Status ls = f->linearize(theta_, &st->top_slot_linear[i]);
+    const Status ls = linearizeFor(*f, theta_, options_.factorization, &st->top_slot_linear[i]);
     if (!ls.isOk())
       return Status(ls.code(), "factor slot " + std::to_string(s) + ": " + ls.message());
     ++st->factors_recalculated;
@@ -289,7 +310,8 @@ Status Isam2::stageAndEliminate(Staged* st) {
   // New factors, linearized at θ (which now holds the new values).
   st->new_linear.resize(st->new_factors.size());
   for (std::size_t i = 0; i < st->new_factors.size(); ++i) {
-    const Status ls = st->new_factors[i]->linearize(theta_, &st->new_linear[i]);
+    const Status ls =
+        linearizeFor(*st->new_factors[i], theta_, options_.factorization, &st->new_linear[i]);
     if (!ls.isOk())
       return Status(ls.code(), "new factor " + std::to_string(i) + ": " + ls.message());
     ++st->factors_recalculated;
@@ -329,10 +351,12 @@ Status Isam2::eliminateTop(Staged* st) {
   // by new factors last, so that they end up near the root where the next update will
   // touch them again (Kaess et al. 2012, §4.1).
   std::vector<int> groups(n, 0);
+  std::vector<int> user_groups(n, 0);
   for (int v = 0; v < n; ++v) {
     auto it = st->params->constrained_keys.find(vars[v]);
-    const int user = it == st->params->constrained_keys.end() ? 0 : it->second;
-    groups[v] = 2 * user + (st->observed.count(vars[v]) != 0 ? 1 : 0);
+    user_groups[v] =
+        it == st->params->constrained_keys.end() ? st->params->unconstrained_group : it->second;
+    groups[v] = 2 * user_groups[v] + (st->observed.count(vars[v]) != 0 ? 1 : 0);
   }
   // CCOLAMD wants groups in [0, n): compress them, keeping their order.
   std::vector<int> distinct = groups;
@@ -350,7 +374,9 @@ Status Isam2::eliminateTop(Staged* st) {
   for (auto& l : lists) {
     for (int& v : l) v = position[v];
   }
-  const SymbolicBayesTree symbolic = eliminateSymbolic(n, lists);
+  std::vector<int> merge_groups(n);
+  for (int v = 0; v < n; ++v) merge_groups[position[v]] = user_groups[v];
+  const SymbolicBayesTree symbolic = eliminateSymbolic(n, lists, &merge_groups);
   st->seconds_ordering = secondsSince(t_order);
 
   // Numeric elimination, children before parents (§C.27).
@@ -383,10 +409,10 @@ Status Isam2::eliminateTop(Staged* st) {
     for (int f : factors_of_clique[c]) {
       GatheredFactor g;
       if (static_cast<std::size_t>(f) < num_top) {
-        g.jacobian =
-            st->top_slot_fresh[f] ? &st->top_slot_linear[f] : &linear_cache_[st->top_slots[f]];
+        g = st->top_slot_fresh[f] ? st->top_slot_linear[f].gathered()
+                                  : linear_cache_[st->top_slots[f]].gathered();
       } else if (static_cast<std::size_t>(f) < num_top + num_new) {
-        g.jacobian = &st->new_linear[f - num_top];
+        g = st->new_linear[f - num_top].gathered();
       } else {
         g = gathered(st->orphans[f - num_top - num_new]->marginal);
       }
@@ -463,6 +489,12 @@ void Isam2::commit(Staged* st, Isam2Result* result) {
   // Variables: drop the unused ones, zero δ where θ moved or is new.
   const bool dogleg = options_.optimizer == Isam2Options::Optimizer::kDogleg;
   BayesTree::DeltaMap& newton = dogleg ? newton_ : delta_;
+  for (Key k : st->relin) {
+    delta_[k].setZero();
+    if (dogleg) newton_[k].setZero();
+  }
+  // After the relinearized keys: a key can be both (relinearized, then all its factors
+  // removed), and must not come back.
   for (Key k : st->unused_keys) {
     theta_.erase(k);
     delta_.erase(k);
@@ -470,10 +502,6 @@ void Isam2::commit(Staged* st, Isam2Result* result) {
     variable_index_.erase(k);
   }
   result->unused_keys = st->unused_keys;
-  for (Key k : st->relin) {
-    delta_[k].setZero();
-    if (dogleg) newton_[k].setZero();
-  }
   for (Key k : st->new_keys) {
     delta_[k] = Eigen::VectorXd::Zero(theta_.dim(k));
     if (dogleg) newton_[k] = delta_[k];
@@ -611,6 +639,181 @@ void Isam2::doglegStep(Isam2Result* result) {
   delta_ = std::move(step);
   result->dogleg_delta = dogleg_delta_;
   result->dogleg_trials = trials + 1;
+}
+
+bool Isam2::findLeafSubtrees(const std::unordered_set<Key>& keys, std::vector<Clique*>* roots,
+                             std::vector<Key>* subtree_keys) const {
+  // Every clique in the subtree of a marginalized key's clique must hold only marginalized
+  // frontals. Each subtree is walked once.
+  std::unordered_set<const Clique*> seen;
+  bool leaves = true;
+  for (Key k : keys) {
+    Clique* top = tree_.cliqueOf(k);
+    if (seen.count(top) != 0) continue;
+    std::vector<Clique*> stack = {top};
+    while (!stack.empty()) {
+      Clique* c = stack.back();
+      stack.pop_back();
+      if (c != top && seen.count(c) != 0) continue;  // walked with its subtree already
+      seen.insert(c);
+      for (int i = 0; i < c->numFrontals(); ++i) {
+        subtree_keys->push_back(c->frontal(i));
+        leaves = leaves && keys.count(c->frontal(i)) != 0;
+      }
+      for (const auto& child : c->children) stack.push_back(child.get());
+    }
+  }
+  if (!leaves) return false;
+  for (const Clique* c : seen) {
+    if (c->parent == nullptr || seen.count(c->parent) == 0) roots->push_back(const_cast<Clique*>(c));
+  }
+  // Deterministic order: by the first frontal key.
+  std::sort(roots->begin(), roots->end(),
+            [](const Clique* a, const Clique* b) { return a->frontal(0) < b->frontal(0); });
+  return true;
+}
+
+bool Isam2::leafSubtreeKeys(const std::vector<Key>& keys, std::vector<Key>* subtree_keys) const {
+  std::unordered_set<Key> set;
+  for (Key k : keys) {
+    if (theta_.exists(k)) set.insert(k);
+  }
+  std::vector<Clique*> roots;
+  return findLeafSubtrees(set, &roots, subtree_keys);
+}
+
+Status Isam2::marginalizeLeaves(const std::vector<Key>& keys,
+                                std::vector<FactorSlot>* marginal_factor_slots,
+                                std::vector<FactorSlot>* deleted_factor_slots) {
+  std::unordered_set<Key> marg;
+  for (Key k : keys) {
+    if (!theta_.exists(k)) {
+      return Status(StatusCode::kNotFound,
+                    "cannot marginalize " + k.toString() + ": it is not in the solver");
+    }
+    if (!marg.insert(k).second) {
+      return Status(StatusCode::kInvalidArgument,
+                    "cannot marginalize " + k.toString() + " twice in one call");
+    }
+  }
+  if (marg.empty()) return Status::ok();
+
+  std::vector<Clique*> roots;
+  std::vector<Key> subtree_keys;
+  if (!findLeafSubtrees(marg, &roots, &subtree_keys)) {
+    // Make them leaves: re-eliminate their subtrees and the paths above with the keys in
+    // group 0, everything else after (seed §C.11; the case GTSAM #1101/#1638 got wrong).
+    Isam2UpdateParams params;
+    params.extra_reelim_keys = subtree_keys;
+    for (Key k : marg) params.constrained_keys[k] = 0;
+    params.unconstrained_group = 1;
+    params.skip_relinearization = true;
+    const Isam2Result r = update(FactorGraph(), Values(), params);
+    if (!r.status.isOk()) return r.status;
+    roots.clear();
+    subtree_keys.clear();
+    CANOPY_CHECK(findLeafSubtrees(marg, &roots, &subtree_keys))
+        << "re-elimination with the marginalized keys first did not make them leaves";
+  }
+
+  // The marginal on each pruned subtree's separator, as the subtree passed it to its
+  // parent. Built before anything changes, so that a failure leaves the solver intact.
+  std::vector<std::unique_ptr<NonlinearFactor>> marginals;
+  for (const Clique* r : roots) {
+    if (r->parent == nullptr) continue;  // a whole tree of marginalized keys: no separator
+    Expected<std::unique_ptr<LinearizedFactor>> f =
+        std::holds_alternative<HessianFactor>(r->marginal)
+            ? LinearizedFactor::fromHessian(std::get<HessianFactor>(r->marginal), theta_)
+            : LinearizedFactor::fromJacobian(std::get<JacobianFactor>(r->marginal), theta_);
+    if (!f.isOk()) {
+      return Status(f.status().code(), "marginal of the subtree of " + r->frontal(0).toString() +
+                                           ": " + f.status().message());
+    }
+    marginals.push_back(std::move(f).value());
+  }
+
+  // Delete every factor on a marginalized key (their information is in the marginals).
+  std::vector<FactorSlot> dead;
+  for (Key k : marg) {
+    for (FactorSlot s : factorsOf(k)) dead.push_back(s);
+  }
+  std::sort(dead.begin(), dead.end());
+  dead.erase(std::unique(dead.begin(), dead.end()), dead.end());
+  for (FactorSlot s : dead) {
+    for (Key k : graph_.at(s)->keys()) {
+      if (marg.count(k) != 0) continue;
+      auto& slots = variable_index_[k];
+      slots.erase(std::remove(slots.begin(), slots.end(), s), slots.end());
+    }
+    linear_valid_[s] = 0;
+    (void)graph_.remove(s);
+  }
+  for (Clique* r : roots) tree_.detach(r);
+  for (Key k : marg) {
+    theta_.erase(k);
+    delta_.erase(k);
+    newton_.erase(k);
+    variable_index_.erase(k);
+  }
+
+  // The marginals join the graph, their linearization cached: the tree already holds their
+  // information (each parent eliminated its child's marginal).
+  std::vector<FactorSlot> added;
+  for (auto& f : marginals) {
+    const FactorSlot s = graph_.add(std::move(f));
+    for (Key k : graph_.at(s)->keys()) variable_index_[k].push_back(s);
+    if (linear_cache_.size() <= s) {
+      linear_cache_.resize(s + 1);
+      linear_valid_.resize(s + 1, 0);
+    }
+    CANOPY_CHECK(linearizeFor(*graph_.at(s), theta_, options_.factorization, &linear_cache_[s])
+                     .isOk())
+        << "a marginal factor does not linearize at its own linearization point";
+    linear_valid_[s] = 1;
+    added.push_back(s);
+  }
+  if (marginal_factor_slots != nullptr) *marginal_factor_slots = std::move(added);
+  if (deleted_factor_slots != nullptr) *deleted_factor_slots = std::move(dead);
+  return Status::ok();
+}
+
+std::string Isam2::checkInvariants() const {
+  std::ostringstream err;
+  err << tree_.checkInvariants();
+  if (tree_.numKeys() != theta_.size())
+    err << "tree has " << tree_.numKeys() << " keys, theta " << theta_.size() << "; ";
+  if (delta_.size() != theta_.size())
+    err << "delta has " << delta_.size() << " keys, theta " << theta_.size() << "; ";
+  for (const auto& [key, value] : theta_) {
+    auto d = delta_.find(key);
+    if (d == delta_.end() || d->second.size() != tangentDim(value)) err << "bad delta of " << key << "; ";
+    if (tree_.cliqueOf(key) == nullptr) err << key << " is in no clique; ";
+  }
+  for (const Clique* c : tree_.cliquesTopDown()) {
+    for (Key k : c->layout.keys) {
+      if (!theta_.exists(k)) err << "clique key " << k << " has no value; ";
+    }
+  }
+  for (FactorSlot s = 0; s < graph_.numSlots(); ++s) {
+    const NonlinearFactor* f = graph_.at(s);
+    if (f == nullptr) continue;
+    if (s >= linear_valid_.size() || !linear_valid_[s]) err << "slot " << s << " has no cached linearization; ";
+    for (Key k : f->keys()) {
+      if (!theta_.exists(k)) err << "factor " << s << " uses " << k << ", which has no value; ";
+      const auto& slots = factorsOf(k);
+      if (std::find(slots.begin(), slots.end(), s) == slots.end())
+        err << "factor " << s << " is not indexed under " << k << "; ";
+    }
+  }
+  for (const auto& [key, slots] : variable_index_) {
+    if (!theta_.exists(key)) err << "variable index holds " << key << ", which has no value; ";
+    for (FactorSlot s : slots) {
+      const NonlinearFactor* f = graph_.at(s);
+      if (f == nullptr || std::find(f->keys().begin(), f->keys().end(), key) == f->keys().end())
+        err << "variable index of " << key << " lists slot " << s << " wrongly; ";
+    }
+  }
+  return err.str();
 }
 
 Values Isam2::calculateEstimate() const {

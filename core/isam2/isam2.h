@@ -24,6 +24,23 @@
 
 namespace canopy {
 
+// One factor's linearization, in the form the clique eliminator consumes: a
+// JacobianFactor, or a HessianFactor for factors of LinearForm::kHessian under Cholesky.
+struct CachedLinearization {
+  bool is_hessian = false;
+  JacobianFactor jacobian;
+  HessianFactor hessian;
+  GatheredFactor gathered() const {
+    GatheredFactor g;
+    if (is_hessian) {
+      g.hessian = &hessian;
+    } else {
+      g.jacobian = &jacobian;
+    }
+    return g;
+  }
+};
+
 class Isam2 {
  public:
   explicit Isam2(const Isam2Options& options = Isam2Options());
@@ -33,6 +50,29 @@ class Isam2 {
   // are dropped.
   Isam2Result update(FactorGraph&& new_factors, const Values& new_values,
                      const Isam2UpdateParams& params = Isam2UpdateParams());
+
+  // Marginalizes `keys` out exactly (seed §C.6, §C.11; GTSAM's marginalizeLeaves without
+  // its failure modes). The keys must form leaves of the tree: every clique holding one of
+  // them holds only such keys, and so do the cliques below it. When they do not (a key
+  // behind kept keys in a clique, a kept subtree below), the affected part of the tree is
+  // first re-eliminated with the keys ordered first (no relinearization), which makes them
+  // leaves. The pruned subtrees' information on the kept variables becomes one linear
+  // marginal factor (LinearizedFactor, at the current linearization point) per pruned
+  // subtree; every factor on a marginalized key is deleted. Afterwards no marginalized key
+  // remains in θ, δ, the variable index, the factors or the tree. Unknown or duplicate keys:
+  // kNotFound / kInvalidArgument, and nothing changes.
+  Status marginalizeLeaves(const std::vector<Key>& keys,
+                           std::vector<FactorSlot>* marginal_factor_slots = nullptr,
+                           std::vector<FactorSlot>* deleted_factor_slots = nullptr);
+
+  // The frontal keys of the subtrees below the cliques of `keys` (theirs included) in
+  // *subtree_keys; true when all of those are in `keys`, i.e. marginalizeLeaves(keys)
+  // needs no re-elimination. Keys not in the solver are ignored.
+  bool leafSubtreeKeys(const std::vector<Key>& keys, std::vector<Key>* subtree_keys) const;
+
+  // Consistency of θ, δ, the variable index, the factors, the linear cache and the tree
+  // (for tests). Empty when consistent, else what is wrong.
+  std::string checkInvariants() const;
 
   // θ ⊞ δ for every variable, or for one (kNotFound when absent).
   Values calculateEstimate() const;
@@ -56,6 +96,11 @@ class Isam2 {
   Status validate(const FactorGraph& new_factors, const Values& new_values,
                   const Isam2UpdateParams& params) const;
   Status thresholdFor(Key key, int dim, Eigen::VectorXd* threshold) const;
+  // True when `keys` are leaves in the sense of marginalizeLeaves; *roots gets the tops of
+  // the subtrees to prune. Otherwise *outside gets the frontals of the subtrees below the
+  // keys' cliques (what a re-elimination must include).
+  bool findLeafSubtrees(const std::unordered_set<Key>& keys, std::vector<Clique*>* roots,
+                        std::vector<Key>* subtree_keys) const;
   Status stageAndEliminate(Staged* staged);
   Status eliminateTop(Staged* staged);
   void commit(Staged* staged, Isam2Result* result);
@@ -70,7 +115,7 @@ class Isam2 {
   BayesTree::DeltaMap newton_;  // dogleg only: the Gauss-Newton step (wildfire keeps it)
   double dogleg_delta_ = 0.0;
   std::unordered_map<Key, std::vector<FactorSlot>> variable_index_;
-  std::vector<JacobianFactor> linear_cache_;  // by slot
+  std::vector<CachedLinearization> linear_cache_;  // by slot
   std::vector<char> linear_valid_;            // by slot
   BayesTree tree_;
   long update_count_ = 0;

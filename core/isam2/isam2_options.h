@@ -62,12 +62,18 @@ struct Isam2UpdateParams {
   // key → group ≥ 0: inside the re-eliminated top, variables of a group are eliminated
   // before those of any higher group (higher groups end up nearer the root).
   std::unordered_map<Key, int> constrained_keys;
+  // The group of every key not in constrained_keys. Cliques never mix variables of
+  // different groups (given or implied), so a group eliminated first ends up in cliques of
+  // its own: what marginalizeLeaves needs.
+  int unconstrained_group = 0;
   // Never relinearized in this update, whatever their δ.
   std::vector<Key> no_relin_keys;
   // Re-eliminated even if no new factor touches them.
   std::vector<Key> extra_reelim_keys;
   // Check every variable for relinearization now, ignoring relinearize_skip.
   bool force_relinearize = false;
+  // No relinearization at all in this update (re-elimination only).
+  bool skip_relinearization = false;
 };
 
 struct Isam2KeyDetail {

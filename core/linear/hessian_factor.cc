@@ -12,6 +12,11 @@ void HessianFactor::setKeys(const std::vector<Key>& keys, const std::vector<int>
   for (std::size_t i = 0; i < dims.size(); ++i) offsets_[i + 1] = offsets_[i] + dims[i];
 }
 
+void HessianFactor::reset(const std::vector<Key>& keys, const std::vector<int>& dims) {
+  setKeys(keys, dims);
+  info_.resize(cols() + 1, cols() + 1);
+}
+
 HessianFactor::HessianFactor(const JacobianFactor& jf) {
   std::vector<int> dims(jf.numKeys());
   for (int i = 0; i < jf.numKeys(); ++i) dims[i] = jf.dim(i);

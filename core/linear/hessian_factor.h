@@ -17,6 +17,9 @@ namespace canopy {
 class HessianFactor {
  public:
   HessianFactor() = default;
+  // Shape the factor for keys with tangent dimensions `dims`; contents unspecified, storage
+  // reused when the shape is unchanged (for factors that relinearize in place).
+  void reset(const std::vector<Key>& keys, const std::vector<int>& dims);
   explicit HessianFactor(const JacobianFactor& jf);
   // G and g over keys of dimensions `dims`, f the constant term. G must be symmetric.
   HessianFactor(const std::vector<Key>& keys, const std::vector<int>& dims,
@@ -43,6 +46,8 @@ class HessianFactor {
   double f() const { return info_(cols(), cols()); }
   // [G g; gᵀ f], (cols()+1) x (cols()+1).
   const Eigen::MatrixXd& augmentedInformation() const { return info_; }
+  // Writable [G g; gᵀ f]: the writer keeps it symmetric (both triangles filled).
+  Eigen::MatrixXd& augmentedInformation() { return info_; }
 
   // Keys missing from `delta` count as δ = 0.
   double error(const VectorValues& delta) const;

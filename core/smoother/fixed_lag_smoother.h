@@ -1,0 +1,110 @@
+// FixedLagSmoother: incremental fixed-lag smoothing on Isam2 (seed §C.11).
+//
+// Every key may carry a timestamp (int64 nanoseconds). After each update the keys whose
+// timestamp is older than (newest timestamp - lag) are marginalized out exactly: in the
+// same Isam2 update they are put in constrained ordering group 0 and forced into the
+// re-eliminated top (so they end up in leaf cliques whatever the new factors touch), then
+// Isam2::marginalizeLeaves removes them and leaves linear marginal factors on the keys they
+// were connected to. Keys without a timestamp are never marginalized.
+//
+// Memory is bounded by the window: factor slots are reused, and nothing of a marginalized
+// key is kept. Failures are statuses and leave the smoother as it was.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <unordered_map>
+#include <unordered_set>
+#include <vector>
+
+#include "core/graph/factor_graph.h"
+#include "core/graph/values.h"
+#include "core/isam2/isam2.h"
+
+namespace canopy {
+
+using KeyTimestamps = std::unordered_map<Key, std::int64_t>;
+
+struct FixedLagSmootherOptions {
+  std::int64_t lag_ns = 0;  // keys older than (newest - lag_ns) are marginalized
+  Isam2Options isam2;       // find_unused_factor_slots is forced on
+  // First-estimate semantics (GTSAM's fixed variables; Basalt's linearization-point
+  // freeze): keys that a marginal factor touches are never relinearized, so every factor
+  // on them is linearized at the point the marginal was. When false they relinearize
+  // freely and the marginal is evaluated through its first-order model x ⊟ x₀, which can
+  // let the prior claim information it does not have about a moved state.
+  bool fix_marginal_linearization = true;
+};
+
+struct FixedLagResult {
+  Status status;
+  Isam2Result isam2;                        // of the update (before marginalization)
+  std::vector<FactorSlot> new_factor_slots; // the smoother's slot of each new factor, in order
+  std::vector<Key> marginalized_keys;
+  std::vector<FactorSlot> marginal_factor_slots;  // linear marginal factors added
+  std::vector<FactorSlot> removed_factor_slots;   // removed by marginalization
+  int factors_removed_by_user = 0;
+  int cliques = 0;
+  double seconds_update = 0.0;
+  double seconds_marginalize = 0.0;
+  double seconds_total = 0.0;
+};
+
+class FixedLagSmoother {
+ public:
+  explicit FixedLagSmoother(const FixedLagSmootherOptions& options = FixedLagSmootherOptions());
+
+  // Adds `new_factors` and `new_values`, records `timestamps` (new keys, or updates of
+  // existing ones), removes `remove_slots`, then marginalizes the keys that fell out of the
+  // window. On failure the status says why and nothing changed.
+  FixedLagResult update(FactorGraph&& new_factors, const Values& new_values,
+                        const KeyTimestamps& timestamps,
+                        const std::vector<FactorSlot>& remove_slots = {});
+
+  std::int64_t lag() const { return options_.lag_ns; }
+  void setLag(std::int64_t lag_ns) { options_.lag_ns = lag_ns; }
+  const KeyTimestamps& timestamps() const { return timestamps_; }
+  // The newest timestamp seen (INT64_MIN before any).
+  std::int64_t latestTimestamp() const { return latest_; }
+
+  Values calculateEstimate() const { return isam_.calculateEstimate(); }
+  Status calculateEstimate(Key key, Value* out) const { return isam_.calculateEstimate(key, out); }
+  template <class T>
+  Status calculateEstimate(Key key, T* out) const;
+  Status marginalCovariance(Key key, Eigen::MatrixXd* covariance) const {
+    return isam_.marginalCovariance(key, covariance);
+  }
+
+  // The live factors by slot (user factors and marginal factors).
+  const FactorGraph& factors() const { return isam_.factors(); }
+  const Isam2& isam2() const { return isam_; }
+  const Isam2Result& lastIsam2Result() const { return last_isam2_; }
+
+ private:
+  Status validate(const Values& new_values, const KeyTimestamps& timestamps) const;
+  // Keys with a timestamp before `cutoff` that are (or will be) in the solver.
+  std::vector<Key> keysBefore(std::int64_t cutoff, const Values& new_values) const;
+  // Keys of the live marginal factors.
+  std::vector<Key> marginalKeys() const;
+
+  FixedLagSmootherOptions options_;
+  Isam2 isam_;
+  KeyTimestamps timestamps_;
+  std::int64_t latest_;
+  Isam2Result last_isam2_;
+  std::unordered_set<FactorSlot> marginal_slots_;  // slots holding marginal factors
+};
+
+template <class T>
+Status FixedLagSmoother::calculateEstimate(Key key, T* out) const {
+  Value value;
+  CANOPY_RETURN_IF_ERROR(isam_.calculateEstimate(key, &value));
+  if (const T* typed = std::get_if<T>(&value)) {
+    *out = *typed;
+    return Status::ok();
+  }
+  return Status(StatusCode::kWrongType, "FixedLagSmoother: " + key.toString() + " holds a " +
+                                            typeName(value));
+}
+
+}  // namespace canopy

@@ -1,0 +1,135 @@
+// canopy_simulate: makes a stereo-inertial sequence in the EuRoC ASL layout (with Canopy's
+// tracks0/) from a recorded trajectory or a built-in one. See datasets/simulator/simulator.h.
+#include <chrono>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <string>
+
+#include "datasets/simulator/procedural_trajectory.h"
+#include "datasets/simulator/simulation_writer.h"
+#include "datasets/simulator/simulator.h"
+#include "datasets/simulator/simulator_config.h"
+
+namespace {
+
+using namespace canopy::datasets;  // NOLINT: a tool's main
+
+constexpr double kDefaultProceduralDuration = 60.0;
+
+void usage(std::FILE* out) {
+  std::fprintf(out,
+               "usage: canopy_simulate (--trajectory FILE | --procedural NAME) --out DIR\n"
+               "                       [--config FILE] [--seed N] [--duration SECONDS]\n"
+               "  --trajectory FILE  EuRoC state csv (.csv) or TUM text (t tx ty tz qx qy qz qw)\n"
+               "  --procedural NAME  built-in trajectory:");
+  for (const std::string& n : proceduralTrajectoryNames()) std::fprintf(out, " %s", n.c_str());
+  std::fprintf(out,
+               "\n  --out DIR          writes DIR/mav0/{imu0,tracks0,state_groundtruth_estimate0,"
+               "simulation0}\n"
+               "  --config FILE      simulator yaml (default: the EuRoC-like values of\n"
+               "                     config/simulator/euroc_like.yaml)\n"
+               "  --seed N           random seed (default 1)\n"
+               "  --duration S       seconds to simulate (default: the whole trajectory file, "
+               "or %.0f s procedural)\n",
+               kDefaultProceduralDuration);
+}
+
+int fail(const std::string& message) {
+  std::fprintf(stderr, "canopy_simulate: %s\n", message.c_str());
+  return 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string trajectory_file, procedural, out_dir, config_file;
+  std::uint64_t seed = 1;
+  double duration = 0.0;
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg == "--help" || arg == "-h") {
+      usage(stdout);
+      return 0;
+    }
+    if (i + 1 >= argc) {
+      usage(stderr);
+      return fail("missing value after " + arg);
+    }
+    const std::string value = argv[++i];
+    if (arg == "--trajectory") {
+      trajectory_file = value;
+    } else if (arg == "--procedural") {
+      procedural = value;
+    } else if (arg == "--out") {
+      out_dir = value;
+    } else if (arg == "--config") {
+      config_file = value;
+    } else if (arg == "--seed") {
+      char* end = nullptr;
+      seed = std::strtoull(value.c_str(), &end, 10);
+      if (end == value.c_str() || *end != '\0') return fail("--seed needs an integer: " + value);
+    } else if (arg == "--duration") {
+      char* end = nullptr;
+      duration = std::strtod(value.c_str(), &end);
+      if (end == value.c_str() || *end != '\0' || !(duration > 0)) {
+        return fail("--duration needs a positive number of seconds: " + value);
+      }
+    } else {
+      usage(stderr);
+      return fail("unknown option " + arg);
+    }
+  }
+  if (trajectory_file.empty() == procedural.empty()) {
+    usage(stderr);
+    return fail("give exactly one of --trajectory and --procedural");
+  }
+  if (out_dir.empty()) {
+    usage(stderr);
+    return fail("--out is required");
+  }
+
+  const auto t0 = std::chrono::steady_clock::now();
+  SimulatorConfig config;
+  if (!config_file.empty()) {
+    canopy::Expected<SimulatorConfig> loaded = loadSimulatorConfig(config_file);
+    if (!loaded.isOk()) return fail(loaded.status().toString());
+    config = *loaded;
+  }
+  const auto spacing_ns = static_cast<std::int64_t>(config.knot_spacing_s * 1e9 + 0.5);
+  canopy::Expected<SplineTrajectory> trajectory = canopy::Status(canopy::StatusCode::kNotFound, "");
+  if (!procedural.empty()) {
+    if (duration <= 0) duration = kDefaultProceduralDuration;
+    // A little beyond the duration: the last IMU interval needs the spline past its start.
+    trajectory = proceduralTrajectory(procedural, duration + 1.0, spacing_ns);
+  } else {
+    canopy::Expected<std::vector<StampedPose>> poses = readTrajectoryFile(trajectory_file);
+    if (!poses.isOk()) return fail(poses.status().toString());
+    trajectory = SplineTrajectory::fit(*poses, spacing_ns,
+                                       static_cast<std::int64_t>(config.max_gap_s * 1e9));
+  }
+  if (!trajectory.isOk()) return fail(trajectory.status().toString());
+  canopy::Expected<Simulator> sim =
+      Simulator::create(std::move(trajectory).value(), config, seed, duration);
+  if (!sim.isOk()) return fail(sim.status().toString());
+  Simulator simulator = std::move(sim).value();
+  canopy::Expected<SimulationStats> stats = writeSimulationEuroc(&simulator, out_dir);
+  if (!stats.isOk()) return fail(stats.status().toString());
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const SimulationStats& s = *stats;
+  std::printf(
+      "{\"out\": \"%s\", \"seed\": %llu, \"simulated_s\": %.3f, \"imu_samples\": %lld, "
+      "\"frames\": %lld, \"empty_frames\": %lld, \"landmarks\": %d, \"observations\": %lld, "
+      "\"mean_features_per_frame\": %.2f, \"max_features_per_frame\": %d, "
+      "\"mono_observations\": %lld, \"outliers\": %lld, \"tracks\": %lld, "
+      "\"mean_track_length_frames\": %.2f, \"wall_s\": %.3f}\n",
+      out_dir.c_str(), static_cast<unsigned long long>(seed),
+      static_cast<double>(s.imu_samples * simulator.imuPeriodNs()) * 1e-9,
+      static_cast<long long>(s.imu_samples), static_cast<long long>(s.frames),
+      static_cast<long long>(s.empty_frames), s.landmarks, static_cast<long long>(s.observations),
+      s.meanObservationsPerFrame(), s.max_observations_in_frame,
+      static_cast<long long>(s.mono_observations), static_cast<long long>(s.outliers),
+      static_cast<long long>(s.tracks), s.meanEndedTrackLength(), seconds);
+  return 0;
+}

@@ -1,0 +1,131 @@
+#include "datasets/simulator/simulation_writer.h"
+
+#include <filesystem>
+
+#include "datasets/euroc/csv.h"
+#include "datasets/euroc/euroc_reader.h"
+#include "datasets/euroc/euroc_writer.h"
+#include "datasets/euroc/sensor_yaml.h"
+
+namespace canopy::datasets {
+namespace {
+
+template <class T>
+Status take(Expected<T> e, std::optional<T>* out) {
+  if (!e.isOk()) return e.status();
+  out->emplace(std::move(e).value());
+  return Status::ok();
+}
+
+template <class Reader, class Row>
+Status readAll(Expected<Reader> opened, std::vector<StampedPose>* poses,
+               StampedPose (*convert)(const Row&)) {
+  if (!opened.isOk()) return opened.status();
+  Reader reader = std::move(opened).value();
+  Row row;
+  for (;;) {
+    Expected<bool> got = reader.next(&row);
+    if (!got.isOk()) return got.status();
+    if (!*got) return Status::ok();
+    poses->push_back(convert(row));
+  }
+}
+
+StampedPose fromState(const GroundTruthState& s) { return {s.t_ns, s.T_w_b}; }
+StampedPose fromPose(const StampedPose& p) { return p; }
+
+}  // namespace
+
+Expected<std::vector<StampedPose>> readTrajectoryFile(const std::string& path) {
+  std::vector<StampedPose> poses;
+  if (std::filesystem::path(path).extension() == ".csv") {
+    const Status read = readAll(GroundTruthCsvReader::open(path), &poses, &fromState);
+    if (!read.isOk()) return read;
+  } else {
+    const Status read = readAll(TumPoseReader::open(path), &poses, &fromPose);
+    if (!read.isOk()) return read;
+  }
+  if (poses.size() < 2) {
+    return Status(StatusCode::kInvalidArgument, path + ": fewer than 2 poses");
+  }
+  return poses;
+}
+
+Expected<SimulationStats> writeSimulationEuroc(Simulator* sim, const std::string& out_dir) {
+  const std::string mav0 = out_dir + "/mav0";
+  const std::string imu_dir = mav0 + "/imu0";
+  const std::string tracks_dir = mav0 + "/tracks0";
+  const std::string gt_dir = mav0 + "/state_groundtruth_estimate0";
+  const std::string sim_dir = mav0 + "/simulation0";
+
+  CANOPY_RETURN_IF_ERROR(writeImuSensorYaml(sim->imuSensorInfo(), imu_dir + "/sensor.yaml"));
+  CANOPY_RETURN_IF_ERROR(
+      writeStereoTracksYaml(sim->tracksCalibration(), tracks_dir + "/sensor.yaml"));
+  CANOPY_RETURN_IF_ERROR(writeGroundTruthSensorYaml(
+      "canopy_simulate ground truth: the spline state at every IMU timestamp, with the "
+      "simulated biases",
+      gt_dir + "/sensor.yaml"));
+
+  // Landmarks, written once.
+  {
+    Expected<detail::TextFileWriter> opened =
+        detail::TextFileWriter::create(sim_dir + "/landmarks.csv");
+    if (!opened.isOk()) return opened.status();
+    detail::TextFileWriter file = std::move(opened).value();
+    file.buffer() = "#landmark_id,x [m],y [m],z [m]\n";
+    for (std::size_t i = 0; i < sim->landmarks().size(); ++i) {
+      detail::appendInt(&file.buffer(), static_cast<std::int64_t>(i));
+      for (int a = 0; a < 3; ++a) {
+        file.buffer().push_back(',');
+        detail::appendDouble(&file.buffer(), sim->landmarks()[i][a]);
+      }
+      file.buffer().push_back('\n');
+      CANOPY_RETURN_IF_ERROR(file.maybeFlush());
+    }
+    CANOPY_RETURN_IF_ERROR(file.close());
+  }
+
+  std::optional<ImuCsvWriter> imu;
+  std::optional<GroundTruthCsvWriter> gt;
+  std::optional<TracksCsvWriter> tracks;
+  std::optional<detail::TextFileWriter> track_map, outliers;
+  CANOPY_RETURN_IF_ERROR(take(ImuCsvWriter::create(imu_dir + "/data.csv"), &imu));
+  CANOPY_RETURN_IF_ERROR(take(GroundTruthCsvWriter::create(gt_dir + "/data.csv"), &gt));
+  CANOPY_RETURN_IF_ERROR(take(TracksCsvWriter::create(tracks_dir + "/data.csv"), &tracks));
+  CANOPY_RETURN_IF_ERROR(take(detail::TextFileWriter::create(sim_dir + "/tracks.csv"), &track_map));
+  CANOPY_RETURN_IF_ERROR(
+      take(detail::TextFileWriter::create(sim_dir + "/outliers.csv"), &outliers));
+  track_map->buffer() = "#track_id,landmark_id\n";
+  outliers->buffer() = "#timestamp [ns],track_id\n";
+
+  SimulationStep step;
+  while (sim->next(&step)) {
+    CANOPY_RETURN_IF_ERROR(imu->write(step.imu));
+    CANOPY_RETURN_IF_ERROR(gt->write(step.state));
+    if (!step.has_frame) continue;
+    CANOPY_RETURN_IF_ERROR(tracks->writeFrame(step.frame));
+    for (const auto& [track_id, landmark] : step.new_tracks) {
+      detail::appendInt(&track_map->buffer(), track_id);
+      track_map->buffer().push_back(',');
+      detail::appendInt(&track_map->buffer(), landmark);
+      track_map->buffer().push_back('\n');
+    }
+    for (std::size_t i = 0; i < step.truth.size(); ++i) {
+      if (!step.truth[i].outlier) continue;
+      detail::appendInt(&outliers->buffer(), step.frame.t_ns);
+      outliers->buffer().push_back(',');
+      detail::appendInt(&outliers->buffer(), step.frame.observations[i].track_id);
+      outliers->buffer().push_back('\n');
+    }
+    CANOPY_RETURN_IF_ERROR(track_map->maybeFlush());
+    CANOPY_RETURN_IF_ERROR(outliers->maybeFlush());
+  }
+  CANOPY_RETURN_IF_ERROR(imu->close());
+  CANOPY_RETURN_IF_ERROR(gt->close());
+  CANOPY_RETURN_IF_ERROR(tracks->close());
+  CANOPY_RETURN_IF_ERROR(track_map->close());
+  CANOPY_RETURN_IF_ERROR(outliers->close());
+  return sim->stats();
+}
+
+}  // namespace canopy::datasets

@@ -1,0 +1,285 @@
+#include "datasets/simulator/simulator.h"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+namespace canopy::datasets {
+namespace {
+
+// RNG stream ids: each part of the simulation draws from its own stream, so changing e.g. the
+// pixel noise does not change the IMU noise of the same seed.
+enum Stream : std::uint64_t { kLandmarks = 1, kImuNoise, kBias, kPixels, kTracks };
+
+}  // namespace
+
+Simulator::Simulator(SplineTrajectory trajectory, const SimulatorConfig& config, std::uint64_t seed)
+    : trajectory_(std::move(trajectory)),
+      config_(config),
+      seed_(seed),
+      rng_imu_noise_(seed, kImuNoise),
+      rng_bias_(seed, kBias),
+      rng_pixels_(seed, kPixels),
+      rng_tracks_(seed, kTracks),
+      bias_gyro_(config.initial_gyro_bias),
+      bias_acc_(config.initial_acc_bias) {}
+
+Expected<Simulator> Simulator::create(SplineTrajectory trajectory, const SimulatorConfig& config,
+                                      std::uint64_t seed, double duration_s) {
+  CANOPY_RETURN_IF_ERROR(config.validate());
+  Simulator sim(std::move(trajectory), config, seed);
+  sim.period_ns_ = static_cast<std::int64_t>(std::llround(1e9 / config.imu_rate_hz));
+  sim.frame_stride_ =
+      static_cast<std::int64_t>(std::llround(config.imu_rate_hz / config.camera_rate_hz));
+  sim.start_ns_ = sim.trajectory_.startNs();
+  // Sample k needs the spline up to t_k + Δt (its interval and the next ground-truth state).
+  const std::int64_t usable = sim.trajectory_.endNs() - sim.period_ns_ - sim.start_ns_;
+  if (usable < 0) {
+    return Status(StatusCode::kInvalidArgument, "the trajectory is shorter than one IMU period");
+  }
+  sim.sample_count_ = usable / sim.period_ns_ + 1;
+  if (duration_s > 0) {
+    const auto wanted = static_cast<std::int64_t>(std::ceil(duration_s * 1e9 / sim.period_ns_));
+    sim.sample_count_ = std::min(sim.sample_count_, wanted);
+  }
+  sim.placeLandmarks();
+  return sim;
+}
+
+void Simulator::placeLandmarks() {
+  // The room: the bounding box of the simulated part of the trajectory, grown by the margin.
+  room_min_ = Eigen::Vector3d::Constant(1e300);
+  room_max_ = Eigen::Vector3d::Constant(-1e300);
+  const std::int64_t end = start_ns_ + sample_count_ * period_ns_;
+  const std::int64_t step = std::max<std::int64_t>(period_ns_, 50000000);
+  for (std::int64_t t = start_ns_; t <= end; t += step) {
+    const Eigen::Vector3d p =
+        trajectory_.evaluate(std::min(t, trajectory_.endNs())).T_w_b.translation();
+    room_min_ = room_min_.cwiseMin(p);
+    room_max_ = room_max_.cwiseMax(p);
+  }
+  room_min_.array() -= config_.room_margin_m;
+  room_max_.array() += config_.room_margin_m;
+
+  detail::SimRng rng(seed_, kLandmarks);
+  const Eigen::Vector3d size = room_max_ - room_min_;
+  // Faces: the two faces normal to each axis (floor and ceiling for z).
+  for (int axis = 0; axis < 3; ++axis) {
+    const int a = (axis + 1) % 3;
+    const int b = (axis + 2) % 3;
+    const double area = size[a] * size[b];
+    const auto count =
+        static_cast<std::int64_t>(std::llround(area * config_.landmark_density_per_m2));
+    for (int side = 0; side < 2; ++side) {
+      for (std::int64_t i = 0; i < count; ++i) {
+        Eigen::Vector3d p;
+        p[axis] = side == 0 ? room_min_[axis] : room_max_[axis];
+        p[a] = rng.uniform(room_min_[a], room_max_[a]);
+        p[b] = rng.uniform(room_min_[b], room_max_[b]);
+        landmarks_.push_back(p);
+      }
+    }
+  }
+  const std::size_t n = landmarks_.size();
+  track_of_.assign(n, -1);
+  track_length_.assign(n, 0);
+  ended_in_frame_.assign(n, -1);
+  projections_.resize(n);
+  active_.reserve(static_cast<std::size_t>(config_.max_features_per_frame));
+  kept_.reserve(static_cast<std::size_t>(config_.max_features_per_frame));
+  candidates_.reserve(n);
+  stats_.landmarks = static_cast<int>(n);
+}
+
+bool Simulator::next(SimulationStep* step) {
+  if (k_ >= sample_count_) return false;
+  const std::int64_t t = start_ns_ + k_ * period_ns_;
+  const double dt = static_cast<double>(period_ns_) * 1e-9;
+  const TrajectoryPoint mid = trajectory_.evaluate(t + period_ns_ / 2);
+  const TrajectoryPoint now = trajectory_.evaluate(t);
+
+  step->imu_true.t_ns = t;
+  step->imu_true.gyro = mid.omega_b;
+  step->imu_true.acc = mid.T_w_b.rotation().matrix().transpose() *
+                       (mid.a_w + Eigen::Vector3d(0, 0, config_.gravity));
+
+  const double sigma_g = config_.gyro_noise_density / std::sqrt(dt);
+  const double sigma_a = config_.acc_noise_density / std::sqrt(dt);
+  step->imu.t_ns = t;
+  for (int i = 0; i < 3; ++i) {
+    step->imu.gyro[i] =
+        step->imu_true.gyro[i] + bias_gyro_[i] + sigma_g * rng_imu_noise_.gaussian();
+  }
+  for (int i = 0; i < 3; ++i) {
+    step->imu.acc[i] = step->imu_true.acc[i] + bias_acc_[i] + sigma_a * rng_imu_noise_.gaussian();
+  }
+
+  step->state.t_ns = t;
+  step->state.T_w_b = now.T_w_b;
+  step->state.v_w = now.v_w;
+  step->state.bias_gyro = bias_gyro_;
+  step->state.bias_acc = bias_acc_;
+
+  const double walk_g = config_.gyro_random_walk * std::sqrt(dt);
+  const double walk_a = config_.acc_random_walk * std::sqrt(dt);
+  for (int i = 0; i < 3; ++i) bias_gyro_[i] += walk_g * rng_bias_.gaussian();
+  for (int i = 0; i < 3; ++i) bias_acc_[i] += walk_a * rng_bias_.gaussian();
+
+  step->has_frame = k_ % frame_stride_ == 0;
+  step->new_tracks.clear();
+  if (step->has_frame) {
+    step->frame.t_ns = t;
+    makeFrame(k_ / frame_stride_, now.T_w_b, step);
+  } else {
+    step->frame.observations.clear();
+    step->truth.clear();
+  }
+  ++stats_.imu_samples;
+  ++k_;
+  return true;
+}
+
+void Simulator::endTrack(int landmark, std::int64_t frame_index) {
+  ++stats_.ended_tracks;
+  stats_.ended_track_frames += track_length_[static_cast<std::size_t>(landmark)];
+  track_of_[static_cast<std::size_t>(landmark)] = -1;
+  track_length_[static_cast<std::size_t>(landmark)] = 0;
+  ended_in_frame_[static_cast<std::size_t>(landmark)] = frame_index;
+}
+
+void Simulator::makeFrame(std::int64_t frame_index, const Pose3& T_w_b, SimulationStep* step) {
+  const SimulatorConfig& c = config_;
+  const Pose3 T_c_w = (T_w_b * c.T_b_c).inverse();
+  const Eigen::Matrix3d R_c_w = T_c_w.rotation().matrix();
+  const Eigen::Vector3d t_c_w = T_c_w.translation();
+  const double width = c.width;
+  const double height = c.height;
+  for (std::size_t i = 0; i < landmarks_.size(); ++i) {
+    Projection& pr = projections_[i];
+    const Eigen::Vector3d p = R_c_w * landmarks_[i] + t_c_w;
+    pr.visible = false;
+    if (!(p.z() >= c.min_depth_m && p.z() <= c.max_depth_m)) continue;
+    const double inv_z = 1.0 / p.z();
+    pr.u_left = c.fx * p.x() * inv_z + c.cx;
+    pr.v = c.fy * p.y() * inv_z + c.cy;
+    if (!(pr.u_left >= 0 && pr.u_left < width && pr.v >= 0 && pr.v < height)) continue;
+    pr.u_right = c.fx * (p.x() - c.baseline) * inv_z + c.cx;
+    pr.right_visible = pr.u_right >= 0 && pr.u_right < width;
+    pr.visible = true;
+  }
+
+  // Continue the tracks that can be continued.
+  kept_.clear();
+  for (int lm : active_) {
+    const std::size_t l = static_cast<std::size_t>(lm);
+    const bool too_long =
+        c.max_track_length_frames > 0 && track_length_[l] >= c.max_track_length_frames;
+    const bool lost =
+        c.track_loss_probability > 0 && rng_tracks_.uniform01() < c.track_loss_probability;
+    if (projections_[l].visible && !too_long && !lost) {
+      kept_.push_back(lm);
+    } else {
+      endTrack(lm, frame_index);
+    }
+  }
+  active_.swap(kept_);
+
+  // Start new tracks on visible, untracked landmarks, chosen at random, up to the cap.
+  const auto cap = static_cast<std::size_t>(c.max_features_per_frame);
+  if (frame_index % c.detect_every_n_frames == 0 && active_.size() < cap) {
+    candidates_.clear();
+    for (std::size_t i = 0; i < landmarks_.size(); ++i) {
+      if (projections_[i].visible && track_of_[i] < 0 && ended_in_frame_[i] != frame_index) {
+        candidates_.push_back(static_cast<int>(i));
+      }
+    }
+    const std::size_t wanted = std::min(cap - active_.size(), candidates_.size());
+    for (std::size_t j = 0; j < wanted; ++j) {  // partial Fisher-Yates shuffle
+      const std::size_t pick = j + rng_tracks_.below(candidates_.size() - j);
+      std::swap(candidates_[j], candidates_[pick]);
+      const int lm = candidates_[j];
+      track_of_[static_cast<std::size_t>(lm)] = next_track_id_;
+      step->new_tracks.emplace_back(next_track_id_, lm);
+      ++next_track_id_;
+      active_.push_back(lm);
+    }
+  }
+
+  // Observe.
+  step->frame.observations.clear();
+  step->truth.clear();
+  for (int lm : active_) {
+    const std::size_t l = static_cast<std::size_t>(lm);
+    const Projection& pr = projections_[l];
+    ++track_length_[l];
+    StereoObservation o;
+    o.track_id = track_of_[l];
+    const double s = c.pixel_noise_sigma;
+    o.u_left = pr.u_left + s * rng_pixels_.gaussian();
+    o.v_left = pr.v + s * rng_pixels_.gaussian();
+    const double right_noise = s * rng_pixels_.gaussian();
+    if (pr.right_visible) {
+      o.u_right = pr.u_right + right_noise;
+      o.v_right = o.v_left;
+    }
+    ObservationTruth truth;
+    truth.landmark = lm;
+    if (c.outlier_fraction > 0 && rng_pixels_.uniform01() < c.outlier_fraction) {
+      const double r = rng_pixels_.uniform(c.outlier_min_px, c.outlier_max_px);
+      const double phi = rng_pixels_.uniform(0.0, 6.283185307179586);
+      const double extra_disparity = rng_pixels_.uniform(-c.outlier_min_px, c.outlier_min_px);
+      o.u_left += r * std::cos(phi);
+      o.v_left += r * std::sin(phi);
+      if (pr.right_visible) {
+        o.u_right += r * std::cos(phi) + extra_disparity;
+        o.v_right = o.v_left;
+      }
+      truth.outlier = true;
+      ++stats_.outliers;
+    }
+    if (!o.hasRight()) ++stats_.mono_observations;
+    step->frame.observations.push_back(o);
+    step->truth.push_back(truth);
+  }
+  ++stats_.frames;
+  if (active_.empty()) ++stats_.empty_frames;
+  stats_.observations += static_cast<std::int64_t>(active_.size());
+  stats_.max_observations_in_frame =
+      std::max(stats_.max_observations_in_frame, static_cast<int>(active_.size()));
+  stats_.tracks = next_track_id_;
+}
+
+StereoTracksCalibration Simulator::tracksCalibration() const {
+  StereoTracksCalibration calib;
+  calib.T_b_c = config_.T_b_c;
+  calib.fx = config_.fx;
+  calib.fy = config_.fy;
+  calib.cx = config_.cx;
+  calib.cy = config_.cy;
+  calib.baseline = config_.baseline;
+  calib.width = config_.width;
+  calib.height = config_.height;
+  calib.rate_hz = config_.camera_rate_hz;
+  calib.pixel_noise_sigma = config_.pixel_noise_sigma;
+  calib.comment = "canopy_simulate, seed " + std::to_string(seed_) + ": landmarks on the walls, " +
+                  "floor and ceiling, up to " + std::to_string(config_.max_features_per_frame) +
+                  " tracks per frame, pixel noise on u_left, v_left, u_right (v_right = v_left), " +
+                  "outlier fraction " + std::to_string(config_.outlier_fraction);
+  return calib;
+}
+
+ImuSensorInfo Simulator::imuSensorInfo() const {
+  ImuSensorInfo info;
+  info.rate_hz = config_.imu_rate_hz;
+  info.gyro_noise_density = config_.gyro_noise_density;
+  info.gyro_random_walk = config_.gyro_random_walk;
+  info.acc_noise_density = config_.acc_noise_density;
+  info.acc_random_walk = config_.acc_random_walk;
+  info.comment = "canopy_simulate, seed " + std::to_string(seed_) +
+                 ": row t holds the value over [t, t + 1/rate_hz) (zero-order hold), the exact " +
+                 "spline derivative at the middle of that interval; gravity " +
+                 std::to_string(config_.gravity) + " m/s^2 along -z of the world frame";
+  return info;
+}
+
+}  // namespace canopy::datasets

@@ -1,0 +1,371 @@
+#include "smart_factors/smart_stereo_factor.h"
+
+#include <Eigen/Cholesky>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+#include <utility>
+
+namespace canopy {
+namespace {
+
+SmartStereoFactor::State fromTriangulation(TriangulationStatus status) {
+  switch (status) {
+    case TriangulationStatus::kValid:
+      return SmartStereoFactor::State::kValid;
+    case TriangulationStatus::kDegenerate:
+      return SmartStereoFactor::State::kDegenerate;
+    case TriangulationStatus::kBehindCamera:
+      return SmartStereoFactor::State::kBehindCamera;
+    case TriangulationStatus::kOutlier:
+      return SmartStereoFactor::State::kOutlier;
+    case TriangulationStatus::kFarPoint:
+      return SmartStereoFactor::State::kFarPoint;
+  }
+  return SmartStereoFactor::State::kDegenerate;
+}
+
+// Largest change of an entry of [R | t] (GTSAM's Pose3::equals tolerance).
+double poseChange(const Pose3& a, const Pose3& b) {
+  const double dR = (a.rotation().matrix() - b.rotation().matrix()).cwiseAbs().maxCoeff();
+  const double dt = (a.translation() - b.translation()).cwiseAbs().maxCoeff();
+  return std::max(dR, dt);
+}
+
+std::string keyList(const std::vector<Key>& keys) {
+  std::string s;
+  for (Key k : keys) s += " " + k.toString();
+  return s;
+}
+
+const std::vector<Key> kNoKeys;
+const std::vector<int> kNoDims;
+
+}  // namespace
+
+const char* toString(SmartStereoFactor::State state) {
+  switch (state) {
+    case SmartStereoFactor::State::kUntriangulated:
+      return "untriangulated";
+    case SmartStereoFactor::State::kValid:
+      return "valid";
+    case SmartStereoFactor::State::kDegenerate:
+      return "degenerate";
+    case SmartStereoFactor::State::kBehindCamera:
+      return "behind camera";
+    case SmartStereoFactor::State::kOutlier:
+      return "outlier";
+    case SmartStereoFactor::State::kFarPoint:
+      return "far point";
+  }
+  return "unknown";
+}
+
+Expected<std::unique_ptr<SmartStereoFactor>> SmartStereoFactor::create(
+    const std::vector<StereoObservation>& observations, const StereoCamera& camera,
+    const SmartStereoParams& params) {
+  Expected<NoiseModel> noise = NoiseModel::isotropic(3, params.pixel_sigma);
+  if (!noise.isOk()) {
+    return Status(StatusCode::kInvalidArgument,
+                  "SmartStereoFactor: pixel_sigma: " + noise.status().message());
+  }
+  if (params.robust.kind != RobustLoss::Kind::kNone) {
+    noise = noise.value().withRobustLoss(params.robust);
+    if (!noise.isOk()) {
+      return Status(StatusCode::kInvalidArgument,
+                    "SmartStereoFactor: robust loss: " + noise.status().message());
+    }
+  }
+  if (observations.empty()) {
+    return Status(StatusCode::kInvalidArgument, "SmartStereoFactor: no observations");
+  }
+  for (std::size_t i = 0; i < observations.size(); ++i) {
+    const StereoObservation& o = observations[i];
+    if (!std::isfinite(o.z[0]) || !std::isfinite(o.z[2])) {
+      return Status(StatusCode::kInvalidArgument, "SmartStereoFactor: observation from " +
+                                                      o.pose.toString() +
+                                                      " has a non-finite u_left or v");
+    }
+    for (std::size_t j = 0; j < i; ++j) {
+      if (observations[j].pose == o.pose) {
+        return Status(StatusCode::kAlreadyExists, "SmartStereoFactor: pose " + o.pose.toString() +
+                                                      " is observed twice (observations " +
+                                                      std::to_string(j) + " and " +
+                                                      std::to_string(i) + ")");
+      }
+    }
+  }
+  return std::unique_ptr<SmartStereoFactor>(
+      new SmartStereoFactor(observations, camera, params, std::move(noise).value()));
+}
+
+Expected<std::unique_ptr<SmartStereoFactor>> SmartStereoFactor::withObservation(
+    const StereoObservation& observation) const {
+  std::vector<StereoObservation> more = observations_;
+  more.push_back(observation);
+  return create(more, camera_, params_);
+}
+
+namespace {
+std::vector<Key> poseKeys(const std::vector<StereoObservation>& observations) {
+  std::vector<Key> keys;
+  keys.reserve(observations.size());
+  for (const StereoObservation& o : observations) keys.push_back(o.pose);
+  return keys;
+}
+}  // namespace
+
+SmartStereoFactor::SmartStereoFactor(const std::vector<StereoObservation>& observations,
+                                     const StereoCamera& camera, const SmartStereoParams& params,
+                                     NoiseModel noise)
+    : NonlinearFactor(poseKeys(observations), std::move(noise)),
+      observations_(observations),
+      dims_(observations.size(), 6),
+      camera_(camera),
+      params_(params),
+      inv_sigma_(1.0 / params.pixel_sigma) {
+  const std::size_t m = observations.size();
+  int rows = 0;
+  z_.reserve(m);
+  for (const StereoObservation& o : observations) {
+    StereoMeasurement z = o.z;
+    // The same rule as the triangulation: a right pixel of too small a disparity is unused.
+    if (isMono(z) || !(z[0] - z[1] >= params.triangulation.min_disparity)) {
+      z[1] = std::numeric_limits<double>::quiet_NaN();
+    }
+    rows += isMono(z) ? 2 : 3;
+    z_.push_back(z);
+  }
+  T_w_b_.resize(m);
+  T_w_c_.resize(m);
+  T_w_c_triangulated_.resize(m);
+  blocks_.resize(m);
+  workspace_.resize(rows, 3 + 6 * static_cast<int>(m) + 1);
+}
+
+SmartStereoFactor::LinearForm SmartStereoFactor::linearForm() const {
+  return params_.linearization == SmartStereoParams::Linearization::kHessian
+             ? LinearForm::kHessian
+             : LinearForm::kJacobian;
+}
+
+Status SmartStereoFactor::updateTriangulation(const Values& values) const {
+  const int m = numViews();
+  for (int i = 0; i < m; ++i) {
+    const Pose3* T = values.find<Pose3>(observations_[i].pose);
+    if (T == nullptr) {
+      const Status st = values.check<Pose3>(observations_[i].pose);
+      return Status(st.code(), "smart stereo factor on" + keyList(keys()) + ": " + st.message());
+    }
+    T_w_b_[i] = *T;
+    T_w_c_[i] = camera_.cameraPose(*T);
+  }
+  bool retriangulate = triangulation_state_ == State::kUntriangulated;
+  for (int i = 0; i < m && !retriangulate; ++i) {
+    retriangulate = poseChange(T_w_c_[i], T_w_c_triangulated_[i]) >
+                    params_.triangulation.retriangulation_threshold;
+  }
+  if (!retriangulate) return Status::ok();
+  const TriangulationResult result =
+      canopy::triangulate(camera_.calibration(), T_w_c_, z_, params_.triangulation);
+  triangulation_state_ = fromTriangulation(result.status);
+  point_ = result.point;
+  T_w_c_triangulated_ = T_w_c_;  // same size: element-wise copy, no allocation
+  return Status::ok();
+}
+
+Status SmartStereoFactor::evaluate(const Values& values, bool jacobians, double* error) const {
+  CANOPY_RETURN_IF_ERROR(updateTriangulation(values));
+  *error = 0.0;
+  if (triangulation_state_ != State::kValid) {
+    state_ = triangulation_state_;
+    return Status::ok();
+  }
+  double total = 0.0;
+  for (int i = 0; i < numViews(); ++i) {
+    ViewBlock& blk = blocks_[i];
+    StereoMeasurement zhat;
+    if (!camera_.project(T_w_b_[i], point_, &zhat, jacobians ? &blk.F : nullptr,
+                         jacobians ? &blk.E : nullptr)) {
+      state_ = State::kBehindCamera;  // the cached point is behind a camera at these poses
+      return Status::ok();
+    }
+    Eigen::Vector3d r = inv_sigma_ * (zhat - z_[i]);
+    const bool mono = isMono(z_[i]);
+    if (mono) r[1] = 0.0;
+    const double sq = r.squaredNorm();
+    total += noiseModel().errorFromWhitened(sq);
+    if (!jacobians) continue;
+    const double scale = noiseModel().robustScale(sq);
+    blk.b = -scale * r;
+    blk.F *= scale * inv_sigma_;
+    blk.E *= scale * inv_sigma_;
+    if (mono) {
+      blk.F.row(1).setZero();
+      blk.E.row(1).setZero();
+    }
+    if (!blk.F.allFinite() || !blk.E.allFinite()) {
+      return Status(StatusCode::kNonFinite,
+                    "smart stereo factor on" + keyList(keys()) + ": Jacobian is not finite");
+    }
+  }
+  if (!std::isfinite(total)) {
+    return Status(StatusCode::kNonFinite,
+                  "smart stereo factor on" + keyList(keys()) + ": residual is not finite");
+  }
+  state_ = State::kValid;
+  *error = total;
+  return Status::ok();
+}
+
+Status SmartStereoFactor::error(const Values& values, double* error) const {
+  return evaluate(values, false, error);
+}
+
+Expected<SmartStereoFactor::State> SmartStereoFactor::triangulate(const Values& values) const {
+  double e = 0.0;
+  const Status st = evaluate(values, false, &e);
+  if (!st.isOk()) return st;
+  return state_;
+}
+
+void SmartStereoFactor::degenerateHessian(HessianFactor* out) const {
+  if (params_.degeneracy == SmartStereoParams::Degeneracy::kZeroFactor) {
+    out->reset(keys(), dims_);
+  } else {
+    out->reset(kNoKeys, kNoDims);
+  }
+  out->augmentedInformation().setZero();
+}
+
+void SmartStereoFactor::degenerateJacobian(JacobianFactor* out) const {
+  if (params_.degeneracy == SmartStereoParams::Degeneracy::kZeroFactor) {
+    out->reset(keys(), dims_, 0);
+  } else {
+    out->reset(kNoKeys, kNoDims, 0);
+  }
+}
+
+Status SmartStereoFactor::linearizeHessian(const Values& values, HessianFactor* out) const {
+  double e = 0.0;
+  CANOPY_RETURN_IF_ERROR(evaluate(values, true, &e));
+  if (state_ != State::kValid) {
+    degenerateHessian(out);
+    return Status::ok();
+  }
+  const int m = numViews();
+  Eigen::Matrix3d EtE = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d Etb = Eigen::Vector3d::Zero();
+  double btb = 0.0;
+  for (const ViewBlock& blk : blocks_) {
+    EtE.noalias() += blk.E.transpose() * blk.E;
+    Etb.noalias() += blk.E.transpose() * blk.b;
+    btb += blk.b.squaredNorm();
+  }
+  // P = (EᵀE)⁻¹: the landmark's information must be positive definite (a valid
+  // triangulation guarantees it up to round-off; a zero robust weight can still remove it).
+  const Eigen::LDLT<Eigen::Matrix3d> ldlt(EtE);
+  const Eigen::Vector3d D = ldlt.vectorD();
+  if (ldlt.info() != Eigen::Success || !(D.minCoeff() > 1e-12 * D.maxCoeff())) {
+    state_ = State::kDegenerate;
+    degenerateHessian(out);
+    return Status::ok();
+  }
+  const Eigen::Matrix3d P = ldlt.solve(Eigen::Matrix3d::Identity());
+  const Eigen::Vector3d PEtb = P * Etb;
+  for (ViewBlock& blk : blocks_) {
+    blk.FtE.noalias() = blk.F.transpose() * blk.E;
+    blk.FtEP.noalias() = blk.FtE * P;
+  }
+  out->reset(keys(), dims_);
+  Eigen::MatrixXd& info = out->augmentedInformation();
+  const int n = 6 * m;
+  for (int i = 0; i < m; ++i) {
+    const ViewBlock& bi = blocks_[i];
+    Eigen::Matrix<double, 6, 6> Gii;
+    Gii.noalias() = bi.F.transpose() * bi.F;
+    Gii.noalias() -= bi.FtEP * bi.FtE.transpose();
+    info.block<6, 6>(6 * i, 6 * i) = Gii;
+    for (int j = i + 1; j < m; ++j) {
+      Eigen::Matrix<double, 6, 6> Gij;
+      Gij.noalias() = -bi.FtEP * blocks_[j].FtE.transpose();
+      info.block<6, 6>(6 * i, 6 * j) = Gij;
+      info.block<6, 6>(6 * j, 6 * i) = Gij.transpose();
+    }
+    Eigen::Matrix<double, 6, 1> gi;
+    gi.noalias() = bi.F.transpose() * bi.b;
+    gi.noalias() -= bi.FtE * PEtb;
+    info.block<6, 1>(6 * i, n) = gi;
+    info.block<1, 6>(n, 6 * i) = gi.transpose();
+  }
+  info(n, n) = btb - Etb.dot(PEtb);
+  return Status::ok();
+}
+
+Status SmartStereoFactor::linearize(const Values& values, JacobianFactor* out) const {
+  double e = 0.0;
+  CANOPY_RETURN_IF_ERROR(evaluate(values, true, &e));
+  if (state_ != State::kValid) {
+    degenerateJacobian(out);
+    return Status::ok();
+  }
+  const int m = numViews();
+  const int rows = static_cast<int>(workspace_.rows());
+  const int cols = static_cast<int>(workspace_.cols());
+  Eigen::MatrixXd& W = workspace_;
+  W.setZero();
+  // [E F b], the u_right row left out of mono views.
+  int row = 0;
+  for (int i = 0; i < m; ++i) {
+    const ViewBlock& blk = blocks_[i];
+    const bool mono = isMono(z_[i]);
+    for (int k = 0; k < 3; ++k) {
+      if (mono && k == 1) continue;
+      W.block<1, 3>(row, 0) = blk.E.row(k);
+      W.block<1, 6>(row, 3 + 6 * i) = blk.F.row(k);
+      W(row, cols - 1) = blk.b[k];
+      ++row;
+    }
+  }
+  // Three Householder reflections zero E below its first three rows; the rows below are
+  // Q_Nᵀ[F b] (Golub & Van Loan, "Matrix Computations", 4th ed., Alg. 5.2.1). Column k of W
+  // holds the Householder vector while it is applied.
+  for (int k = 0; k < 3 && k < rows; ++k) {
+    const int len = rows - k;
+    auto v = W.col(k).segment(k, len);
+    const double norm = v.norm();
+    if (norm == 0.0) continue;
+    const double alpha = v[0] > 0.0 ? -norm : norm;
+    v[0] -= alpha;
+    const double vv = v.squaredNorm();
+    for (int j = k + 1; j < cols; ++j) {
+      auto c = W.col(j).segment(k, len);
+      c -= (2.0 * v.dot(c) / vv) * v;
+    }
+  }
+  const int out_rows = std::max(rows - 3, 0);
+  out->reset(keys(), dims_, out_rows);
+  out->matrix() = W.bottomRightCorner(out_rows, cols - 3);
+  return Status::ok();
+}
+
+Expected<std::unique_ptr<LinearizedFactor>> SmartStereoFactor::freeze(const Values& values) const {
+  HessianFactor hessian;
+  JacobianFactor jacobian;
+  const bool use_hessian = linearForm() == LinearForm::kHessian;
+  CANOPY_RETURN_IF_ERROR(use_hessian ? linearizeHessian(values, &hessian)
+                                     : linearize(values, &jacobian));
+  if (state_ != State::kValid) {
+    return Status(StatusCode::kFailedPrecondition, "smart stereo factor on" + keyList(keys()) +
+                                                       ": landmark is " + toString(state_) +
+                                                       ", nothing to freeze");
+  }
+  Values x0;
+  x0.reserve(observations_.size());
+  for (int i = 0; i < numViews(); ++i) x0.insertOrAssign(observations_[i].pose, T_w_b_[i]);
+  return use_hessian ? LinearizedFactor::fromHessian(std::move(hessian), x0)
+                     : LinearizedFactor::fromJacobian(std::move(jacobian), x0);
+}
+
+}  // namespace canopy

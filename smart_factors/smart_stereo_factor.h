@@ -1,0 +1,156 @@
+// SmartStereoFactor: all stereo observations of one landmark, on the poses that saw it
+// only. The landmark is not a variable: the factor triangulates it (triangulation.h) from
+// the current poses and eliminates it from the linearization.
+//
+// Stacking the whitened observations i = 1..m (pose keys X(k_i), Pose3 T_w_b; the camera is
+// T_w_b · T_b_c), the linear model about the triangulated point p is
+//   ½‖F·δx + E·δp - b‖²,   F = blockdiag(F_i) (3x6 each), E = [E_i] (3x3 each), b = -r,
+// and the factor is its minimum over δp (Schur complement of the landmark; e.g. Triggs et
+// al., "Bundle adjustment — a modern synthesis", 2000, §6.1; Usenko et al., "Visual-inertial
+// mapping with non-linear factor recovery", 2020, §IV for the equivalent null-space form):
+//   Hessian form (linearizeHessian): G = FᵀF - FᵀE·P·EᵀF, g = Fᵀb - FᵀE·P·Eᵀb,
+//                                     f = bᵀb - bᵀE·P·Eᵀb,  P = (EᵀE)⁻¹;
+//   Jacobian form (linearize):       A = Qᵀ_N·F, b = Qᵀ_N·b with Q_N an orthonormal basis of
+//                                     the left null space of E (Householder QR of E),
+// the same quadratic (QᵀQ = I - E·P·Eᵀ). error() is Σ ρ(‖r_i‖) (½‖r_i‖² without a robust
+// loss) at the triangulated point. A robust loss reweights each observation by √w(‖r_i‖)
+// before the elimination (iteratively reweighted least squares).
+//
+// Mono observations (u_right missing, or a disparity below the triangulation's
+// min_disparity) use only u_left and v. A factor's observations are fixed at creation:
+// withObservation() makes the factor with one more (the back end swaps it in through the
+// smoother's remove/add).
+//
+// The triangulated point is cached: it is recomputed only when some camera pose moved by
+// more than triangulation.retriangulation_threshold since the last triangulation. The cache
+// and the per-view blocks are mutable, so evaluating one factor from two threads at once is
+// not supported (solvers linearize a factor from one thread). After the first
+// linearization nothing allocates when the factor is linearized again into the same
+// HessianFactor / JacobianFactor.
+//
+// When the landmark is not usable (state() other than kValid) the factor contributes no
+// error, and its linearization follows SmartStereoParams::degeneracy; never an exception.
+#pragma once
+
+#include <Eigen/Core>
+#include <memory>
+#include <vector>
+
+#include "core/common/expected.h"
+#include "core/graph/factor.h"
+#include "core/graph/linearized_factor.h"
+#include "smart_factors/stereo_camera.h"
+#include "smart_factors/triangulation.h"
+
+namespace canopy {
+
+struct SmartStereoParams {
+  enum class Linearization {
+    kHessian,   // linearForm() = kHessian: solvers that can ask for the Schur complement
+    kJacobian,  // linearForm() = kJacobian: solvers use the null-space projected factor
+  };
+  enum class Degeneracy {
+    kZeroFactor,     // a linear factor on all the pose keys with zero information
+    kNoInformation,  // an empty linear factor (no keys, no rows)
+  };
+  Linearization linearization = Linearization::kHessian;
+  Degeneracy degeneracy = Degeneracy::kZeroFactor;
+  double pixel_sigma = 1.0;                // isotropic pixel noise [px], every coordinate
+  RobustLoss robust = RobustLoss::none();  // on the whitened error of each observation
+  TriangulationParams triangulation;
+};
+
+struct StereoObservation {
+  Key pose;             // X(k): Pose3 T_w_b
+  StereoMeasurement z;  // (u_left, u_right, v) [px], u_right NaN for mono
+};
+
+class SmartStereoFactor final : public NonlinearFactor {
+ public:
+  enum class State {
+    kUntriangulated,  // not evaluated yet
+    kValid,
+    kDegenerate,
+    kBehindCamera,  // at triangulation, or the cached point is behind a camera at these poses
+    kOutlier,
+    kFarPoint,
+  };
+
+  // kInvalidArgument for a σ that is not positive, a robust loss with k ≤ 0, or a
+  // non-finite u_left or v; kAlreadyExists (naming the key) for two observations of one
+  // pose, kInvalidArgument for no observations (a factor without keys has no place in a
+  // graph; solvers may refuse it).
+  static Expected<std::unique_ptr<SmartStereoFactor>> create(
+      const std::vector<StereoObservation>& observations, const StereoCamera& camera,
+      const SmartStereoParams& params = SmartStereoParams());
+
+  // This factor with one more observation; kAlreadyExists when `observation.pose` is already
+  // observed.
+  Expected<std::unique_ptr<SmartStereoFactor>> withObservation(
+      const StereoObservation& observation) const;
+
+  Status error(const Values& values, double* error) const override;
+  // Null-space projected JacobianFactor on the pose keys, 3m - 3 rows for m stereo views
+  // (2 per mono view).
+  Status linearize(const Values& values, JacobianFactor* out) const override;
+  LinearForm linearForm() const override;
+  // Schur-complement HessianFactor on the pose keys.
+  Status linearizeHessian(const Values& values, HessianFactor* out) const override;
+
+  // The factor's linearization at `values` (in its linearForm()), as a linear factor on its
+  // pose keys that remembers `values` as its linearization point: used in place of this
+  // factor from then on (before one of its poses is marginalized). kFailedPrecondition,
+  // naming the state and the keys, when the landmark is not usable at `values`.
+  Expected<std::unique_ptr<LinearizedFactor>> freeze(const Values& values) const;
+
+  // Triangulates at `values` if needed (see the cache above) and returns the state.
+  Expected<State> triangulate(const Values& values) const;
+
+  State state() const { return state_; }
+  // The cached landmark in the world frame (valid when state() == kValid).
+  const Eigen::Vector3d& point() const { return point_; }
+  const std::vector<StereoObservation>& observations() const { return observations_; }
+  int numViews() const { return static_cast<int>(observations_.size()); }
+  const StereoCamera& camera() const { return camera_; }
+  const SmartStereoParams& params() const { return params_; }
+
+ private:
+  // Per view: whitened (and robustly reweighted) blocks of the linear model.
+  struct ViewBlock {
+    Eigen::Matrix<double, 3, 6> F;
+    Eigen::Matrix3d E;
+    Eigen::Vector3d b;
+    Eigen::Matrix<double, 6, 3> FtE;
+    Eigen::Matrix<double, 6, 3> FtEP;
+  };
+
+  SmartStereoFactor(const std::vector<StereoObservation>& observations, const StereoCamera& camera,
+                    const SmartStereoParams& params, NoiseModel noise);
+  // Looks up the poses, re-triangulates when needed, and evaluates the whitened residuals
+  // (and blocks F, E, b when `jacobians`); *error gets the factor's error.
+  Status evaluate(const Values& values, bool jacobians, double* error) const;
+  Status updateTriangulation(const Values& values) const;
+  void degenerateHessian(HessianFactor* out) const;
+  void degenerateJacobian(JacobianFactor* out) const;
+
+  std::vector<StereoObservation> observations_;
+  std::vector<StereoMeasurement> z_;  // measurements with unused right pixels set to NaN
+  std::vector<int> dims_;             // 6 per view
+  StereoCamera camera_;
+  SmartStereoParams params_;
+  double inv_sigma_;
+
+  // Cache (see the header comment).
+  mutable State state_ = State::kUntriangulated;
+  mutable State triangulation_state_ = State::kUntriangulated;
+  mutable Eigen::Vector3d point_ = Eigen::Vector3d::Zero();
+  mutable std::vector<Pose3> T_w_b_;               // body poses at the current values
+  mutable std::vector<Pose3> T_w_c_;               // camera poses at the current values
+  mutable std::vector<Pose3> T_w_c_triangulated_;  // ... at the last triangulation
+  mutable std::vector<ViewBlock> blocks_;
+  mutable Eigen::MatrixXd workspace_;  // [E F b] for the null-space projection
+};
+
+const char* toString(SmartStereoFactor::State state);
+
+}  // namespace canopy

@@ -1,0 +1,62 @@
+// StereoCamera: a rectified stereo pair (StereoCalibration) rigidly mounted on a body.
+//
+// Frames: T_w_b maps body (IMU) points into the world; T_b_c maps points of the rectified
+// left camera frame (z forward, x right, y down) into the body, p_b = T_b_c · p_c. A stereo
+// measurement is (u_left, u_right, v) in pixels; u_right is NaN for a mono-only
+// observation (the point was not matched in the right image).
+//
+// Jacobians with respect to poses are for the right perturbation T ⊞ ξ = T · Exp(ξ),
+// ξ = (ω, ρ) (core/manifold/pose3.h).
+#pragma once
+
+#include <Eigen/Core>
+#include <cmath>
+
+#include "core/manifold/pose3.h"
+#include "smart_factors/stereo_calibration.h"
+
+namespace canopy {
+
+// (u_left, u_right, v) [px].
+using StereoMeasurement = Eigen::Vector3d;
+
+// True when the right pixel is missing (not finite).
+inline bool isMono(const StereoMeasurement& z) { return !std::isfinite(z[1]); }
+
+class StereoCamera {
+ public:
+  using PoseJacobian = Eigen::Matrix<double, 3, 6>;
+
+  StereoCamera(const StereoCalibration& calibration, const Pose3& T_b_c = Pose3())
+      : K_(calibration), T_b_c_(T_b_c), T_c_b_(T_b_c.inverse()) {}
+
+  const StereoCalibration& calibration() const { return K_; }
+  const Pose3& bodyToCamera() const { return T_b_c_; }
+  // T_w_c = T_w_b · T_b_c.
+  Pose3 cameraPose(const Pose3& T_w_b) const { return T_w_b * T_b_c_; }
+
+  // Projection of a point of the left camera frame, and d z / d p_c. false (outputs
+  // unspecified) unless the point is in front of the camera (z > 0).
+  static bool projectCamera(const StereoCalibration& K, const Eigen::Vector3d& p_c,
+                            StereoMeasurement* z, Eigen::Matrix3d* d_z_d_p_c = nullptr);
+
+  // z = π(T_c_b · T_w_b⁻¹ · p_w), all three pixels, with d z / d T_w_b and d z / d p_w
+  // where non-null. false when the point is not in front of the camera.
+  bool project(const Pose3& T_w_b, const Eigen::Vector3d& p_w, StereoMeasurement* z,
+               PoseJacobian* d_z_d_T_w_b = nullptr, Eigen::Matrix3d* d_z_d_p_w = nullptr) const;
+
+  // The point in the left camera frame at the depth given by the disparity u_left - u_right,
+  // and d p_c / d z. false when the measurement is mono or its disparity is not positive.
+  static bool backprojectCamera(const StereoCalibration& K, const StereoMeasurement& z,
+                                Eigen::Vector3d* p_c, Eigen::Matrix3d* d_p_c_d_z = nullptr);
+  // The same point in the world frame for a body at T_w_b, and d p_w / d z.
+  bool backproject(const Pose3& T_w_b, const StereoMeasurement& z, Eigen::Vector3d* p_w,
+                   Eigen::Matrix3d* d_p_w_d_z = nullptr) const;
+
+ private:
+  StereoCalibration K_;
+  Pose3 T_b_c_;
+  Pose3 T_c_b_;
+};
+
+}  // namespace canopy

@@ -1,0 +1,73 @@
+// Re-linearizing a smart factor (Hessian and Jacobian modes, with re-triangulation) must not
+// touch the heap once its output factor has the right shape (STYLE.md §5). This executable
+// replaces the global operator new to count every allocation, Eigen's and the standard
+// library's alike.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+#include <random>
+
+#include "smart_factors/smart_stereo_factor.h"
+#include "tests/smart_factors/scene.h"
+
+namespace {
+std::atomic<long> g_allocations{0};
+}  // namespace
+
+void* operator new(std::size_t size) {
+  ++g_allocations;
+  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+namespace canopy {
+namespace {
+
+void checkNoAllocation(SmartStereoParams::Linearization mode) {
+  std::mt19937 rng(31);
+  const test::Scene s = test::makeScene(rng, 10, 0.5, {3});
+  SmartStereoParams params;
+  params.linearization = mode;
+  params.triangulation.retriangulation_threshold = 0.0;  // re-triangulate every time
+  const auto factor = SmartStereoFactor::create(test::observationsOf(s), s.camera, params).value();
+  const Values a = test::poseValues(rng, s, 0.01);
+  const Values b = test::poseValues(rng, s, 0.01);
+  HessianFactor h;
+  JacobianFactor j;
+  const bool hessian = mode == SmartStereoParams::Linearization::kHessian;
+  ASSERT_TRUE((hessian ? factor->linearizeHessian(a, &h) : factor->linearize(a, &j)).isOk());
+  double e = 0.0;
+  const long before = g_allocations.load();
+  for (int it = 0; it < 10; ++it) {
+    const Values& v = it % 2 == 0 ? b : a;
+    const Status st = hessian ? factor->linearizeHessian(v, &h) : factor->linearize(v, &j);
+    const Status se = factor->error(v, &e);
+    if (!st.isOk() || !se.isOk()) break;
+  }
+  const long after = g_allocations.load();
+  EXPECT_EQ(after - before, 0);
+  EXPECT_EQ(factor->state(), SmartStereoFactor::State::kValid);
+}
+
+TEST(SmartStereoFactorAllocation, HessianRelinearizationDoesNotAllocate) {
+  checkNoAllocation(SmartStereoParams::Linearization::kHessian);
+}
+
+TEST(SmartStereoFactorAllocation, JacobianRelinearizationDoesNotAllocate) {
+  checkNoAllocation(SmartStereoParams::Linearization::kJacobian);
+}
+
+// The counter itself works (so the tests above can fail).
+TEST(SmartStereoFactorAllocation, CounterSeesAllocations) {
+  const long before = g_allocations.load();
+  HessianFactor h;
+  h.reset({X(0), X(1)}, {6, 6});
+  EXPECT_GT(g_allocations.load() - before, 0);
+}
+
+}  // namespace
+}  // namespace canopy

@@ -1,0 +1,243 @@
+// Smart factors in the fixed-lag smoother (needs core/smoother): freezing before
+// marginalization, and the GTSAM #595 class of degenerate smart factors.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <random>
+#include <unordered_set>
+#include <vector>
+
+#include "core/batch/batch_solver.h"
+#include "core/graph/between_factor.h"
+#include "core/graph/prior_factor.h"
+#include "core/smoother/fixed_lag_smoother.h"
+#include "smart_factors/freeze.h"
+#include "smart_factors/smart_stereo_factor.h"
+#include "smart_factors/stereo_projection_factor.h"
+#include "tests/smart_factors/scene.h"
+#include "tests/support/random.h"
+
+namespace canopy {
+namespace {
+
+constexpr std::int64_t kSecond = 1000000000;
+
+// Every key of every live factor still has an estimate, and none was marginalized.
+::testing::AssertionResult noReferenceToMarginalizedKeys(const FixedLagSmoother& smoother,
+                                                         const std::unordered_set<Key>& gone) {
+  const Values estimate = smoother.calculateEstimate();
+  const FactorGraph& g = smoother.factors();
+  for (FactorSlot s = 0; s < g.numSlots(); ++s) {
+    const NonlinearFactor* f = g.at(s);
+    if (f == nullptr) continue;
+    for (Key k : f->keys()) {
+      if (gone.count(k) != 0 || !estimate.exists(k))
+        return ::testing::AssertionFailure() << "slot " << s << " references " << k;
+    }
+  }
+  return ::testing::AssertionSuccess();
+}
+
+// A landmark seen by every keyframe while the window (4 keyframes) slides over 12: its smart
+// factor grows by one observation per keyframe and is frozen whenever one of its poses is
+// about to leave, then a new one starts. The result must stay close to the batch solution
+// with the landmark as an explicit variable.
+TEST(SmartFactorsSmoother, FreezingAndMarginalizationTogether) {
+  for (auto mode :
+       {SmartStereoParams::Linearization::kHessian, SmartStereoParams::Linearization::kJacobian}) {
+    SCOPED_TRACE(mode == SmartStereoParams::Linearization::kHessian ? "hessian" : "jacobian");
+    std::mt19937 rng(51);
+    constexpr int kN = 12;
+    const test::Scene scene = test::makeScene(rng, kN, 0.5);
+    const Values initial = test::poseValues(rng, scene, 0.01);
+    const NoiseModel odo_noise = NoiseModel::isotropic(6, 0.01).value();
+    std::vector<Pose3> odometry;
+    for (int k = 1; k < kN; ++k) {
+      odometry.push_back(Pose3::between(scene.T_w_b[k - 1], scene.T_w_b[k])
+                             .boxplus(test::randomVector<6>(rng, 0.005)));
+    }
+    SmartStereoParams params;
+    params.linearization = mode;
+
+    FixedLagSmootherOptions options;
+    options.lag_ns = 3 * kSecond;
+    FixedLagSmoother smoother(options);
+    std::unordered_set<Key> gone;
+    FactorSlot live = 0;
+    bool has_live = false;
+    int frozen = 0;
+    std::vector<int> segment(kN, 0);  // which smart factor observed keyframe k
+    int segments = 0;
+    for (int k = 0; k < kN; ++k) {
+      const KeyTimestamps stamp = {{X(k), k * kSecond}};
+      FactorGraph new_factors;
+      std::vector<FactorSlot> remove;
+      const std::vector<Key> leaving =
+          keysLeavingWindow(smoother.timestamps(), stamp, smoother.lag());
+      FreezeSummary summary;
+      ASSERT_TRUE(freezeBeforeMarginalization(smoother.factors(), leaving,
+                                              smoother.isam2().linearizationPoint(), &new_factors,
+                                              &remove, &summary)
+                      .isOk());
+      frozen += static_cast<int>(summary.frozen_slots.size());
+      const bool live_frozen =
+          has_live && std::find(remove.begin(), remove.end(), live) != remove.end();
+      const StereoObservation obs{X(k), scene.measured[k]};
+      std::unique_ptr<SmartStereoFactor> smart;
+      if (has_live && !live_frozen) {
+        const auto* f = static_cast<const SmartStereoFactor*>(smoother.factors().at(live));
+        smart = f->withObservation(obs).value();
+        remove.push_back(live);
+      } else {
+        smart = SmartStereoFactor::create({obs}, scene.camera, params).value();
+        ++segments;
+      }
+      segment[k] = segments - 1;
+      const std::size_t smart_index = new_factors.size();
+      new_factors.add(std::move(smart));
+      if (k == 0) {
+        new_factors.emplace<PriorFactor<Pose3>>(X(0), initial.at<Pose3>(X(0)), odo_noise);
+      } else {
+        new_factors.emplace<BetweenFactor<Pose3>>(X(k - 1), X(k), odometry[k - 1], odo_noise);
+      }
+      // The new pose is predicted by odometry from the current estimate, as a back end would.
+      Values new_values;
+      Pose3 predicted = initial.at<Pose3>(X(0));
+      if (k > 0) {
+        Pose3 previous;
+        ASSERT_TRUE(smoother.calculateEstimate(X(k - 1), &previous).isOk());
+        predicted = previous * odometry[k - 1];
+      }
+      ASSERT_TRUE(new_values.insert(X(k), predicted).isOk());
+      const FixedLagResult r = smoother.update(std::move(new_factors), new_values, stamp, remove);
+      ASSERT_TRUE(r.status.isOk()) << "keyframe " << k << ": " << r.status.toString();
+      live = r.new_factor_slots[smart_index];
+      has_live = true;
+      for (Key key : r.marginalized_keys) gone.insert(key);
+      EXPECT_EQ(std::vector<Key>(r.marginalized_keys), leaving) << "keyframe " << k;
+      ASSERT_TRUE(noReferenceToMarginalizedKeys(smoother, gone)) << "keyframe " << k;
+    }
+    EXPECT_EQ(gone.size(), static_cast<std::size_t>(kN - 4));
+    EXPECT_GE(frozen, 2);
+
+    // Batch references: (a) one explicit landmark, as the issue asks; (b) one explicit
+    // landmark per smart factor segment, the problem the smoother actually solves (a frozen
+    // track that is seen again continues as a new, independent smart factor).
+    const Values estimate = smoother.calculateEstimate();
+    for (const bool split : {false, true}) {
+      FactorGraph batch;
+      Values batch_values = initial;
+      batch.emplace<PriorFactor<Pose3>>(X(0), initial.at<Pose3>(X(0)), odo_noise);
+      for (int k = 0; k < kN; ++k) {
+        if (k > 0) batch.emplace<BetweenFactor<Pose3>>(X(k - 1), X(k), odometry[k - 1], odo_noise);
+        const Key l = L(split ? segment[k] : 0);
+        if (!batch_values.exists(l)) {
+          const Eigen::Vector3d p0 = scene.landmark + Eigen::Vector3d(0.05, -0.05, 0.1);
+          ASSERT_TRUE(batch_values.insert(l, p0).isOk());
+        }
+        batch.emplace<StereoProjectionFactor>(X(k), l, scene.measured[k], scene.camera,
+                                              NoiseModel::isotropic(3, 1.0).value());
+      }
+      BatchOptions bo;
+      bo.relative_error_tol = 1e-12;
+      bo.absolute_error_tol = 1e-12;
+      const BatchSummary bs = optimizeBatch(batch, bo, &batch_values);
+      ASSERT_TRUE(bs.status.isOk()) << bs.toString();
+      double max_dt = 0.0, max_dR = 0.0, truth_dt = 0.0;
+      for (int k = kN - 4; k < kN; ++k) {
+        const Pose3& a = estimate.at<Pose3>(X(k));
+        const Pose3& b = batch_values.at<Pose3>(X(k));
+        max_dt = std::max(max_dt, (a.translation() - b.translation()).norm());
+        max_dR = std::max(max_dR, a.rotation().boxminus(b.rotation()).norm());
+        truth_dt = std::max(truth_dt, (scene.T_w_b[k].translation() - b.translation()).norm());
+      }
+      std::printf(
+          "{\"test\": \"freeze_marginalize\", \"mode\": \"%s\", \"reference\": \"%s\", "
+          "\"frozen\": %d, \"max_translation_diff_m\": %.3g, "
+          "\"max_rotation_diff_rad\": %.3g, \"batch_vs_truth_m\": %.3g}\n",
+          mode == SmartStereoParams::Linearization::kHessian ? "hessian" : "jacobian",
+          split ? "landmark per segment" : "one landmark", frozen, max_dt, max_dR, truth_dt);
+      if (split) {
+        // Only the fixed linearization points of the frozen and marginal factors differ.
+        EXPECT_LT(max_dt, 5e-4);
+        EXPECT_LT(max_dR, 2e-4);
+      } else {
+        // Splitting the track loses the constraint between segments: well within the
+        // estimate's own error against the truth.
+        EXPECT_LT(max_dt, 0.5 * truth_dt);
+        EXPECT_LT(max_dt, 0.02);
+        EXPECT_LT(max_dR, 0.01);
+      }
+    }
+  }
+}
+
+// GTSAM #595: a smart factor without observations (refused at creation), and ones with a
+// single observation (mono: degenerate; stereo: no pose information) added to the smoother, then
+// the marginal covariance of every key. Each step succeeds or reports a clear status; the smoother
+// stays usable.
+TEST(SmartFactorsSmoother, EmptyAndSingleObservationSmartFactors) {
+  for (auto degeneracy : {SmartStereoParams::Degeneracy::kZeroFactor,
+                          SmartStereoParams::Degeneracy::kNoInformation}) {
+    for (auto mode : {SmartStereoParams::Linearization::kHessian,
+                      SmartStereoParams::Linearization::kJacobian}) {
+      SmartStereoParams params;
+      params.degeneracy = degeneracy;
+      params.linearization = mode;
+      std::mt19937 rng(52);
+      const test::Scene scene = test::makeScene(rng, 3, 0.5, {1});
+      FixedLagSmootherOptions options;
+      options.lag_ns = 10 * kSecond;
+      FixedLagSmoother smoother(options);
+      const NoiseModel noise = NoiseModel::isotropic(6, 0.05).value();
+      FactorGraph g0;
+      g0.emplace<PriorFactor<Pose3>>(X(0), scene.T_w_b[0], noise);
+      g0.emplace<BetweenFactor<Pose3>>(X(0), X(1), Pose3::between(scene.T_w_b[0], scene.T_w_b[1]),
+                                       noise);
+      Values v0;
+      ASSERT_TRUE(v0.insert(X(0), scene.T_w_b[0]).isOk());
+      ASSERT_TRUE(v0.insert(X(1), scene.T_w_b[1]).isOk());
+      ASSERT_TRUE(smoother.update(std::move(g0), v0, {{X(0), 0}, {X(1), kSecond}}).status.isOk());
+
+      // No observations: refused at creation with a status, so it never reaches the smoother.
+      const auto empty = SmartStereoFactor::create({}, scene.camera, params);
+      ASSERT_FALSE(empty.isOk());
+      EXPECT_EQ(empty.status().code(), StatusCode::kInvalidArgument);
+      FactorGraph g1;
+      g1.add(SmartStereoFactor::create({{X(1), scene.measured[1]}}, scene.camera, params).value());
+      g1.add(SmartStereoFactor::create({{X(0), scene.measured[0]}}, scene.camera, params).value());
+      const FixedLagResult r = smoother.update(std::move(g1), Values(), {});
+      if (!r.status.isOk()) {
+        EXPECT_FALSE(r.status.message().empty());
+        std::printf("#595 update status: %s\n", r.status.toString().c_str());
+      }
+      for (Key k : {X(0), X(1)}) {
+        Eigen::MatrixXd cov;
+        const Status st = smoother.marginalCovariance(k, &cov);
+        if (st.isOk()) {
+          EXPECT_EQ(cov.rows(), 6);
+          EXPECT_TRUE(cov.allFinite());
+          EXPECT_GT(cov.diagonal().minCoeff(), 0.0);
+        } else {
+          EXPECT_FALSE(st.message().empty());
+        }
+      }
+      // Still usable: a further keyframe goes in.
+      FactorGraph g2;
+      g2.emplace<BetweenFactor<Pose3>>(X(1), X(2), Pose3::between(scene.T_w_b[1], scene.T_w_b[2]),
+                                       noise);
+      Values v2;
+      ASSERT_TRUE(v2.insert(X(2), scene.T_w_b[2]).isOk());
+      const FixedLagResult r2 = smoother.update(std::move(g2), v2, {{X(2), 2 * kSecond}});
+      EXPECT_TRUE(r2.status.isOk()) << r2.status.toString();
+      Eigen::MatrixXd cov;
+      EXPECT_TRUE(smoother.marginalCovariance(X(2), &cov).isOk());
+    }
+  }
+}
+
+}  // namespace
+}  // namespace canopy

@@ -1,0 +1,13 @@
+# marginalizeLeaves, LinearizedFactor and the fixed-lag smoother (issue 4).
+canopy_add_test(canopy_test_linearized_factor SOURCES linearized_factor_test.cc
+                LABELS core smoother unit)
+canopy_add_test(canopy_test_marginalize_leaves SOURCES marginalize_leaves_test.cc
+                LABELS isam2 smoother unit)
+canopy_add_test(canopy_test_fixed_lag_linear SOURCES fixed_lag_linear_test.cc
+                LABELS smoother unit)
+canopy_add_test(canopy_test_fixed_lag_long SOURCES fixed_lag_long_test.cc LABELS smoother)
+canopy_add_test(canopy_test_fixed_lag_cases SOURCES fixed_lag_cases_test.cc LABELS smoother unit)
+canopy_add_test(canopy_test_fixed_lag_nonlinear SOURCES fixed_lag_nonlinear_test.cc
+                LABELS smoother unit LIBS canopy::datasets)
+canopy_add_test(canopy_test_fixed_lag_memory SOURCES fixed_lag_memory_test.cc LABELS smoother
+                LIBS canopy::datasets TIMEOUT 900)
