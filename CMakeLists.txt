@@ -24,6 +24,18 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 # SuiteSparse is required: CCOLAMD/COLAMD give the (constrained) orderings, CHOLMOD the batch
 # solver. Debian 12 ships 5.12 without a CMake config: toolchains/cmake/FindSuiteSparse.cmake.
 find_package(SuiteSparse REQUIRED COMPONENTS CCOLAMD COLAMD CHOLMOD)
+# OpenCV only for the stereo front end (vio/frontend). On by default natively; the ARM cross
+# builds turn it off (no OpenCV for the target is installed).
+if(CMAKE_CROSSCOMPILING)
+  set(_canopy_opencv_default OFF)
+else()
+  set(_canopy_opencv_default ON)
+endif()
+option(CANOPY_WITH_OPENCV "Build the OpenCV stereo front end and image-based replay"
+       ${_canopy_opencv_default})
+if(CANOPY_WITH_OPENCV)
+  find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs video calib3d features2d)
+endif()
 
 # Per-target warnings; errors only when CANOPY_WERROR is on (CI).
 add_library(canopy_warnings INTERFACE)
@@ -49,8 +61,12 @@ endif()
 
 # ---- install / export: find_package(canopy) from a user's project --------------------------
 include(CMakePackageConfigHelpers)
-install(TARGETS canopy_core canopy_smart_factors canopy_datasets canopy_vio canopy_warnings
-        EXPORT canopyTargets
+set(_canopy_install_targets canopy_core canopy_smart_factors canopy_datasets canopy_vio
+    canopy_warnings)
+if(TARGET canopy_frontend)
+  list(APPEND _canopy_install_targets canopy_frontend)
+endif()
+install(TARGETS ${_canopy_install_targets} EXPORT canopyTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
@@ -67,5 +83,5 @@ install(FILES ${PROJECT_BINARY_DIR}/canopyConfig.cmake ${PROJECT_BINARY_DIR}/can
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/canopy)
 
 message(STATUS "Canopy ${PROJECT_VERSION}: build type ${CMAKE_BUILD_TYPE}, tests ${CANOPY_BUILD_TESTS}, "
-               "benchmarks ${CANOPY_BUILD_BENCHMARKS}, tools ${CANOPY_BUILD_TOOLS}, unit tests only "
+               "benchmarks ${CANOPY_BUILD_BENCHMARKS}, OpenCV front end ${CANOPY_WITH_OPENCV}, tools ${CANOPY_BUILD_TOOLS}, unit tests only "
                "${CANOPY_UNIT_TESTS_ONLY}, Werror ${CANOPY_WERROR}, data ${CANOPY_DATA_DIR}")

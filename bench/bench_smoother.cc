@@ -56,7 +56,8 @@ int run(int lag, int updates) {
     const auto t0 = std::chrono::steady_clock::now();
     const FixedLagResult r =
         smoother.update(std::move(step.factors), step.values, step.timestamps, step.remove);
-    const double dt = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    const double dt =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     if (!r.status.isOk()) {
       std::fprintf(stderr, "lag %d, keyframe %d: %s\n", lag, k, r.status.toString().c_str());
       return 1;

@@ -1,9 +1,9 @@
-// The evaluation half of canopy_bench_datasets: seconds to evaluate a 30 000-pose trajectory (association, ATE
-// with each alignment, RPE at the five default segment lengths), one JSON object per line.
-// The trajectory: 150 s of a smooth 3D path at 200 Hz (about 270 m) as ground truth, and an
-// estimate at the same rate with a yaw drift, a scale error, a time offset of 1 ms and noise.
-// A last case times what canopy_evaluate does: read both files (EuRoC csv and TUM) and
-// evaluate with posyaw.
+// The evaluation half of canopy_bench_datasets: seconds to evaluate a 30 000-pose trajectory
+// (association, ATE with each alignment, RPE at the five default segment lengths), one JSON object
+// per line. The trajectory: 150 s of a smooth 3D path at 200 Hz (about 270 m) as ground truth, and
+// an estimate at the same rate with a yaw drift, a scale error, a time offset of 1 ms and noise. A
+// last case times what canopy_evaluate does: read both files (EuRoC csv and TUM) and evaluate with
+// posyaw.
 #include <algorithm>
 #include <chrono>
 #include <cmath>

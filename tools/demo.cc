@@ -1,97 +1,126 @@
-// canopy_demo: the main job of `./toolchains/canopy demo` until the VIO pipeline exists.
-// Generates a 3D pose graph with known ground truth (no external data needed), writes it as
-// g2o, reads it back, solves it with the batch Levenberg-Marquardt solver and prints
-// iterations, errors, time and the accuracy against the truth.
+// canopy_demo: the main job of `./toolchains/canopy demo`. Simulates a stereo-inertial
+// sequence from the built-in "lissajous" trajectory (EuRoC-like IMU and camera; nothing to
+// download), replays it through the fixed-lag VIO back end, refines the same factors with the
+// batch solver, and prints the accuracy and the per-keyframe latency.
 //
-//   canopy_demo [--rings N] [--poses-per-ring N] [--seed N] [--out FILE.g2o]
-#include <cmath>
+//   canopy_demo [--out DIR] [--duration SECONDS] [--seed N] [--trajectory lissajous|circle]
+//
+// Default output folder: <build dir>/demo (next to bin/), holding sequence/ (the simulated
+// EuRoC-layout data) and replay/ (trajectory, keyframes.csv, summary.json, eval/ plots).
+#include <unistd.h>
+
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <string>
 
-#include "core/batch/batch_solver.h"
-#include "datasets/g2o/g2o_reader.h"
-#include "datasets/synthetic/sphere_pose_graph.h"
+#include "datasets/simulator/procedural_trajectory.h"
+#include "datasets/simulator/simulation_writer.h"
+#include "datasets/simulator/simulator.h"
+#include "vio/tools/replay.h"
 
 namespace {
 
-using namespace canopy;
+using namespace canopy;  // NOLINT: a tool's main
 
-double positionRmse(const Values& values, const std::vector<Pose3>& truth) {
-  double sum = 0.0;
-  for (std::size_t k = 0; k < truth.size(); ++k) {
-    sum += (values.at<Pose3>(X(k)).translation() - truth[k].translation()).squaredNorm();
-  }
-  return std::sqrt(sum / static_cast<double>(truth.size()));
+std::string defaultOut() {
+  std::error_code ec;
+  const std::filesystem::path exe = std::filesystem::canonical("/proc/self/exe", ec);
+  if (ec) return (std::filesystem::temp_directory_path() / "canopy_demo").string();
+  return (exe.parent_path().parent_path() / "demo").string();
 }
 
 int usage(const char* argv0) {
-  std::fprintf(stderr, "usage: %s [--rings N] [--poses-per-ring N] [--seed N] [--out FILE.g2o]\n",
-               argv0);
+  std::fprintf(
+      stderr, "usage: %s [--out DIR] [--duration SECONDS] [--seed N] [--trajectory NAME]\n", argv0);
   return 2;
+}
+
+int fail(const Status& st) {
+  std::fprintf(stderr, "canopy_demo: %s\n", st.toString().c_str());
+  return 1;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  SpherePoseGraphOptions gen;
-  std::string out = (std::filesystem::temp_directory_path() / "canopy_demo_sphere.g2o").string();
+  std::string out = defaultOut();
+  std::string name = "lissajous";
+  double duration = 60.0;
+  std::uint64_t seed = 1;
   for (int a = 1; a < argc; ++a) {
     const bool has_value = a + 1 < argc;
-    if (std::strcmp(argv[a], "--rings") == 0 && has_value) {
-      gen.rings = std::atoi(argv[++a]);
-    } else if (std::strcmp(argv[a], "--poses-per-ring") == 0 && has_value) {
-      gen.poses_per_ring = std::atoi(argv[++a]);
-    } else if (std::strcmp(argv[a], "--seed") == 0 && has_value) {
-      gen.seed = static_cast<std::uint32_t>(std::atoi(argv[++a]));
-    } else if (std::strcmp(argv[a], "--out") == 0 && has_value) {
+    if (std::strcmp(argv[a], "--out") == 0 && has_value) {
       out = argv[++a];
+    } else if (std::strcmp(argv[a], "--duration") == 0 && has_value) {
+      duration = std::atof(argv[++a]);
+    } else if (std::strcmp(argv[a], "--seed") == 0 && has_value) {
+      seed = std::strtoull(argv[++a], nullptr, 10);
+    } else if (std::strcmp(argv[a], "--trajectory") == 0 && has_value) {
+      name = argv[++a];
     } else {
       return usage(argv[0]);
     }
   }
-  if (gen.rings < 2 || gen.poses_per_ring < 3) {
-    std::fprintf(stderr, "need at least 2 rings of 3 poses\n");
+  if (!(duration >= 5.0)) {
+    std::fprintf(stderr, "canopy_demo: --duration must be at least 5 s\n");
     return 2;
   }
 
-  std::printf("Canopy demo: batch Levenberg-Marquardt on a generated 3D pose graph\n");
-  const SpherePoseGraph sphere = makeSpherePoseGraph(gen);
-  if (Status st = writeG2o3d(sphere.graph, out); !st.isOk()) {
-    std::fprintf(stderr, "%s\n", st.toString().c_str());
-    return 1;
-  }
-  Expected<PoseGraph3d> loaded = readG2o3d(out);
-  if (!loaded.isOk()) {
-    std::fprintf(stderr, "%s\n", loaded.status().toString().c_str());
-    return 1;
-  }
-  FactorGraph graph;
-  Values values;
-  if (Status st = buildPoseGraphProblem(*loaded, PoseGraphBuildOptions(), &graph, &values);
-      !st.isOk()) {
-    std::fprintf(stderr, "%s\n", st.toString().c_str());
-    return 1;
-  }
+  std::printf("Canopy demo: stereo-inertial fixed-lag smoothing on a simulated sequence\n");
+  const std::string seq_dir = out + "/sequence";
+  const std::string replay_dir = out + "/replay";
+  std::error_code ec;
+  std::filesystem::remove_all(seq_dir, ec);
+  const datasets::SimulatorConfig config;  // EuRoC-like: ADIS16448 IMU, 752x480 stereo, 1 px
+  Expected<datasets::SplineTrajectory> trajectory = datasets::proceduralTrajectory(
+      name, duration + 1.0, static_cast<std::int64_t>(config.knot_spacing_s * 1e9));
+  if (!trajectory.isOk()) return fail(trajectory.status());
+  Expected<datasets::Simulator> sim =
+      datasets::Simulator::create(std::move(trajectory).value(), config, seed, duration);
+  if (!sim.isOk()) return fail(sim.status());
+  datasets::Simulator simulator = std::move(sim).value();
+  Expected<datasets::SimulationStats> stats = datasets::writeSimulationEuroc(&simulator, seq_dir);
+  if (!stats.isOk()) return fail(stats.status());
   std::printf(
-      "  graph     %zu poses, %zu edges (sphere of %d rings), written to and read from %s\n",
-      loaded->vertices.size(), loaded->edges.size(), gen.rings, out.c_str());
-  const double rmse_before = positionRmse(values, sphere.truth);
+      "  simulated  %.0f s of the '%s' trajectory: IMU 200 Hz, stereo 20 Hz, %.0f features per "
+      "frame, %lld outlier observations\n             -> %s\n",
+      duration, name.c_str(), stats->meanObservationsPerFrame(),
+      static_cast<long long>(stats->outliers), seq_dir.c_str());
 
-  const BatchSummary s = optimizeBatch(graph, BatchOptions(), &values);
-  if (!s.status.isOk()) {
-    std::fprintf(stderr, "solver failed: %s\n", s.status.toString().c_str());
-    return 1;
-  }
-  std::printf("  solver    Levenberg-Marquardt, CHOLMOD supernodal, COLAMD ordering\n");
-  std::printf("  iterations %d (%d linear solves), %s\n", s.iterations, s.linear_solves,
-              toString(s.termination));
-  std::printf("  error     initial %.6g, final %.10g\n", s.initial_error, s.final_error);
-  std::printf("  time      %.3f s (linearize %.3f s, factorize+solve %.3f s)\n", s.seconds,
-              s.seconds_linearize, s.seconds_factorize);
-  std::printf("  accuracy  position RMSE vs truth: %.3f m initial, %.3f m solved\n", rmse_before,
-              positionRmse(values, sphere.truth));
+  vio::ReplayOptions options;
+  options.dataset = seq_dir;
+  options.out_dir = replay_dir;
+  options.batch = true;
+  options.nees_every_n = 5;
+  options.progress = isatty(fileno(stderr)) != 0;
+  Expected<vio::ReplaySummary> s = vio::runReplay(options);
+  if (!s.isOk()) return fail(s.status());
+  std::printf(
+      "  back end   %d keyframes (every 0.2 s), 5 s window, %.0f smart factors on average\n",
+      s->keyframes, s->mean_smart_factors);
+  std::printf(
+      "  latency    per keyframe: median %.2f ms, p95 %.2f ms, p99 %.2f ms, max %.2f ms "
+      "(%.0f keyframes/s)\n",
+      s->latency_ms_p50, s->latency_ms_p95, s->latency_ms_p99, s->latency_ms_max,
+      1e3 / s->latency_ms_mean);
+  std::printf(
+      "  accuracy   ATE %.4f m, rotation %.3f deg (position+yaw alignment); "
+      "RPE %.3f %%\n",
+      s->ate_rmse_m, s->rot_rmse_deg, s->rpe_trans_mean_pct);
+  std::printf("  smoothed   each keyframe's estimate when it left the window: ATE %.4f m\n",
+              s->smoothed_ate_rmse_m);
+  std::printf(
+      "  batch      same factors, all keyframes, no marginalization: ATE %.4f m "
+      "(%d iterations, %.2f s)\n",
+      s->batch_ate_rmse_m, s->batch_iterations, s->batch_seconds);
+  std::printf("  consistency mean pose NEES %.2f (6 dof, %d samples)\n", s->nees_mean,
+              s->nees_samples);
+  std::printf("  memory     peak RSS %.0f MB\n", s->peak_rss_mb);
+  std::printf("  outputs    %s/{trajectory.csv, trajectory.tum, keyframes.csv, summary.json}\n",
+              replay_dir.c_str());
+  std::printf("  plots      %s/eval/trajectory_top.svg, %s/eval/error_over_time.svg\n",
+              replay_dir.c_str(), replay_dir.c_str());
   return 0;
 }

@@ -1,7 +1,6 @@
 #include "core/bayes_tree/clique_elimination.h"
 
 #include <Eigen/Cholesky>
-#include <Eigen/Eigenvalues>
 #include <Eigen/QR>
 #include <cmath>
 #include <string>
@@ -161,35 +160,19 @@ Status eliminateCholesky(const CliqueLayout& layout, const std::vector<GatheredF
   return Status::ok();
 }
 
-// Rows [R | d] of a Jacobian factor equivalent to a Hessian factor: from the eigen-
-// decomposition of the (positive semidefinite) augmented information.
-void hessianToRows(const HessianFactor& hf, Eigen::MatrixXd* rows) {
-  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(hf.augmentedInformation());
-  const Eigen::VectorXd& lambda = es.eigenvalues();
-  const double tol = 1e-12 * std::max(1.0, lambda.cwiseAbs().maxCoeff());
-  int r = 0;
-  for (int i = 0; i < lambda.size(); ++i) r += lambda[i] > tol ? 1 : 0;
-  rows->resize(r, lambda.size());
-  int k = 0;
-  for (int i = 0; i < lambda.size(); ++i) {
-    if (lambda[i] > tol)
-      rows->row(k++) = std::sqrt(lambda[i]) * es.eigenvectors().col(i).transpose();
-  }
-}
-
 Status eliminateQr(const CliqueLayout& layout, const std::vector<GatheredFactor>& factors,
                    Eigen::MatrixXd* conditional, CliqueMarginal* marginal) {
   const int n = layout.dim();
   const int nf = layout.frontalDim();
   const int ns = n - nf;
   int total_rows = 0;
-  std::vector<Eigen::MatrixXd> converted(factors.size());
+  std::vector<JacobianFactor> converted(factors.size());
   for (std::size_t i = 0; i < factors.size(); ++i) {
     if (const JacobianFactor* jf = factors[i].jacobian) {
       total_rows += jf->rows();
     } else {
-      hessianToRows(*factors[i].hessian, &converted[i]);
-      total_rows += static_cast<int>(converted[i].rows());
+      factors[i].hessian->toJacobian(&converted[i]);
+      total_rows += converted[i].rows();
     }
   }
   Eigen::MatrixXd Ab = Eigen::MatrixXd::Zero(std::max(total_rows, n + 1), n + 1);
@@ -205,7 +188,7 @@ Status eliminateQr(const CliqueLayout& layout, const std::vector<GatheredFactor>
       row += jf->rows();
     } else {
       const HessianFactor& hf = *factors[i].hessian;
-      const Eigen::MatrixXd& R = converted[i];
+      const Eigen::MatrixXd& R = converted[i].matrix();
       for (int k = 0; k < hf.numKeys(); ++k) {
         Ab.block(row, layout.offsets[pos[k]], R.rows(), hf.dim(k)) =
             R.middleCols(hf.offset(k), hf.dim(k));

@@ -35,8 +35,7 @@ struct SymbolicBayesTree {
 // variable), a variable only merges into its parent's clique when both have the same
 // group: the fixed-lag smoother uses this so that keys about to be marginalized never
 // share a clique with kept keys.
-SymbolicBayesTree eliminateSymbolic(int num_variables,
-                                    const std::vector<std::vector<int>>& factors,
+SymbolicBayesTree eliminateSymbolic(int num_variables, const std::vector<std::vector<int>>& factors,
                                     const std::vector<int>* merge_groups = nullptr);
 
 }  // namespace canopy

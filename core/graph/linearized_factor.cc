@@ -1,6 +1,5 @@
 #include "core/graph/linearized_factor.h"
 
-#include <Eigen/Eigenvalues>
 #include <cmath>
 #include <string>
 
@@ -27,12 +26,9 @@ Status checkPoint(const F& factor, const Values& x0, Values* kept) {
   return Status::ok();
 }
 
-std::vector<int> dimsOf(const JacobianFactor& f) {
-  std::vector<int> d(f.numKeys());
-  for (int i = 0; i < f.numKeys(); ++i) d[i] = f.dim(i);
-  return d;
-}
-std::vector<int> dimsOf(const HessianFactor& f) {
+// The tangent dimension of each key of a Jacobian or Hessian factor.
+template <class F>
+std::vector<int> dimsOf(const F& f) {
   std::vector<int> d(f.numKeys());
   for (int i = 0; i < f.numKeys(); ++i) d[i] = f.dim(i);
   return d;
@@ -51,7 +47,8 @@ Expected<std::unique_ptr<LinearizedFactor>> LinearizedFactor::fromJacobian(
   Values x0;
   CANOPY_RETURN_IF_ERROR(checkPoint(factor, linearization_point, &x0));
   if (!factor.matrix().allFinite()) {
-    return Status(StatusCode::kInvalidArgument, "LinearizedFactor: the Jacobian factor is not finite");
+    return Status(StatusCode::kInvalidArgument,
+                  "LinearizedFactor: the Jacobian factor is not finite");
   }
   std::vector<Key> keys = factor.keys();
   const int rows = factor.rows();
@@ -64,7 +61,8 @@ Expected<std::unique_ptr<LinearizedFactor>> LinearizedFactor::fromHessian(
   Values x0;
   CANOPY_RETURN_IF_ERROR(checkPoint(factor, linearization_point, &x0));
   if (!factor.augmentedInformation().allFinite()) {
-    return Status(StatusCode::kInvalidArgument, "LinearizedFactor: the Hessian factor is not finite");
+    return Status(StatusCode::kInvalidArgument,
+                  "LinearizedFactor: the Hessian factor is not finite");
   }
   std::vector<Key> keys = factor.keys();
   const int dim = factor.cols();
@@ -84,7 +82,8 @@ Status LinearizedFactor::stackedDelta(const Values& values, Eigen::VectorXd* del
   for (Key k : keys()) {
     const Value* x = values.findValue(k);
     if (x == nullptr) {
-      return Status(StatusCode::kNotFound, "LinearizedFactor: key " + k.toString() + " has no value");
+      return Status(StatusCode::kNotFound,
+                    "LinearizedFactor: key " + k.toString() + " has no value");
     }
     const Value& x0 = *x0_.findValue(k);
     const int d = tangentDim(x0);
@@ -129,27 +128,10 @@ Status LinearizedFactor::linearize(const Values& values, JacobianFactor* out) co
     out->b() -= jf->matrix().leftCols(n) * delta;
     return Status::ok();
   }
-  // Information form to rows: G = V·Λ·Vᵀ gives A = Λ^½·Vᵀ over the positive eigenvalues,
-  // and b solves Aᵀb = g' (exact in the range of G, where g' lies for a marginal).
-  const HessianFactor& hf = std::get<HessianFactor>(linear_);
-  const int n = hf.cols();
-  const Eigen::MatrixXd& info = hf.augmentedInformation();
-  const Eigen::MatrixXd G = info.topLeftCorner(n, n);
-  const Eigen::VectorXd g = info.col(n).head(n) - G * delta;
-  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(G);
-  const double tol = 1e-12 * std::max(1.0, eig.eigenvalues().cwiseAbs().maxCoeff());
-  int rank = 0;
-  for (int i = 0; i < n; ++i) rank += eig.eigenvalues()(i) > tol ? 1 : 0;
-  out->reset(hf.keys(), dimsOf(hf), rank);
-  int row = 0;
-  for (int i = 0; i < n; ++i) {
-    const double lambda = eig.eigenvalues()(i);
-    if (lambda <= tol) continue;
-    const Eigen::VectorXd v = eig.eigenvectors().col(i);
-    out->matrix().row(row).head(n) = std::sqrt(lambda) * v.transpose();
-    out->matrix()(row, n) = v.dot(g) / std::sqrt(lambda);
-    ++row;
-  }
+  // Information form: the shifted quadratic, then as rows.
+  HessianFactor shifted;
+  CANOPY_RETURN_IF_ERROR(linearizeHessian(values, &shifted));
+  shifted.toJacobian(out);
   return Status::ok();
 }
 

@@ -25,8 +25,8 @@ class LinearizedFactor final : public NonlinearFactor {
   // the key) otherwise, or when the factor is not finite.
   static Expected<std::unique_ptr<LinearizedFactor>> fromJacobian(
       JacobianFactor factor, const Values& linearization_point);
-  static Expected<std::unique_ptr<LinearizedFactor>> fromHessian(
-      HessianFactor factor, const Values& linearization_point);
+  static Expected<std::unique_ptr<LinearizedFactor>> fromHessian(HessianFactor factor,
+                                                                 const Values& linearization_point);
 
   Status error(const Values& values, double* error) const override;
   Status linearize(const Values& values, JacobianFactor* out) const override;

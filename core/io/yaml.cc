@@ -18,14 +18,15 @@ const YamlNode* YamlNode::find(std::string_view key) const {
 namespace {
 
 struct Line {
-  int number = 0;      // 1-based in the file
-  int indent = 0;      // leading spaces
-  std::string text;    // without indentation, comment and trailing blanks
+  int number = 0;    // 1-based in the file
+  int indent = 0;    // leading spaces
+  std::string text;  // without indentation, comment and trailing blanks
 };
 
 std::string_view trim(std::string_view s) {
   while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) s.remove_suffix(1);
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r'))
+    s.remove_suffix(1);
   return s;
 }
 
@@ -137,8 +138,7 @@ class YamlParser {
 
   Status parseMap(std::size_t* i, int indent, const std::string& path, YamlNode* node) {
     node->kind_ = YamlNode::Kind::kMap;
-    while (*i < lines_.size() && lines_[*i].indent == indent &&
-           !isSequenceItem(lines_[*i].text)) {
+    while (*i < lines_.size() && lines_[*i].indent == indent && !isSequenceItem(lines_[*i].text)) {
       const Line& line = lines_[*i];
       const std::size_t colon = keyColon(line.text);
       if (colon == std::string::npos) {
@@ -149,8 +149,8 @@ class YamlParser {
       if (node->find(key) != nullptr) return fail(line.number, "duplicate key '" + key + "'");
       const std::string_view rest = trim(std::string_view(line.text).substr(colon + 1));
       YamlNode child;
-      CANOPY_RETURN_IF_ERROR(parseValue(i, indent, rest, childPath(path, key), line.number,
-                                        &child, /*sequence_may_share_indent=*/true));
+      CANOPY_RETURN_IF_ERROR(parseValue(i, indent, rest, childPath(path, key), line.number, &child,
+                                        /*sequence_may_share_indent=*/true));
       node->entries_.emplace_back(key, std::move(child));
     }
     return Status::ok();
@@ -203,7 +203,8 @@ class YamlParser {
       // A flow collection, possibly continued on the following (more indented) lines.
       std::string flow(rest);
       while (!balanced(flow)) {
-        if (*i >= lines_.size()) return fail(line_number, "unterminated '" + flow.substr(0, 1) + "'");
+        if (*i >= lines_.size())
+          return fail(line_number, "unterminated '" + flow.substr(0, 1) + "'");
         flow += ' ';
         flow += lines_[*i].text;
         ++*i;
@@ -270,8 +271,9 @@ class YamlParser {
         *pos = colon + 1;
         skipBlanks(s, pos);
       }
-      const std::string item_path = open == '{' ? childPath(path, key)
-                                                : path + "[" + std::to_string(node->items_.size()) + "]";
+      const std::string item_path = open == '{'
+                                        ? childPath(path, key)
+                                        : path + "[" + std::to_string(node->items_.size()) + "]";
       YamlNode item;
       if (*pos < s.size() && (s[*pos] == '[' || s[*pos] == '{')) {
         CANOPY_RETURN_IF_ERROR(parseFlow(s, pos, item_path, line, &item));
@@ -437,9 +439,9 @@ Expected<long long> YamlDocument::getInt(const YamlNode& node, std::string_view 
     const long long v = std::strtoll(n.scalar().c_str(), &end, 10);
     if (end == n.scalar().c_str() + n.scalar().size() && errno != ERANGE) return v;
   }
-  return error(n, (n.isScalar() ? "'" + n.scalar() + "'" : std::string("the value")) +
-                      " is not an integer",
-               StatusCode::kParseError);
+  return error(
+      n, (n.isScalar() ? "'" + n.scalar() + "'" : std::string("the value")) + " is not an integer",
+      StatusCode::kParseError);
 }
 
 Expected<bool> YamlDocument::getBool(const YamlNode& node, std::string_view key) const {
@@ -451,9 +453,9 @@ Expected<bool> YamlDocument::getBool(const YamlNode& node, std::string_view key)
     if (s == "true" || s == "True" || s == "TRUE" || s == "1") return true;
     if (s == "false" || s == "False" || s == "FALSE" || s == "0") return false;
   }
-  return error(n, (n.isScalar() ? "'" + n.scalar() + "'" : std::string("the value")) +
-                      " is not a boolean",
-               StatusCode::kParseError);
+  return error(
+      n, (n.isScalar() ? "'" + n.scalar() + "'" : std::string("the value")) + " is not a boolean",
+      StatusCode::kParseError);
 }
 
 Expected<std::string> YamlDocument::getString(const YamlNode& node, std::string_view key) const {
@@ -470,9 +472,10 @@ Expected<std::vector<double>> YamlDocument::getDoubles(const YamlNode& node, std
   std::vector<double> out;
   CANOPY_RETURN_IF_ERROR(numbers(*this, **c, &out));
   if (expected_size >= 0 && static_cast<int>(out.size()) != expected_size) {
-    return error(**c, "has " + std::to_string(out.size()) + " numbers, expected " +
-                          std::to_string(expected_size),
-                 StatusCode::kParseError);
+    return error(
+        **c,
+        "has " + std::to_string(out.size()) + " numbers, expected " + std::to_string(expected_size),
+        StatusCode::kParseError);
   }
   return out;
 }
@@ -489,8 +492,9 @@ Expected<Eigen::MatrixXd> YamlDocument::getMatrix(const YamlNode& node, std::str
     Expected<long long> k = getInt(n, "cols");
     if (!k.isOk()) return k.status();
     if (*r != rows || *k != cols) {
-      return error(n, "is " + std::to_string(*r) + "x" + std::to_string(*k) + ", expected " +
-                          std::to_string(rows) + "x" + std::to_string(cols),
+      return error(n,
+                   "is " + std::to_string(*r) + "x" + std::to_string(*k) + ", expected " +
+                       std::to_string(rows) + "x" + std::to_string(cols),
                    StatusCode::kParseError);
     }
     Expected<std::vector<double>> d = getDoubles(n, "data", rows * cols);
@@ -504,9 +508,9 @@ Expected<Eigen::MatrixXd> YamlDocument::getMatrix(const YamlNode& node, std::str
       }
     }
     if (static_cast<int>(n.items().size()) != rows) {
-      return error(n, "has " + std::to_string(n.items().size()) + " rows, expected " +
-                          std::to_string(rows),
-                   StatusCode::kParseError);
+      return error(
+          n, "has " + std::to_string(n.items().size()) + " rows, expected " + std::to_string(rows),
+          StatusCode::kParseError);
     }
     CANOPY_RETURN_IF_ERROR(numbers(*this, n, &data));
   } else {

@@ -23,8 +23,8 @@ const std::vector<FactorSlot> kNoSlots;
 
 // Linearizes `factor` at `theta` into the form the eliminator wants: Hessian-form factors
 // (smart factors, Hessian marginals) stay in information form under Cholesky.
-Status linearizeFor(const NonlinearFactor& factor, const Values& theta,
-                    Factorization factorization, CachedLinearization* out) {
+Status linearizeFor(const NonlinearFactor& factor, const Values& theta, Factorization factorization,
+                    CachedLinearization* out) {
   out->is_hessian = factorization == Factorization::kCholesky &&
                     factor.linearForm() == NonlinearFactor::LinearForm::kHessian;
   return out->is_hessian ? factor.linearizeHessian(theta, &out->hessian)
@@ -141,9 +141,9 @@ Status Isam2::validate(const FactorGraph& new_factors, const Values& new_values,
     }
   }
   if (params.unconstrained_group < 0) {
-    return Status(StatusCode::kInvalidArgument,
-                  "unconstrained_group is negative (" + std::to_string(params.unconstrained_group) +
-                      ")");
+    return Status(
+        StatusCode::kInvalidArgument,
+        "unconstrained_group is negative (" + std::to_string(params.unconstrained_group) + ")");
   }
   for (const auto& [key, group] : params.constrained_keys) {
     if (group < 0) {
@@ -665,7 +665,8 @@ bool Isam2::findLeafSubtrees(const std::unordered_set<Key>& keys, std::vector<Cl
   }
   if (!leaves) return false;
   for (const Clique* c : seen) {
-    if (c->parent == nullptr || seen.count(c->parent) == 0) roots->push_back(const_cast<Clique*>(c));
+    if (c->parent == nullptr || seen.count(c->parent) == 0)
+      roots->push_back(const_cast<Clique*>(c));
   }
   // Deterministic order: by the first frontal key.
   std::sort(roots->begin(), roots->end(),
@@ -766,8 +767,8 @@ Status Isam2::marginalizeLeaves(const std::vector<Key>& keys,
       linear_cache_.resize(s + 1);
       linear_valid_.resize(s + 1, 0);
     }
-    CANOPY_CHECK(linearizeFor(*graph_.at(s), theta_, options_.factorization, &linear_cache_[s])
-                     .isOk())
+    CANOPY_CHECK(
+        linearizeFor(*graph_.at(s), theta_, options_.factorization, &linear_cache_[s]).isOk())
         << "a marginal factor does not linearize at its own linearization point";
     linear_valid_[s] = 1;
     added.push_back(s);
@@ -786,7 +787,8 @@ std::string Isam2::checkInvariants() const {
     err << "delta has " << delta_.size() << " keys, theta " << theta_.size() << "; ";
   for (const auto& [key, value] : theta_) {
     auto d = delta_.find(key);
-    if (d == delta_.end() || d->second.size() != tangentDim(value)) err << "bad delta of " << key << "; ";
+    if (d == delta_.end() || d->second.size() != tangentDim(value))
+      err << "bad delta of " << key << "; ";
     if (tree_.cliqueOf(key) == nullptr) err << key << " is in no clique; ";
   }
   for (const Clique* c : tree_.cliquesTopDown()) {
@@ -797,7 +799,8 @@ std::string Isam2::checkInvariants() const {
   for (FactorSlot s = 0; s < graph_.numSlots(); ++s) {
     const NonlinearFactor* f = graph_.at(s);
     if (f == nullptr) continue;
-    if (s >= linear_valid_.size() || !linear_valid_[s]) err << "slot " << s << " has no cached linearization; ";
+    if (s >= linear_valid_.size() || !linear_valid_[s])
+      err << "slot " << s << " has no cached linearization; ";
     for (Key k : f->keys()) {
       if (!theta_.exists(k)) err << "factor " << s << " uses " << k << ", which has no value; ";
       const auto& slots = factorsOf(k);

@@ -116,7 +116,7 @@ class Isam2 {
   double dogleg_delta_ = 0.0;
   std::unordered_map<Key, std::vector<FactorSlot>> variable_index_;
   std::vector<CachedLinearization> linear_cache_;  // by slot
-  std::vector<char> linear_valid_;            // by slot
+  std::vector<char> linear_valid_;                 // by slot
   BayesTree tree_;
   long update_count_ = 0;
 };

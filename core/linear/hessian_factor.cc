@@ -1,5 +1,9 @@
 #include "core/linear/hessian_factor.h"
 
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+
 #include "core/common/check.h"
 
 namespace canopy {
@@ -50,6 +54,23 @@ HessianFactor::HessianFactor(const std::vector<Key>& keys, const std::vector<int
       << "HessianFactor: augmented information is " << augmented.rows() << "x" << augmented.cols()
       << ", keys span " << cols();
   info_ = augmented;
+}
+
+void HessianFactor::toJacobian(JacobianFactor* out) const {
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(info_);
+  const Eigen::VectorXd& lambda = es.eigenvalues();
+  const double tol = 1e-12 * std::max(1.0, lambda.cwiseAbs().maxCoeff());
+  int rows = 0;
+  for (int i = 0; i < lambda.size(); ++i) rows += lambda[i] > tol ? 1 : 0;
+  std::vector<int> dims(keys_.size());
+  for (int i = 0; i < numKeys(); ++i) dims[i] = dim(i);
+  out->reset(keys_, dims, rows);
+  int r = 0;
+  for (int i = 0; i < lambda.size(); ++i) {
+    if (lambda[i] > tol) {
+      out->matrix().row(r++) = std::sqrt(lambda[i]) * es.eigenvectors().col(i).transpose();
+    }
+  }
 }
 
 double HessianFactor::error(const VectorValues& delta) const {

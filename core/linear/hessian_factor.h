@@ -52,6 +52,11 @@ class HessianFactor {
   // Keys missing from `delta` count as δ = 0.
   double error(const VectorValues& delta) const;
 
+  // The same quadratic as the rows [A | b] of a JacobianFactor, ‖A·δ - b‖² = δᵀGδ - 2gᵀδ + f,
+  // from the eigendecomposition of [G g; gᵀ f] (positive semidefinite): one row per
+  // eigenvalue above 1e-12 of the largest, so at most cols() + 1 rows.
+  void toJacobian(JacobianFactor* out) const;
+
  private:
   void setKeys(const std::vector<Key>& keys, const std::vector<int>& dims);
 

@@ -38,8 +38,8 @@ struct FixedLagSmootherOptions {
 
 struct FixedLagResult {
   Status status;
-  Isam2Result isam2;                        // of the update (before marginalization)
-  std::vector<FactorSlot> new_factor_slots; // the smoother's slot of each new factor, in order
+  Isam2Result isam2;                         // of the update (before marginalization)
+  std::vector<FactorSlot> new_factor_slots;  // the smoother's slot of each new factor, in order
   std::vector<Key> marginalized_keys;
   std::vector<FactorSlot> marginal_factor_slots;  // linear marginal factors added
   std::vector<FactorSlot> removed_factor_slots;   // removed by marginalization
@@ -103,8 +103,8 @@ Status FixedLagSmoother::calculateEstimate(Key key, T* out) const {
     *out = *typed;
     return Status::ok();
   }
-  return Status(StatusCode::kWrongType, "FixedLagSmoother: " + key.toString() + " holds a " +
-                                            typeName(value));
+  return Status(StatusCode::kWrongType,
+                "FixedLagSmoother: " + key.toString() + " holds a " + typeName(value));
 }
 
 }  // namespace canopy

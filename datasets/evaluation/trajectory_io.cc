@@ -161,19 +161,45 @@ bool parseSecondsToNs(const char* begin, const char* end, std::int64_t* t_ns) {
     *t_ns = negative ? -ns : ns;
     return true;
   }
-  // Exponent form (e.g. rpg's `1.403636579763555527e+09`): long double keeps 64 bits of
-  // mantissa on x86-64 and 113 on aarch64, enough for nanoseconds over epoch seconds.
-  const std::string copy(s);
-  char* stop = nullptr;
-  errno = 0;
-  const long double seconds = std::strtold(copy.c_str(), &stop);
-  if (stop != copy.c_str() + copy.size() || errno == ERANGE || !std::isfinite(seconds)) {
+  // Exponent form (e.g. rpg's `1.403636579763555527e+09`): move the decimal point in the
+  // text by the exponent and parse the plain decimal exactly. (long double is no wider than
+  // double on armhf, too narrow for nanoseconds since the epoch.)
+  const std::size_t e = s.find_first_of("eE");
+  if (e == std::string_view::npos || e + 1 >= s.size()) return false;
+  const std::string_view mantissa =
+      s.substr(negative || s[0] == '+' ? 1 : 0, e - (negative || s[0] == '+' ? 1 : 0));
+  int exponent = 0;
+  {
+    std::size_t k = e + 1;
+    bool exp_negative = false;
+    if (s[k] == '+' || s[k] == '-') exp_negative = s[k++] == '-';
+    if (k >= s.size()) return false;
+    for (; k < s.size(); ++k) {
+      if (s[k] < '0' || s[k] > '9' || exponent > 100) return false;
+      exponent = exponent * 10 + (s[k] - '0');
+    }
+    if (exp_negative) exponent = -exponent;
+  }
+  const std::size_t dot = mantissa.find('.');
+  std::string mantissa_digits(mantissa.substr(0, dot));
+  if (dot != std::string_view::npos) mantissa_digits += mantissa.substr(dot + 1);
+  if (mantissa_digits.empty() ||
+      mantissa_digits.find_first_not_of("0123456789") != std::string::npos) {
     return false;
   }
-  const long double ns = seconds * 1e9L;
-  if (!(std::fabs(ns) < 9.2e18L)) return false;
-  *t_ns = static_cast<std::int64_t>(std::llround(ns));
-  return true;
+  const long point =
+      static_cast<long>(dot == std::string_view::npos ? mantissa.size() : dot) + exponent;
+  std::string plain_text = negative ? "-" : "";
+  if (point <= 0) {
+    plain_text += "0." + std::string(static_cast<std::size_t>(-point), '0') + mantissa_digits;
+  } else if (static_cast<std::size_t>(point) >= mantissa_digits.size()) {
+    plain_text += mantissa_digits +
+                  std::string(static_cast<std::size_t>(point) - mantissa_digits.size(), '0');
+  } else {
+    plain_text += mantissa_digits.substr(0, static_cast<std::size_t>(point)) + "." +
+                  mantissa_digits.substr(static_cast<std::size_t>(point));
+  }
+  return parseSecondsToNs(plain_text.data(), plain_text.data() + plain_text.size(), t_ns);
 }
 
 }  // namespace detail

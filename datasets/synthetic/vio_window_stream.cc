@@ -82,7 +82,8 @@ Status MultiPoseFactor::residual(const Values& values, Eigen::VectorXd* r,
                                  JacobianFactor* jac) const {
   const std::vector<Key>& k = keys();
   const Pose3* T0 = values.find<Pose3>(k[0]);
-  if (T0 == nullptr) return Status(StatusCode::kNotFound, "MultiPoseFactor: no Pose3 for " + k[0].toString());
+  if (T0 == nullptr)
+    return Status(StatusCode::kNotFound, "MultiPoseFactor: no Pose3 for " + k[0].toString());
   const int m = static_cast<int>(measured_.size());
   if (jac != nullptr) {
     jac->reset(k, std::vector<int>(k.size(), 6), 3 * m);
@@ -104,7 +105,8 @@ Status MultiPoseFactor::residual(const Values& values, Eigen::VectorXd* r,
       jac->A(i + 1).block<3, 3>(3 * i, 3) = inv_sigma_ * R0t * Ti->rotation().matrix();
     }
   }
-  if (!r->allFinite()) return Status(StatusCode::kNonFinite, "MultiPoseFactor: residual not finite");
+  if (!r->allFinite())
+    return Status(StatusCode::kNonFinite, "MultiPoseFactor: residual not finite");
   return Status::ok();
 }
 
@@ -135,7 +137,8 @@ std::int64_t VioWindowStream::lagNs() const {
 
 Pose3 VioWindowStream::trueAt(double t) const {
   // A figure-eight-like loop at 1–2 m/s with gentle height and heading changes.
-  const Eigen::Vector3d p(6.0 * std::sin(0.2 * t), 4.0 * std::sin(0.4 * t), 1.0 + 0.5 * std::sin(0.3 * t));
+  const Eigen::Vector3d p(6.0 * std::sin(0.2 * t), 4.0 * std::sin(0.4 * t),
+                          1.0 + 0.5 * std::sin(0.3 * t));
   const Eigen::Vector3d w(0.05 * std::sin(0.5 * t), 0.05 * std::cos(0.3 * t), 0.2 * t);
   return Pose3(Rot3::exp(w), p);
 }
@@ -181,22 +184,23 @@ VioWindowStep VioWindowStream::next() {
     return d;
   }());
   (void)step.values.insert(X(k), T_init);
-  (void)step.values.insert(V(k), Eigen::Vector3d(truth_v_.back() + gauss3(rng_, options_.init_noise)));
+  (void)step.values.insert(V(k),
+                           Eigen::Vector3d(truth_v_.back() + gauss3(rng_, options_.init_noise)));
   (void)step.values.insert(B(k), ImuBias());
   for (Key key : {X(k), V(k), B(k)}) step.timestamps[key] = t_ns;
 
   if (k == 0) {
     step.factors.emplace<PriorFactor<Pose3>>(X(0), T, NoiseModel::isotropic(6, 1e-3).value());
     step.factors.emplace<PriorFactor<Eigen::Vector3d>>(V(0), truth_v_.back(),
-                                                      NoiseModel::isotropic(3, 1e-2).value());
+                                                       NoiseModel::isotropic(3, 1e-2).value());
     step.factors.emplace<PriorFactor<ImuBias>>(B(0), ImuBias(),
                                                NoiseModel::isotropic(6, 1e-2).value());
   } else {
     Pose3::Tangent noise;
     noise << gauss3(rng_, options_.sigma_rotation), gauss3(rng_, options_.sigma_translation);
     const Pose3 Z = (truePose(k - 1).inverse() * T).boxplus(noise);
-    const Eigen::Vector3d dv = truth_v_.back() - truth_v_[truth_v_.size() - 2] +
-                               gauss3(rng_, options_.sigma_velocity);
+    const Eigen::Vector3d dv =
+        truth_v_.back() - truth_v_[truth_v_.size() - 2] + gauss3(rng_, options_.sigma_velocity);
     Eigen::Matrix<double, 15, 1> sigmas;
     sigmas << Eigen::Vector3d::Constant(options_.sigma_rotation),
         Eigen::Vector3d::Constant(options_.sigma_translation),
@@ -224,10 +228,14 @@ VioWindowStep VioWindowStream::next() {
     const int missing = options_.multi_pose_factors - static_cast<int>(live_.size());
     for (int i = 0; i < missing; ++i) {
       const int max_span = std::min(options_.max_span, available);
-      const int span = options_.min_span +
-                       static_cast<int>(rng_() % static_cast<unsigned>(max_span - options_.min_span + 1));
+      const int span =
+          options_.min_span +
+          static_cast<int>(rng_() % static_cast<unsigned>(max_span - options_.min_span + 1));
       // End at the newest pose most of the time, like tracks that are still alive.
-      const int last = rng_() % 4 == 0 ? k - static_cast<int>(rng_() % static_cast<unsigned>(available - span + 1)) : k;
+      const int last =
+          rng_() % 4 == 0
+              ? k - static_cast<int>(rng_() % static_cast<unsigned>(available - span + 1))
+              : k;
       const int first = last - span + 1;
       pending_index_.push_back(static_cast<int>(step.factors.numSlots()));
       pending_oldest_.push_back(first);

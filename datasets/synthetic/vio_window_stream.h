@@ -24,9 +24,8 @@
 
 namespace canopy {
 
-class StateBetweenFactor
-    : public FixedSizeFactor<StateBetweenFactor, 15, Pose3, Eigen::Vector3d, ImuBias, Pose3,
-                             Eigen::Vector3d, ImuBias> {
+class StateBetweenFactor : public FixedSizeFactor<StateBetweenFactor, 15, Pose3, Eigen::Vector3d,
+                                                  ImuBias, Pose3, Eigen::Vector3d, ImuBias> {
  public:
   using Jp = Jacobian<Pose3>;
   using Jv = Jacobian<Eigen::Vector3d>;
@@ -58,17 +57,17 @@ class MultiPoseFactor : public NonlinearFactor {
 };
 
 struct VioWindowStreamOptions {
-  int lag_keyframes = 25;      // keyframes kept in the window
+  int lag_keyframes = 25;  // keyframes kept in the window
   int multi_pose_factors = 100;
-  int min_span = 2;            // poses per multi-pose factor
+  int min_span = 2;  // poses per multi-pose factor
   int max_span = 10;
   std::int64_t keyframe_period_ns = 100'000'000;  // 10 Hz
-  double sigma_rotation = 0.002;     // rad, StateBetween rotation
-  double sigma_translation = 0.01;   // m
-  double sigma_velocity = 0.02;      // m/s
+  double sigma_rotation = 0.002;                  // rad, StateBetween rotation
+  double sigma_translation = 0.01;                // m
+  double sigma_velocity = 0.02;                   // m/s
   double sigma_bias = 1e-3;
-  double sigma_multi = 0.02;         // m, multi-pose measurements
-  double init_noise = 0.01;          // perturbation of the initial values of a new state
+  double sigma_multi = 0.02;  // m, multi-pose measurements
+  double init_noise = 0.01;   // perturbation of the initial values of a new state
   std::uint32_t seed = 7;
 };
 

@@ -89,8 +89,7 @@ TEST(Yaml, ErrorsNameFileLineAndKey) {
   const Expected<double> b = doc.getDouble(a, "b");
   ASSERT_FALSE(b.isOk());
   EXPECT_EQ(b.status().code(), StatusCode::kParseError);
-  EXPECT_NE(b.status().message().find("test.yaml:2: a/b: 'abc' is not a number"),
-            std::string::npos)
+  EXPECT_NE(b.status().message().find("test.yaml:2: a/b: 'abc' is not a number"), std::string::npos)
       << b.status().message();
   const Expected<std::vector<double>> c = doc.getDoubles(a, "c");
   ASSERT_FALSE(c.isOk());

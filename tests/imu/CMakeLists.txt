@@ -2,6 +2,8 @@
 # well under a few seconds natively; `realdata` ones read ../shared/data and skip without it.
 canopy_add_test(canopy_test_imu_preintegration SOURCES preintegration_test.cc
                 LABELS imu unit LIBS canopy::vio)
+canopy_add_test(canopy_test_imu_montecarlo SOURCES preintegration_montecarlo_test.cc
+                LABELS imu LIBS canopy::vio)
 canopy_add_test(canopy_test_imu_factors SOURCES imu_factors_test.cc
                 LABELS imu unit LIBS canopy::vio)
 canopy_add_test(canopy_test_imu_params SOURCES imu_params_test.cc

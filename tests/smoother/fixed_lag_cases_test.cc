@@ -142,8 +142,8 @@ TEST(FixedLagCases, BadUpdatesLeaveTheSmootherUnchanged) {
   EXPECT_EQ(s.latestTimestamp(), latest);
   twin.check();
   // And it goes on.
-  const FixedLagResult r = twin.update(one(randomBetween(rng, x(4), x(5), 2)),
-                                       {{x(5), 2, true, 500 * kMs}});
+  const FixedLagResult r =
+      twin.update(one(randomBetween(rng, x(4), x(5), 2)), {{x(5), 2, true, 500 * kMs}});
   ASSERT_TRUE(r.status.isOk()) << r.status.toString();
   twin.check();
 }

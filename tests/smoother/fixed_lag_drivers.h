@@ -20,7 +20,7 @@ using Factors = std::vector<std::unique_ptr<LinearTestFactor>>;
 // factor between consecutive states, and cross factors on 2–4 states reaching back up to
 // the whole window. Checked after every update against the full history and the window.
 inline void runChain(int dim, int keyframes, int window, Factorization fz, bool full_history,
-              std::uint32_t seed) {
+                     std::uint32_t seed) {
   std::mt19937 rng(seed);
   SmootherTwin twin((window - 1) * 100 * kMs, full_history, fz);
   for (int k = 0; k < keyframes; ++k) {
@@ -68,8 +68,8 @@ inline void runFuzz(const FuzzOptions& o) {
   const int window = 3 + static_cast<int>(rng() % 8);
   SmootherTwin twin(window * 100 * kMs, o.full_history, o.factorization);
   const Key calib('c', 0);
-  std::vector<int> keyframes;   // in the window (the twin tells which are gone)
-  int pending = -1;             // last frame, not (yet) a keyframe
+  std::vector<int> keyframes;  // in the window (the twin tells which are gone)
+  int pending = -1;            // last frame, not (yet) a keyframe
   std::vector<FactorSlot> pending_slots;
   std::vector<FactorSlot> cross;  // removable cross factors
   std::int64_t t = 0;
@@ -122,7 +122,8 @@ inline void runFuzz(const FuzzOptions& o) {
     // Random removal of an old cross factor (never one just added).
     if (!cross.empty() && rng() % 4 == 0) {
       const std::size_t i = rng() % cross.size();
-      if (std::find(remove.begin(), remove.end(), cross[i]) == remove.end()) remove.push_back(cross[i]);
+      if (std::find(remove.begin(), remove.end(), cross[i]) == remove.end())
+        remove.push_back(cross[i]);
       cross.erase(cross.begin() + static_cast<long>(i));
     }
     const FixedLagResult r = twin.update(std::move(f), new_keys, remove);

@@ -14,9 +14,7 @@ TEST(FixedLagLinear, ChainEqualsFullHistoryCholesky) {
   runChain(/*dim=*/4, /*keyframes=*/40, /*window=*/8, Factorization::kCholesky, true, 1);
 }
 
-TEST(FixedLagLinear, ChainEqualsFullHistoryQr) {
-  runChain(4, 40, 8, Factorization::kQr, true, 2);
-}
+TEST(FixedLagLinear, ChainEqualsFullHistoryQr) { runChain(4, 40, 8, Factorization::kQr, true, 2); }
 
 TEST(FixedLagLinear, FuzzShort) {
   for (std::uint32_t seed = 1; seed <= 4; ++seed) {

@@ -35,8 +35,11 @@ void expectJacobiansMatch(const NonlinearFactor& f, const Values& values, double
       ASSERT_TRUE(f.linearize(minus, &jm).isOk());
       numeric.col(j) = -(jp.b() - jm.b()) / (2 * h);
     }
-    EXPECT_LT((jf.A(i) - numeric).cwiseAbs().maxCoeff(), tol * std::max(1.0, numeric.cwiseAbs().maxCoeff()))
-        << "key " << k << "\nanalytic\n" << jf.A(i) << "\nnumeric\n" << numeric;
+    EXPECT_LT((jf.A(i) - numeric).cwiseAbs().maxCoeff(),
+              tol * std::max(1.0, numeric.cwiseAbs().maxCoeff()))
+        << "key " << k << "\nanalytic\n"
+        << jf.A(i) << "\nnumeric\n"
+        << numeric;
   }
 }
 
@@ -47,12 +50,14 @@ TEST(VioWindowFactors, JacobiansMatchNumerical) {
     for (int k = 0; k < 4; ++k) {
       ASSERT_TRUE(v.insert(X(k), Pose3::exp(test::randomVector<6>(rng, 1.5))).isOk());
       ASSERT_TRUE(v.insert(V(k), test::randomVector<3>(rng, 2.0)).isOk());
-      ASSERT_TRUE(v.insert(B(k), ImuBias(test::randomVector<3>(rng, 0.1), test::randomVector<3>(rng, 0.01))).isOk());
+      ASSERT_TRUE(
+          v.insert(B(k), ImuBias(test::randomVector<3>(rng, 0.1), test::randomVector<3>(rng, 0.01)))
+              .isOk());
     }
     Eigen::Matrix<double, 15, 1> sigmas = Eigen::Matrix<double, 15, 1>::Constant(0.1);
-    const StateBetweenFactor between({X(0), V(0), B(0), X(1), V(1), B(1)},
-                                     Pose3::exp(test::randomVector<6>(rng, 1.0)),
-                                     test::randomVector<3>(rng, 1.0), NoiseModel::diagonal(sigmas).value());
+    const StateBetweenFactor between(
+        {X(0), V(0), B(0), X(1), V(1), B(1)}, Pose3::exp(test::randomVector<6>(rng, 1.0)),
+        test::randomVector<3>(rng, 1.0), NoiseModel::diagonal(sigmas).value());
     expectJacobiansMatch(between, v, 1e-6);
     const MultiPoseFactor multi({X(1), X(0), X(3), X(2)},
                                 {test::randomVector<3>(rng, 3.0), test::randomVector<3>(rng, 3.0),
@@ -88,7 +93,8 @@ void runVioWindow(bool fix_marginals, double pose_tol) {
     ASSERT_EQ(smoother.isam2().checkInvariants(), "") << k;
     // The window holds exactly the last lag_keyframes states.
     const int first = std::max(0, k - so.lag_keyframes + 1);
-    EXPECT_EQ(smoother.isam2().linearizationPoint().size(), 3u * static_cast<unsigned>(k - first + 1));
+    EXPECT_EQ(smoother.isam2().linearizationPoint().size(),
+              3u * static_cast<unsigned>(k - first + 1));
     for (int old = 0; old < first; ++old) {
       EXPECT_FALSE(smoother.isam2().linearizationPoint().exists(X(old))) << old;
     }

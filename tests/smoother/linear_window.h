@@ -83,8 +83,8 @@ inline std::unique_ptr<LinearTestFactor> randomLinearFactor(std::mt19937& rng,
 inline std::unique_ptr<LinearTestFactor> randomPrior(std::mt19937& rng, Key key, int dim) {
   Eigen::MatrixXd W = randomMatrix(rng, dim, dim, 0.3) + 2.0 * Eigen::MatrixXd::Identity(dim, dim);
   const Eigen::VectorXd z = randomVectorX(rng, dim, 3.0);
-  return std::make_unique<LinearTestFactor>(std::vector<Key>{key},
-                                            std::vector<Eigen::MatrixXd>{W}, W * z);
+  return std::make_unique<LinearTestFactor>(std::vector<Key>{key}, std::vector<Eigen::MatrixXd>{W},
+                                            W * z);
 }
 
 // A between r = W·(x_b - x_a - z), full rank.
@@ -208,14 +208,15 @@ class DenseReference {
     for (Key a : keys) {
       int c = 0;
       for (Key b : keys) {
-        out.block(r, c, index_.at(a).second, index_.at(b).second) =
-            H_.block(index_.at(a).first, index_.at(b).first, index_.at(a).second, index_.at(b).second);
+        out.block(r, c, index_.at(a).second, index_.at(b).second) = H_.block(
+            index_.at(a).first, index_.at(b).first, index_.at(a).second, index_.at(b).second);
         c += index_.at(b).second;
       }
       r += index_.at(a).second;
     }
     return out;
   }
+
  private:
   void solve() const {
     if (solved_) return;

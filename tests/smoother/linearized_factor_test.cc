@@ -82,17 +82,17 @@ TEST(LinearizedFactor, HessianFormIsTheFirstOrderModelAlsoWhenRankDeficient) {
     EXPECT_NEAR(e, 0.5 * (A * d - b).squaredNorm(), 1e-9);
     HessianFactor h;
     ASSERT_TRUE((*f)->linearizeHessian(x, &h).isOk());
-    const HessianFactor expected(
-        [&] {
-          JacobianFactor shifted = jf;
-          shifted.b() = b - A * d;
-          return shifted;
-        }());
+    const HessianFactor expected([&] {
+      JacobianFactor shifted = jf;
+      shifted.b() = b - A * d;
+      return shifted;
+    }());
     EXPECT_LT((h.augmentedInformation() - expected.augmentedInformation()).norm(), 1e-9);
-    // Rows from the Hessian: the same G and gradient, rank rows.
+    // Rows from the Hessian: the same G, gradient and constant, one row per rank of [A b].
     JacobianFactor rowsOut;
     ASSERT_TRUE((*f)->linearize(x, &rowsOut).isOk());
-    EXPECT_EQ(rowsOut.rows(), std::min(rows, 9));
+    EXPECT_EQ(rowsOut.rows(), std::min(rows, 10));
+    EXPECT_NEAR(0.5 * rowsOut.b().squaredNorm(), e, 1e-9);
     const Eigen::MatrixXd Ar = rowsOut.matrix().leftCols(9);
     EXPECT_LT((Ar.transpose() * Ar - A.transpose() * A).norm(), 1e-9);
     EXPECT_LT((Ar.transpose() * rowsOut.b() - A.transpose() * (b - A * d)).norm(), 1e-9);

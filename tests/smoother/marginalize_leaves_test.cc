@@ -21,7 +21,8 @@ Key x(int i) { return Key('x', i); }
 // An Isam2 and its dense twin, fed the same linear factors.
 class Twin {
  public:
-  explicit Twin(Factorization factorization = Factorization::kCholesky) : isam_(options(factorization)) {}
+  explicit Twin(Factorization factorization = Factorization::kCholesky)
+      : isam_(options(factorization)) {}
 
   static Isam2Options options(Factorization factorization) {
     Isam2Options o;
@@ -93,7 +94,8 @@ class Twin {
       for (FactorSlot s = 0; s < isam_.factors().numSlots(); ++s) {
         const NonlinearFactor* f = isam_.factors().at(s);
         if (f == nullptr) continue;
-        EXPECT_EQ(std::count(f->keys().begin(), f->keys().end(), m), 0) << "slot " << s << " uses " << m;
+        EXPECT_EQ(std::count(f->keys().begin(), f->keys().end(), m), 0)
+            << "slot " << s << " uses " << m;
       }
       for (const Clique* c : isam_.bayesTree().cliquesTopDown()) {
         EXPECT_LT(c->layout.find(m), 0) << m << " in a clique";
@@ -131,8 +133,8 @@ class Twin {
   std::mt19937 rng_{7};
 };
 
-std::vector<std::unique_ptr<LinearTestFactor>> chain(std::mt19937& rng, int first, int last, int dim,
-                                                     bool prior) {
+std::vector<std::unique_ptr<LinearTestFactor>> chain(std::mt19937& rng, int first, int last,
+                                                     int dim, bool prior) {
   std::vector<std::unique_ptr<LinearTestFactor>> f;
   if (prior) f.push_back(randomPrior(rng, x(first), dim));
   for (int i = first; i < last; ++i) f.push_back(randomBetween(rng, x(i), x(i + 1), dim));

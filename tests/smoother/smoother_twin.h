@@ -23,8 +23,8 @@ namespace canopy::test {
 
 class SmootherTwin {
  public:
-  SmootherTwin(std::int64_t lag_ns, bool keep_full_history, Factorization factorization =
-                                                                Factorization::kCholesky)
+  SmootherTwin(std::int64_t lag_ns, bool keep_full_history,
+               Factorization factorization = Factorization::kCholesky)
       : smoother_(options(lag_ns, factorization)), keep_full_(keep_full_history) {}
 
   static FixedLagSmootherOptions options(std::int64_t lag_ns, Factorization factorization) {
@@ -116,7 +116,8 @@ class SmootherTwin {
       for (FactorSlot s : dead) {
         for (Key k : live_.at(s)->keys()) {
           --uses_[k];
-          if (std::find(leaving.begin(), leaving.end(), k) == leaving.end()) has_marginal_.insert(k);
+          if (std::find(leaving.begin(), leaving.end(), k) == leaving.end())
+            has_marginal_.insert(k);
         }
         live_.erase(s);
       }
@@ -168,7 +169,8 @@ class SmootherTwin {
     for (FactorSlot slot = 0; slot < s.factors().numSlots(); ++slot) {
       const NonlinearFactor* f = s.factors().at(slot);
       if (f != nullptr) {
-        EXPECT_EQ(std::count(f->keys().begin(), f->keys().end(), m), 0) << "slot " << slot << " uses " << m;
+        EXPECT_EQ(std::count(f->keys().begin(), f->keys().end(), m), 0)
+            << "slot " << slot << " uses " << m;
       }
     }
   }

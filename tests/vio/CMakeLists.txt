@@ -1,0 +1,12 @@
+# vio: the back end (unit: short in-memory simulations), the replay and robustness runs (e2e),
+# and the runs on /work/shared/data (e2e realdata).
+canopy_add_test(vio_backend_params_test SOURCES backend_params_test.cc LABELS vio unit
+                LIBS canopy::vio TIMEOUT 60)
+target_compile_definitions(vio_backend_params_test PRIVATE
+  CANOPY_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
+canopy_add_test(vio_backend_test SOURCES backend_test.cc LABELS vio unit
+                LIBS canopy::vio canopy::datasets TIMEOUT 120)
+canopy_add_test(vio_e2e_test SOURCES e2e_test.cc LABELS vio e2e
+                LIBS canopy_vio_replay canopy::datasets TIMEOUT 300)
+canopy_add_test(vio_e2e_realdata_test SOURCES e2e_realdata_test.cc LABELS vio e2e realdata
+                LIBS canopy_vio_replay canopy::datasets TIMEOUT 300)

@@ -1,0 +1,132 @@
+// BackendParams: the shipped yaml files load, the defaults file holds exactly the built-in
+// defaults, and typos or out-of-range values are errors that name the file and key.
+#include "vio/backend/backend_params.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+namespace canopy::vio {
+namespace {
+
+std::string config(const std::string& name) {
+  return std::string(CANOPY_CONFIG_DIR) + "/backend/" + name;
+}
+
+std::string writeTemp(const std::string& name, const std::string& text) {
+  const std::string path = (std::filesystem::temp_directory_path() / name).string();
+  std::ofstream(path) << text;
+  return path;
+}
+
+TEST(BackendParams, DefaultsFileEqualsBuiltInDefaults) {
+  Expected<BackendParams> loaded = loadBackendParams(config("euroc.yaml"));
+  ASSERT_TRUE(loaded.isOk()) << loaded.status().toString();
+  const BackendParams& a = *loaded;
+  const BackendParams b;
+#define CANOPY_SAME(field) EXPECT_EQ(a.field, b.field) << #field
+  CANOPY_SAME(accel_noise_inflation);
+  CANOPY_SAME(gyro_noise_inflation);
+  CANOPY_SAME(bias_random_walk_inflation);
+  CANOPY_SAME(imu_interpolation);
+  CANOPY_SAME(keyframe_interval_s);
+  CANOPY_SAME(min_tracked_features);
+  CANOPY_SAME(lag_s);
+  CANOPY_SAME(lag_keyframes);
+  CANOPY_SAME(smart_linearization);
+  CANOPY_SAME(pixel_sigma);
+  CANOPY_SAME(huber_k);
+  CANOPY_SAME(min_track_observations);
+  CANOPY_SAME(outlier_threshold_px);
+  CANOPY_SAME(max_landmark_distance_m);
+  CANOPY_SAME(min_disparity_px);
+  CANOPY_SAME(retriangulation_threshold);
+  CANOPY_SAME(prediction_gate_px);
+  CANOPY_SAME(relin_rotation);
+  CANOPY_SAME(relin_translation);
+  CANOPY_SAME(relin_velocity);
+  CANOPY_SAME(relin_bias);
+  CANOPY_SAME(relinearize_skip);
+  CANOPY_SAME(wildfire_threshold);
+  CANOPY_SAME(fix_marginal_linearization);
+  CANOPY_SAME(init_rotation_sigma);
+  CANOPY_SAME(init_position_sigma);
+  CANOPY_SAME(init_velocity_sigma);
+  CANOPY_SAME(init_accel_bias_sigma);
+  CANOPY_SAME(init_gyro_bias_sigma);
+  CANOPY_SAME(static_duration_s);
+  CANOPY_SAME(static_max_gyro_spread);
+  CANOPY_SAME(static_max_acc_spread);
+  CANOPY_SAME(zero_motion_enabled);
+  CANOPY_SAME(zero_motion_max_gyro);
+  CANOPY_SAME(zero_motion_max_acc);
+  CANOPY_SAME(zero_motion_max_pixel_motion);
+  CANOPY_SAME(zero_velocity_sigma);
+  CANOPY_SAME(zero_motion_rotation_sigma);
+  CANOPY_SAME(zero_motion_translation_sigma);
+  CANOPY_SAME(covariance_every_n_keyframes);
+  CANOPY_SAME(recovery_rotation_sigma);
+  CANOPY_SAME(recovery_position_sigma);
+  CANOPY_SAME(recovery_velocity_sigma);
+  CANOPY_SAME(recovery_bias_sigma);
+  CANOPY_SAME(keep_history);
+#undef CANOPY_SAME
+}
+
+TEST(BackendParams, RealDataFileInflatesTheImuNoise) {
+  Expected<BackendParams> loaded = loadBackendParams(config("euroc_real.yaml"));
+  ASSERT_TRUE(loaded.isOk()) << loaded.status().toString();
+  EXPECT_EQ(loaded->accel_noise_inflation, 13.0);
+  EXPECT_EQ(loaded->gyro_noise_inflation, 5.5);
+  EXPECT_EQ(loaded->imu_interpolation, ImuInterpolation::kLinear);
+  const ImuParams imu = loaded->inflate(ImuParams::euroc());
+  EXPECT_DOUBLE_EQ(imu.accel_noise_density, 13.0 * ImuParams::euroc().accel_noise_density);
+  EXPECT_DOUBLE_EQ(imu.gyro_noise_density, 5.5 * ImuParams::euroc().gyro_noise_density);
+  EXPECT_DOUBLE_EQ(imu.gyro_random_walk, ImuParams::euroc().gyro_random_walk);
+}
+
+TEST(BackendParams, ErrorsNameTheFileAndKey) {
+  const std::string typo = writeTemp("canopy_backend_typo.yaml", "window:\n  lag_sec: 3\n");
+  Expected<BackendParams> a = loadBackendParams(typo);
+  ASSERT_FALSE(a.isOk());
+  EXPECT_NE(a.status().message().find("canopy_backend_typo.yaml:2"), std::string::npos)
+      << a.status().message();
+  EXPECT_NE(a.status().message().find("lag_sec"), std::string::npos) << a.status().message();
+
+  const std::string section = writeTemp("canopy_backend_section.yaml", "windows:\n  lag_s: 3\n");
+  EXPECT_FALSE(loadBackendParams(section).isOk());
+
+  const std::string range =
+      writeTemp("canopy_backend_range.yaml", "smart_factors:\n  pixel_sigma: 0\n");
+  Expected<BackendParams> c = loadBackendParams(range);
+  ASSERT_FALSE(c.isOk());
+  EXPECT_EQ(c.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(c.status().message().find("pixel_sigma"), std::string::npos);
+
+  const std::string word = writeTemp("canopy_backend_enum.yaml", "imu:\n  interpolation: cubic\n");
+  Expected<BackendParams> d = loadBackendParams(word);
+  ASSERT_FALSE(d.isOk());
+  EXPECT_NE(d.status().message().find("cubic"), std::string::npos);
+
+  const std::string ok = writeTemp("canopy_backend_ok.yaml", "window:\n  lag_keyframes: 10\n");
+  Expected<BackendParams> e = loadBackendParams(ok);
+  ASSERT_TRUE(e.isOk()) << e.status().toString();
+  EXPECT_EQ(e->smootherLag(), 9);
+}
+
+TEST(BackendParams, LagInSecondsOrKeyframes) {
+  BackendParams p;
+  p.lag_s = 2.5;
+  EXPECT_EQ(p.smootherLag(), 2'500'000'000);
+  p.lag_keyframes = 1;
+  EXPECT_FALSE(p.validate().isOk());
+  p.lag_keyframes = 25;
+  EXPECT_TRUE(p.validate().isOk());
+  EXPECT_EQ(p.smootherLag(), 24);
+}
+
+}  // namespace
+}  // namespace canopy::vio

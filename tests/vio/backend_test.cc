@@ -1,0 +1,296 @@
+// vio::Backend on short simulated sequences (in memory): inputs that must be refused with the
+// state unchanged, given-state and static initialization, the sliding window with freezing,
+// covariance output, zero motion, a stretch without features, and the batch problem.
+#include "vio/backend/backend.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Cholesky>
+#include <cmath>
+#include <limits>
+#include <unordered_set>
+
+#include "core/batch/batch_solver.h"
+#include "tests/vio/sim_driver.h"
+
+namespace canopy::vio {
+namespace {
+
+using test::kNsPerS;
+
+BackendParams shortWindow() {
+  BackendParams p;
+  p.lag_s = 2.0;
+  return p;
+}
+
+std::unique_ptr<Backend> makeBackend(const BackendParams& params = BackendParams()) {
+  const StereoCamera camera(StereoCalibration::create(458, 457, 0, 367, 248, 0.11).value());
+  return Backend::create(params, ImuParams::euroc(), camera).value();
+}
+
+ImuSample still(std::int64_t t) {
+  ImuSample s;
+  s.t_ns = t;
+  s.acc = Eigen::Vector3d(0, 0, 9.81);
+  return s;
+}
+
+TEST(Backend, CreateRefusesBadParameters) {
+  BackendParams p;
+  p.pixel_sigma = -1.0;
+  const StereoCamera camera(StereoCalibration::create(458, 457, 0, 367, 248, 0.11).value());
+  Expected<std::unique_ptr<Backend>> b = Backend::create(p, ImuParams::euroc(), camera);
+  ASSERT_FALSE(b.isOk());
+  EXPECT_EQ(b.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(b.status().message().find("pixel_sigma"), std::string::npos);
+  ImuParams imu = ImuParams::euroc();
+  imu.gyro_noise_density = std::nan("");
+  EXPECT_FALSE(Backend::create(BackendParams(), imu, camera).isOk());
+}
+
+TEST(Backend, RefusesBadImuWithoutChange) {
+  std::unique_ptr<Backend> b = makeBackend();
+  ASSERT_TRUE(b->addImu(still(100)).isOk());
+  ImuSample nan_sample = still(200);
+  nan_sample.gyro.x() = std::nan("");
+  EXPECT_EQ(b->addImu(nan_sample).code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(b->addImu(still(100)).code(), StatusCode::kAlreadyExists);
+  const Status back = b->addImu(still(50));
+  EXPECT_EQ(back.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(back.message().find("50 ns"), std::string::npos) << back.message();
+  // The refused samples left nothing behind: the next one in order is accepted.
+  EXPECT_TRUE(b->addImu(still(200)).isOk());
+}
+
+TEST(Backend, RefusesFramesBeforeInitializationAndBadFrames) {
+  std::unique_ptr<Backend> b = makeBackend();
+  StereoFrame f;
+  f.t_ns = 1000;
+  f.observations = {{1, 100, 100, 90}};
+  EXPECT_EQ(b->addFrame(f).code(), StatusCode::kFailedPrecondition);
+  ASSERT_TRUE(b->initialize(500, NavState(), ImuBias()).isOk());
+  EXPECT_EQ(b->initialize(500, NavState(), ImuBias()).code(), StatusCode::kFailedPrecondition);
+  StereoFrame early = f;
+  early.t_ns = 400;
+  EXPECT_EQ(b->addFrame(early).code(), StatusCode::kFailedPrecondition);
+  StereoFrame nan_frame = f;
+  nan_frame.observations.push_back({2, std::nan(""), 5, 3});
+  const Status st = b->addFrame(nan_frame);
+  EXPECT_EQ(st.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(st.message().find("track 2"), std::string::npos) << st.message();
+  StereoFrame twice = f;
+  twice.observations.push_back({1, 120, 100, 110});
+  EXPECT_EQ(b->addFrame(twice).code(), StatusCode::kInvalidArgument);
+  // A valid frame waits for the IMU, then becomes keyframe 0.
+  ASSERT_TRUE(b->addFrame(f).isOk());
+  EXPECT_EQ(b->addFrame(f).code(), StatusCode::kAlreadyExists);
+  StereoFrame older = f;
+  older.t_ns = 900;
+  EXPECT_EQ(b->addFrame(older).code(), StatusCode::kInvalidArgument);
+  KeyframeOutput out;
+  EXPECT_FALSE(b->popOutput(&out));
+  EXPECT_EQ(b->numKeyframes(), 0u);
+  ASSERT_TRUE(b->addImu(still(500)).isOk());
+  EXPECT_FALSE(b->popOutput(&out));  // the IMU does not reach the frame yet
+  ASSERT_TRUE(b->addImu(still(1000)).isOk());
+  ASSERT_TRUE(b->popOutput(&out));
+  EXPECT_TRUE(out.status.isOk()) << out.status.toString();
+  EXPECT_EQ(out.index, 0u);
+  EXPECT_EQ(out.t_ns, 1000);
+  EXPECT_EQ(b->numKeyframes(), 1u);
+}
+
+TEST(Backend, TracksTheSimulatedTrajectoryWithMarginalization) {
+  datasets::Simulator sim =
+      test::makeSimulator(test::proceduralWithStill("lissajous", 8.0, 0.0), 8.0, 3);
+  const test::SimRun run = test::runSimulation(&sim, shortWindow());
+  ASSERT_GE(run.outputs.size(), 39u);
+  int tracking = 0;
+  for (const KeyframeOutput& o : run.outputs) {
+    tracking += o.keyframe_status == KeyframeStatus::kTracking ? 1 : 0;
+  }
+  EXPECT_GE(tracking, static_cast<int>(run.outputs.size()) - 2);
+  const BackendStats& last = run.outputs.back().stats;
+  EXPECT_GT(last.smart_factors, 50);
+  EXPECT_GT(last.landmarks, 50);
+  EXPECT_GT(last.extended_tracks, 20);
+  int marginalized = 0, frozen = 0;
+  for (const KeyframeOutput& o : run.outputs) {
+    marginalized += o.stats.marginalized;
+    frozen += o.stats.frozen_tracks;
+  }
+  // 2 s window at 5 Hz: every keyframe beyond the 11th pushes one (x, v, b) out.
+  EXPECT_EQ(marginalized, 3 * (static_cast<int>(run.outputs.size()) - 11));
+  EXPECT_GT(frozen, 100);
+  EXPECT_LT(run.max_position_error_m, 0.1);
+  EXPECT_LT(run.ate_rmse_m, 0.03);
+  std::printf(
+      "{\"test\": \"backend_short\", \"keyframes\": %zu, \"ate_rmse_m\": %.4f, "
+      "\"max_error_m\": %.4f}\n",
+      run.outputs.size(), run.ate_rmse_m, run.max_position_error_m);
+}
+
+TEST(Backend, WindowHoldsNoSmartFactorOnMarginalizedPoses) {
+  datasets::Simulator sim =
+      test::makeSimulator(test::proceduralWithStill("circle", 5.0, 0.0), 5.0, 4);
+  BackendParams p = shortWindow();
+  p.lag_keyframes = 6;
+  std::unique_ptr<Backend> b =
+      Backend::create(p, test::imuParamsOf(sim), test::cameraOf(sim)).value();
+  datasets::SimulationStep step;
+  bool started = false;
+  while (sim.next(&step)) {
+    ASSERT_TRUE(b->addImu({step.imu.t_ns, step.imu.acc, step.imu.gyro}).isOk());
+    if (!step.has_frame) continue;
+    if (!started) {
+      ASSERT_TRUE(b->initialize(step.state.t_ns, NavState(step.state.T_w_b, step.state.v_w),
+                                ImuBias(step.state.bias_acc, step.state.bias_gyro))
+                      .isOk());
+      started = true;
+    }
+    ASSERT_TRUE(b->addFrame(test::toBackendFrame(step.frame, false)).isOk());
+    KeyframeOutput out;
+    while (b->popOutput(&out)) ASSERT_TRUE(out.status.isOk()) << out.status.toString();
+    // Every factor's keys are live; the window holds lag_keyframes poses.
+    const Values estimate = b->smoother().calculateEstimate();
+    const FactorGraph& g = b->smoother().factors();
+    for (FactorSlot s = 0; s < g.numSlots(); ++s) {
+      const NonlinearFactor* f = g.at(s);
+      if (f == nullptr) continue;
+      for (Key k : f->keys()) ASSERT_TRUE(estimate.exists(k)) << "slot " << s << " uses " << k;
+    }
+    int poses = 0;
+    for (const auto& kv : estimate) poses += kv.first.chr() == 'x' ? 1 : 0;
+    ASSERT_LE(poses, 6);
+  }
+  EXPECT_GT(b->numKeyframes(), 20u);
+}
+
+TEST(Backend, CovarianceOnRequestIsConsistent) {
+  datasets::Simulator sim =
+      test::makeSimulator(test::proceduralWithStill("lissajous", 8.0, 0.0), 8.0, 5);
+  test::SimRunOptions o;
+  o.covariance_every = 3;
+  const test::SimRun run = test::runSimulation(&sim, shortWindow(), o);
+  int with = 0;
+  double nees = 0.0;
+  for (std::size_t i = 0; i < run.outputs.size(); ++i) {
+    const KeyframeOutput& out = run.outputs[i];
+    if (!out.covariance) continue;
+    ++with;
+    const Matrix15d& P = *out.covariance;
+    EXPECT_TRUE(P.isApprox(P.transpose(), 1e-9));
+    EXPECT_EQ(Eigen::LLT<Matrix15d>(P).info(), Eigen::Success);  // positive definite
+    const Eigen::Matrix<double, 6, 1> e = run.truth[i].T_w_b.boxminus(out.T_w_b);
+    nees += e.dot(P.topLeftCorner<6, 6>().ldlt().solve(e));
+  }
+  EXPECT_EQ(with, static_cast<int>((run.outputs.size() + 2) / 3));
+  nees /= with;
+  // One short run: a loose band around the 6 degrees of freedom (the e2e test checks the
+  // average over long runs within a factor of 2).
+  EXPECT_GT(nees, 1.0);
+  EXPECT_LT(nees, 20.0);
+}
+
+TEST(Backend, StaticStartInitializesAndDetectsZeroMotion) {
+  datasets::Simulator sim =
+      test::makeSimulator(test::proceduralWithStill("lissajous", 9.0, 3.0), 9.0, 6);
+  test::SimRunOptions o;
+  o.static_init = true;
+  const test::SimRun run = test::runSimulation(&sim, shortWindow(), o);
+  ASSERT_GE(run.outputs.size(), 25u);
+  // Initialized at the first frame with 1 s of still IMU before it (the 21st frame).
+  EXPECT_EQ(run.frames_refused, 20);
+  int zero = 0;
+  for (std::size_t i = 0; i < run.outputs.size(); ++i) {
+    const double t = static_cast<double>(run.outputs[i].t_ns - sim.startNs()) * 1e-9;
+    const bool is_zero = run.outputs[i].keyframe_status == KeyframeStatus::kZeroMotion;
+    if (t > 5.0) {
+      EXPECT_FALSE(is_zero) << "moving at " << t << " s";
+    }
+    zero += is_zero ? 1 : 0;
+  }
+  EXPECT_GE(zero, 8);  // 1 s .. 3 s at 5 Hz, less the first keyframe
+  // Gravity direction right: the aligned trajectory (position + yaw) is accurate.
+  EXPECT_LT(run.ate_rmse_m, 0.05);
+  std::printf("{\"test\": \"static_start\", \"zero_motion_keyframes\": %d, \"ate_rmse_m\": %.4f}\n",
+              zero, run.ate_rmse_m);
+}
+
+TEST(Backend, NoFeaturesForTwoSecondsContinuesOnTheImu) {
+  datasets::Simulator sim =
+      test::makeSimulator(test::proceduralWithStill("lissajous", 8.0, 0.0), 8.0, 7);
+  test::SimRunOptions o;
+  o.blackout_start_s = 3.0;
+  o.blackout_duration_s = 2.0;
+  const test::SimRun run = test::runSimulation(&sim, shortWindow(), o);
+  int imu_only = 0;
+  for (const KeyframeOutput& o2 : run.outputs) {
+    EXPECT_TRUE(o2.status.isOk());
+    imu_only += o2.keyframe_status == KeyframeStatus::kImuOnly ? 1 : 0;
+  }
+  EXPECT_GE(imu_only, 9);
+  EXPECT_LT(run.max_position_error_m, 0.3);
+}
+
+TEST(Backend, KeyframeSelectionByTimeAndByTrackCount) {
+  const datasets::SplineTrajectory traj = test::proceduralWithStill("circle", 3.0, 0.0);
+  BackendParams p = shortWindow();
+  p.keyframe_interval_s = 0.1;  // every 2nd frame at 20 Hz
+  datasets::Simulator a = test::makeSimulator(traj, 3.0, 9);
+  EXPECT_EQ(test::runSimulation(&a, p).outputs.size(), 30u);
+  // More tracks required than the simulator has: every frame becomes a keyframe early.
+  p.keyframe_interval_s = 0.2;
+  p.min_tracked_features = 1000;
+  datasets::Simulator b = test::makeSimulator(traj, 3.0, 9);
+  EXPECT_EQ(test::runSimulation(&b, p).outputs.size(), 60u);
+}
+
+TEST(Backend, BatchProblemOfTheSameFactors) {
+  datasets::Simulator sim =
+      test::makeSimulator(test::proceduralWithStill("circle", 6.0, 0.0), 6.0, 8);
+  BackendParams p = shortWindow();
+  p.keep_history = true;
+  std::unique_ptr<Backend> b =
+      Backend::create(p, test::imuParamsOf(sim), test::cameraOf(sim)).value();
+  FactorGraph graph;
+  Values values;
+  EXPECT_EQ(b->buildBatchProblem(&graph, &values).code(), StatusCode::kFailedPrecondition);
+  datasets::SimulationStep step;
+  bool started = false;
+  std::vector<std::pair<std::uint64_t, Pose3>> truth;
+  while (sim.next(&step)) {
+    ASSERT_TRUE(b->addImu({step.imu.t_ns, step.imu.acc, step.imu.gyro}).isOk());
+    if (!step.has_frame) continue;
+    if (!started) {
+      ASSERT_TRUE(b->initialize(step.state.t_ns, NavState(step.state.T_w_b, step.state.v_w),
+                                ImuBias(step.state.bias_acc, step.state.bias_gyro))
+                      .isOk());
+      started = true;
+    }
+    ASSERT_TRUE(b->addFrame(test::toBackendFrame(step.frame, false)).isOk());
+    KeyframeOutput out;
+    while (b->popOutput(&out)) truth.emplace_back(out.index, step.state.T_w_b);
+  }
+  ASSERT_TRUE(b->buildBatchProblem(&graph, &values).isOk());
+  const std::size_t n = truth.size();
+  // Three priors, n - 1 IMU factors, smart factors.
+  EXPECT_GT(graph.size(), 3 + (n - 1) + 100);
+  double before = 0.0, after = 0.0;
+  for (const auto& [k, T] : truth) {
+    before += (values.at<Pose3>(X(k)).translation() - T.translation()).squaredNorm();
+  }
+  const BatchSummary s = optimizeBatch(graph, BatchOptions(), &values);
+  ASSERT_TRUE(s.status.isOk()) << s.toString();
+  EXPECT_LE(s.final_error, s.initial_error);
+  for (const auto& [k, T] : truth) {
+    after += (values.at<Pose3>(X(k)).translation() - T.translation()).squaredNorm();
+  }
+  // The smoothed batch optimum is at least as close to the truth as the filter outputs.
+  EXPECT_LT(std::sqrt(after / n), 1.1 * std::sqrt(before / n));
+  EXPECT_LT(std::sqrt(after / n), 0.03);
+}
+
+}  // namespace
+}  // namespace canopy::vio

@@ -1,0 +1,152 @@
+// End to end on the built-in trajectories (no data needed): robustness in memory (5% outlier
+// observations, 5% outlier tracks, a 3 s stretch without features, a 5 s stationary start with
+// the static initialization), and the replay on simulator files (outputs, summary keys, the
+// static start without ground truth in the sequence).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "datasets/simulator/simulation_writer.h"
+#include "tests/vio/sim_driver.h"
+#include "vio/tools/replay.h"
+
+namespace canopy::vio {
+namespace {
+
+// 5% of the observations displaced by 10-50 px (the simulator's outliers).
+TEST(VioE2eRobust, FivePercentOutlierObservations) {
+  datasets::Simulator sim =
+      test::makeSimulator(test::proceduralWithStill("lissajous", 30.0, 0.0), 30.0, 21, 0.05);
+  const test::SimRun run = test::runSimulation(&sim, BackendParams());
+  std::printf("{\"test\": \"outlier_observations_5pct\", \"ate_rmse_m\": %.4f}\n", run.ate_rmse_m);
+  EXPECT_GE(run.outputs.size(), 149u);
+  EXPECT_LT(run.ate_rmse_m, 0.03);
+}
+
+// 5% of the tracks wrong as a whole (every observation displaced by 20 px), on top of the
+// simulator's 1% outlier observations. Reference: the same sequence without outlier tracks.
+TEST(VioE2eRobust, FivePercentOutlierTracks) {
+  const datasets::SplineTrajectory traj = test::proceduralWithStill("lissajous", 30.0, 0.0);
+  datasets::Simulator clean_sim = test::makeSimulator(traj, 30.0, 24);
+  const test::SimRun clean = test::runSimulation(&clean_sim, BackendParams());
+  datasets::Simulator sim = test::makeSimulator(traj, 30.0, 24);
+  test::SimRunOptions o;
+  o.outlier_track_every = 20;
+  const test::SimRun run = test::runSimulation(&sim, BackendParams(), o);
+  std::printf(
+      "{\"test\": \"outlier_tracks_5pct\", \"ate_rmse_m\": %.4f, \"clean_ate_rmse_m\": %.4f, "
+      "\"rejected_tracks\": %d, \"gated_observations\": %d, \"clean_rejected\": %d, "
+      "\"clean_gated\": %d}\n",
+      run.ate_rmse_m, clean.ate_rmse_m, run.rejected_tracks, run.gated_observations,
+      clean.rejected_tracks, clean.gated_observations);
+  EXPECT_GE(run.outputs.size(), 149u);
+  // The wrong tracks are rejected at creation, gated when extended, or down-weighted (Huber):
+  // the accuracy stays that of the clean run.
+  EXPECT_LT(run.ate_rmse_m, 1.3 * clean.ate_rmse_m);
+  EXPECT_LT(run.ate_rmse_m, 0.03);
+}
+
+TEST(VioE2eRobust, ThreeSecondsWithoutFeatures) {
+  datasets::Simulator sim =
+      test::makeSimulator(test::proceduralWithStill("lissajous", 30.0, 0.0), 30.0, 22);
+  test::SimRunOptions o;
+  o.blackout_start_s = 10.0;
+  o.blackout_duration_s = 3.0;
+  const test::SimRun run = test::runSimulation(&sim, BackendParams(), o);
+  int imu_only = 0;
+  for (const KeyframeOutput& out : run.outputs) {
+    imu_only += out.keyframe_status == KeyframeStatus::kImuOnly ? 1 : 0;
+  }
+  std::printf(
+      "{\"test\": \"no_features_3s\", \"imu_only\": %d, \"ate_rmse_m\": %.4f, "
+      "\"max_error_m\": %.4f}\n",
+      imu_only, run.ate_rmse_m, run.max_position_error_m);
+  EXPECT_GE(imu_only, 14);
+  EXPECT_LT(run.ate_rmse_m, 0.1);
+  EXPECT_LT(run.max_position_error_m, 0.3);
+}
+
+TEST(VioE2eRobust, StationaryStartOfFiveSeconds) {
+  datasets::Simulator sim =
+      test::makeSimulator(test::proceduralWithStill("lissajous", 30.0, 5.0), 30.0, 23);
+  test::SimRunOptions o;
+  o.static_init = true;
+  const test::SimRun run = test::runSimulation(&sim, BackendParams(), o);
+  int zero = 0;
+  for (const KeyframeOutput& out : run.outputs) {
+    zero += out.keyframe_status == KeyframeStatus::kZeroMotion ? 1 : 0;
+  }
+  std::printf("{\"test\": \"stationary_start_5s\", \"zero_motion\": %d, \"ate_rmse_m\": %.4f}\n",
+              zero, run.ate_rmse_m);
+  EXPECT_GE(zero, 15);
+  EXPECT_LT(run.ate_rmse_m, 0.05);
+}
+
+std::string readFile(const std::string& path) {
+  std::ifstream f(path);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+// The replay on files written by the simulator: with the sequence's ground truth (given-state
+// initialization), and without it (static start, evaluated against --groundtruth).
+TEST(VioReplay, WritesTrajectoriesSummaryAndPlots) {
+  const std::string dir =
+      (std::filesystem::temp_directory_path() / "canopy_vio_replay_test").string();
+  std::filesystem::remove_all(dir);
+  datasets::Simulator sim =
+      test::makeSimulator(test::proceduralWithStill("circle", 12.0, 2.0), 12.0, 31);
+  ASSERT_TRUE(datasets::writeSimulationEuroc(&sim, dir + "/seq").isOk());
+
+  ReplayOptions o;
+  o.dataset = dir + "/seq";
+  o.out_dir = dir + "/out";
+  o.batch = true;
+  Expected<ReplaySummary> s = runReplay(o);
+  ASSERT_TRUE(s.isOk()) << s.status().toString();
+  EXPECT_EQ(s->keyframes, 60);
+  EXPECT_TRUE(s->has_groundtruth);
+  EXPECT_LT(s->ate_rmse_m, 0.05);
+  EXPECT_LT(s->batch_ate_rmse_m, 0.05);
+  for (const char* f :
+       {"trajectory.csv", "trajectory.tum", "trajectory_smoothed.tum", "keyframes.csv",
+        "summary.json", "eval/trajectory_top.svg", "eval/error_over_time.svg",
+        "trajectory_batch.csv", "eval_batch/summary.json"}) {
+    EXPECT_TRUE(std::filesystem::exists(o.out_dir + "/" + f)) << f;
+  }
+  const std::string json = readFile(o.out_dir + "/summary.json");
+  for (const char* key :
+       {"\"keyframes\": 60", "\"latency_ms_p50\"", "\"latency_ms_p99\"", "\"latency_ms_max\"",
+        "\"peak_rss_mb\"", "\"ate_rmse_m\"", "\"rpe_trans_mean_pct\"", "\"batch_ate_rmse_m\""}) {
+    EXPECT_NE(json.find(key), std::string::npos) << key << " in " << json;
+  }
+  // keyframes.csv: a header and one row per keyframe.
+  const std::string rows = readFile(o.out_dir + "/keyframes.csv");
+  EXPECT_EQ(std::count(rows.begin(), rows.end(), '\n'), 61);
+
+  // Without ground truth in the sequence: static start (2 s still), evaluated against the
+  // moved-away truth.
+  const std::string gt = dir + "/groundtruth.csv";
+  std::filesystem::rename(dir + "/seq/mav0/state_groundtruth_estimate0/data.csv", gt);
+  std::filesystem::remove_all(dir + "/seq/mav0/state_groundtruth_estimate0");
+  ReplayOptions st;
+  st.dataset = dir + "/seq";
+  st.groundtruth = gt;
+  Expected<ReplaySummary> s2 = runReplay(st);
+  ASSERT_TRUE(s2.isOk()) << s2.status().toString();
+  EXPECT_GE(s2->keyframes, 50);  // the first second of IMU is the static window
+  EXPECT_GE(s2->zero_motion_keyframes, 3);
+  EXPECT_LT(s2->ate_rmse_m, 0.05);
+  std::printf("{\"test\": \"replay\", \"ate_rmse_m\": %.4f, \"static_start_ate_rmse_m\": %.4f}\n",
+              s->ate_rmse_m, s2->ate_rmse_m);
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace canopy::vio

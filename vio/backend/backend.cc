@@ -1,0 +1,676 @@
+#include "vio/backend/backend.h"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <string>
+#include <unordered_set>
+#include <utility>
+
+#include "core/graph/between_factor.h"
+#include "core/graph/prior_factor.h"
+#include "smart_factors/freeze.h"
+#include "vio/imu/combined_imu_factor.h"
+
+namespace canopy::vio {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double secondsSince(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+std::string ns(std::int64_t t) { return std::to_string(t) + " ns"; }
+
+NoiseModel diagonalNoise(std::initializer_list<std::pair<int, double>> blocks) {
+  int dim = 0;
+  for (const auto& b : blocks) dim += b.first;
+  Eigen::VectorXd sigmas(dim);
+  int row = 0;
+  for (const auto& [n, sigma] : blocks) {
+    sigmas.segment(row, n).setConstant(sigma);
+    row += n;
+  }
+  return NoiseModel::diagonal(sigmas).value();  // sigmas are validated positive
+}
+
+bool finite(const NavState& s) {
+  return s.attitude().matrix().allFinite() && s.position().allFinite() && s.velocity().allFinite();
+}
+
+}  // namespace
+
+const char* toString(KeyframeStatus status) {
+  switch (status) {
+    case KeyframeStatus::kTracking:
+      return "tracking";
+    case KeyframeStatus::kImuOnly:
+      return "imu_only";
+    case KeyframeStatus::kZeroMotion:
+      return "zero_motion";
+    case KeyframeStatus::kRecovered:
+      return "recovered";
+    case KeyframeStatus::kFailed:
+      return "failed";
+  }
+  return "unknown";
+}
+
+Expected<std::unique_ptr<Backend>> Backend::create(const BackendParams& params,
+                                                   const ImuParams& imu,
+                                                   const StereoCamera& camera) {
+  CANOPY_RETURN_IF_ERROR(params.validate());
+  const ImuParams inflated = params.inflate(imu);
+  CANOPY_RETURN_IF_ERROR(inflated.validate());
+  const StereoCalibration& K = camera.calibration();
+  Expected<StereoCalibration> calib =
+      StereoCalibration::create(K.fx, K.fy, K.skew, K.cx, K.cy, K.baseline);
+  if (!calib.isOk()) return calib.status();
+  return std::unique_ptr<Backend>(new Backend(params, inflated, camera));
+}
+
+Backend::Backend(const BackendParams& params, const ImuParams& imu, const StereoCamera& camera)
+    : params_(params),
+      imu_(imu),
+      camera_(camera),
+      smart_params_(params.smartParams()),
+      pim_(imu, ImuBias(), ImuPreintegrator::Mode::kCombined) {
+  FixedLagSmootherOptions options;
+  options.lag_ns = params.smootherLag();
+  options.fix_marginal_linearization = params.fix_marginal_linearization;
+  options.isam2.relinearize_skip = params.relinearize_skip;
+  options.isam2.wildfire_threshold = params.wildfire_threshold;
+  Eigen::VectorXd tx(6), tv(3), tb(6);
+  tx << Eigen::Vector3d::Constant(params.relin_rotation),
+      Eigen::Vector3d::Constant(params.relin_translation);
+  tv.setConstant(params.relin_velocity);
+  tb.setConstant(params.relin_bias);
+  options.isam2.relinearize_thresholds = {{'x', tx}, {'v', tv}, {'b', tb}};
+  smoother_ = std::make_unique<FixedLagSmoother>(options);
+}
+
+Status Backend::initialize(std::int64_t t_ns, const NavState& state, const ImuBias& bias) {
+  if (initialized_ || static_init_) {
+    return Status(StatusCode::kFailedPrecondition, "Backend::initialize: already initialized");
+  }
+  if (!finite(state) || !bias.vector().allFinite()) {
+    return Status(StatusCode::kInvalidArgument,
+                  "Backend::initialize: non-finite state at " + ns(t_ns));
+  }
+  initialized_ = true;
+  init_t_ns_ = t_ns;
+  init_state_ = state;
+  init_bias_ = bias;
+  init_velocity_sigma_ = params_.init_velocity_sigma;
+  init_rotation_sigma_ = params_.init_rotation_sigma;
+  processReadyFrames();
+  return Status::ok();
+}
+
+Status Backend::initializeStatic() {
+  if (initialized_ || static_init_) {
+    return Status(StatusCode::kFailedPrecondition,
+                  "Backend::initializeStatic: already initialized");
+  }
+  static_init_ = true;
+  processReadyFrames();
+  return Status::ok();
+}
+
+Status Backend::addImu(const ImuSample& sample) {
+  if (!sample.acc.allFinite() || !sample.gyro.allFinite()) {
+    return Status(StatusCode::kInvalidArgument,
+                  "Backend::addImu: non-finite IMU sample at " + ns(sample.t_ns));
+  }
+  if (!imu_buffer_.empty()) {
+    const std::int64_t last = imu_buffer_.back().t_ns;
+    if (sample.t_ns == last) {
+      return Status(StatusCode::kAlreadyExists,
+                    "Backend::addImu: repeated IMU timestamp " + ns(sample.t_ns));
+    }
+    if (sample.t_ns < last) {
+      return Status(StatusCode::kInvalidArgument, "Backend::addImu: IMU sample at " +
+                                                      ns(sample.t_ns) +
+                                                      " is older than the last one, " + ns(last));
+    }
+  }
+  imu_buffer_.push_back(sample);
+  if (!initialized_) {
+    // Before initialization only the recent past matters (the static window).
+    const auto keep = static_cast<std::int64_t>((params_.static_duration_s + 1.0) * 1e9);
+    if (!static_init_ && has_frame_) {
+      // Given-state initialization pending: keep what the queued frames may need.
+    } else {
+      trimImu(sample.t_ns - keep);
+    }
+  }
+  processReadyFrames();
+  return Status::ok();
+}
+
+Status Backend::validateFrame(const StereoFrame& frame) const {
+  std::unordered_set<std::int64_t> ids;
+  ids.reserve(frame.observations.size());
+  for (const TrackObservation& o : frame.observations) {
+    if (!std::isfinite(o.u_left) || !std::isfinite(o.v_left) || std::isinf(o.u_right)) {
+      return Status(StatusCode::kInvalidArgument, "Backend::addFrame: frame " + ns(frame.t_ns) +
+                                                      ", track " + std::to_string(o.track_id) +
+                                                      ": non-finite pixel");
+    }
+    if (o.track_id < 0) {
+      return Status(StatusCode::kInvalidArgument, "Backend::addFrame: frame " + ns(frame.t_ns) +
+                                                      ": negative track id " +
+                                                      std::to_string(o.track_id));
+    }
+    if (!ids.insert(o.track_id).second) {
+      return Status(StatusCode::kInvalidArgument, "Backend::addFrame: frame " + ns(frame.t_ns) +
+                                                      ": track " + std::to_string(o.track_id) +
+                                                      " observed twice");
+    }
+  }
+  return Status::ok();
+}
+
+Status Backend::addFrame(const StereoFrame& frame) {
+  if (!initialized_ && !static_init_) {
+    return Status(StatusCode::kFailedPrecondition,
+                  "Backend::addFrame: frame " + ns(frame.t_ns) +
+                      " before initialization (call initialize() or initializeStatic())");
+  }
+  if (initialized_ && frame.t_ns < init_t_ns_) {
+    return Status(StatusCode::kFailedPrecondition, "Backend::addFrame: frame " + ns(frame.t_ns) +
+                                                       " is before the initialization time " +
+                                                       ns(init_t_ns_));
+  }
+  if (has_frame_ && frame.t_ns == last_frame_t_) {
+    return Status(StatusCode::kAlreadyExists,
+                  "Backend::addFrame: repeated frame timestamp " + ns(frame.t_ns));
+  }
+  if (has_frame_ && frame.t_ns < last_frame_t_) {
+    return Status(StatusCode::kInvalidArgument, "Backend::addFrame: frame " + ns(frame.t_ns) +
+                                                    " is older than the last one, " +
+                                                    ns(last_frame_t_));
+  }
+  CANOPY_RETURN_IF_ERROR(validateFrame(frame));
+  frames_.push_back(frame);
+  has_frame_ = true;
+  last_frame_t_ = frame.t_ns;
+  processReadyFrames();
+  return Status::ok();
+}
+
+bool Backend::popOutput(KeyframeOutput* out) {
+  if (outputs_.empty()) return false;
+  *out = std::move(outputs_.front());
+  outputs_.pop_front();
+  return true;
+}
+
+void Backend::trimImu(std::int64_t keep_from_ns) {
+  // Keep the sample that holds at keep_from_ns (the one straddling it).
+  std::size_t first = 0;
+  while (first + 1 < imu_buffer_.size() && imu_buffer_[first + 1].t_ns <= keep_from_ns) ++first;
+  if (first > 0) imu_buffer_.erase(imu_buffer_.begin(), imu_buffer_.begin() + first);
+}
+
+std::int64_t Backend::keyStamp(std::uint64_t k, std::int64_t t_ns) const {
+  return params_.lag_keyframes > 0 ? static_cast<std::int64_t>(k) : t_ns;
+}
+
+bool Backend::imuMeans(std::int64_t t_begin, std::int64_t t_end, Eigen::Vector3d* mean_acc,
+                       Eigen::Vector3d* mean_gyro) const {
+  Eigen::Vector3d sa = Eigen::Vector3d::Zero(), sg = Eigen::Vector3d::Zero();
+  int n = 0;
+  for (const ImuSample& s : imu_buffer_) {
+    if (s.t_ns < t_begin || s.t_ns >= t_end) continue;
+    sa += s.acc;
+    sg += s.gyro;
+    ++n;
+  }
+  if (n < 2) return false;
+  *mean_acc = sa / n;
+  *mean_gyro = sg / n;
+  for (const ImuSample& s : imu_buffer_) {
+    if (s.t_ns < t_begin || s.t_ns >= t_end) continue;
+    if ((s.acc - *mean_acc).cwiseAbs().maxCoeff() > params_.static_max_acc_spread) return false;
+    if ((s.gyro - *mean_gyro).cwiseAbs().maxCoeff() > params_.static_max_gyro_spread) {
+      return false;
+    }
+  }
+  return true;
+}
+
+bool Backend::tryStaticInit(std::int64_t t_ns) {
+  const auto window = static_cast<std::int64_t>(params_.static_duration_s * 1e9);
+  if (imu_buffer_.empty() || imu_buffer_.front().t_ns > t_ns - window) return false;
+  Eigen::Vector3d acc, gyro;
+  if (!imuMeans(t_ns - window, t_ns, &acc, &gyro)) return false;
+  // At rest the specific force is -g: rotate the (body-frame) mean force onto the world's up
+  // axis by the smallest rotation (yaw is unobservable and left at that choice).
+  const Eigen::Vector3d f_b = imu_.T_b_s.rotation() * acc;
+  const Eigen::Vector3d up = -imu_.gravity_w.normalized();
+  const Rot3 R_w_b(Eigen::Quaterniond::FromTwoVectors(f_b, up));
+  initialized_ = true;
+  static_init_ = false;
+  init_t_ns_ = t_ns;
+  init_state_ = NavState(R_w_b, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+  init_bias_ = ImuBias(Eigen::Vector3d::Zero(), gyro);
+  init_velocity_sigma_ = params_.zero_velocity_sigma;
+  // The tilt from the accelerometer is off by about the unknown accelerometer bias over g.
+  init_rotation_sigma_ =
+      std::max(params_.init_rotation_sigma, params_.init_accel_bias_sigma / imu_.gravity_w.norm());
+  return true;
+}
+
+double Backend::medianPixelMotion(const StereoFrame& frame) const {
+  std::vector<double> motion;
+  motion.reserve(frame.observations.size());
+  for (const TrackObservation& o : frame.observations) {
+    auto it = last_kf_pixels_.find(o.track_id);
+    if (it == last_kf_pixels_.end()) continue;
+    motion.push_back((Eigen::Vector2d(o.u_left, o.v_left) - it->second).norm());
+  }
+  if (motion.empty()) return std::nan("");
+  auto mid = motion.begin() + static_cast<std::ptrdiff_t>(motion.size() / 2);
+  std::nth_element(motion.begin(), mid, motion.end());
+  return *mid;
+}
+
+void Backend::processReadyFrames() {
+  while (!frames_.empty() && !imu_buffer_.empty() &&
+         imu_buffer_.back().t_ns >= frames_.front().t_ns) {
+    StereoFrame frame = std::move(frames_.front());
+    frames_.pop_front();
+    if (!initialized_) {
+      if (!tryStaticInit(frame.t_ns)) {
+        ++frames_before_init_;
+        continue;
+      }
+    }
+    if (frame.t_ns < init_t_ns_) {
+      ++frames_before_init_;
+      continue;
+    }
+    bool keyframe = next_index_ == 0;
+    if (!keyframe) {
+      const auto interval = static_cast<std::int64_t>(params_.keyframe_interval_s * 1e9);
+      keyframe = frame.t_ns - last_kf_t_ >= interval - 1'000'000;
+      if (!keyframe && params_.min_tracked_features > 0) {
+        int tracked = 0;
+        for (const TrackObservation& o : frame.observations) {
+          tracked += last_kf_pixels_.count(o.track_id) != 0 ? 1 : 0;
+        }
+        keyframe = tracked < params_.min_tracked_features;
+      }
+    }
+    if (!keyframe) continue;
+    outputs_.push_back(processKeyframe(frame));
+  }
+}
+
+void Backend::addPriors(std::uint64_t k, const NavState& state, const ImuBias& bias,
+                        double rot_sigma, double pos_sigma, double vel_sigma, double acc_bias_sigma,
+                        double gyro_bias_sigma, FactorGraph* graph) const {
+  graph->emplace<PriorFactor<Pose3>>(X(k), state.pose(),
+                                     diagonalNoise({{3, rot_sigma}, {3, pos_sigma}}));
+  graph->emplace<PriorFactor<Eigen::Vector3d>>(V(k), state.velocity(),
+                                               diagonalNoise({{3, vel_sigma}}));
+  graph->emplace<PriorFactor<ImuBias>>(B(k), bias,
+                                       diagonalNoise({{3, acc_bias_sigma}, {3, gyro_bias_sigma}}));
+}
+
+void Backend::addZeroMotion(std::uint64_t k, FactorGraph* graph) const {
+  graph->emplace<PriorFactor<Eigen::Vector3d>>(V(k), Eigen::Vector3d::Zero(),
+                                               diagonalNoise({{3, params_.zero_velocity_sigma}}));
+  graph->emplace<BetweenFactor<Pose3>>(X(k - 1), X(k), Pose3(),
+                                       diagonalNoise({{3, params_.zero_motion_rotation_sigma},
+                                                      {3, params_.zero_motion_translation_sigma}}));
+}
+
+Status Backend::plan(const StereoFrame& frame, const Values& current, bool recovery,
+                     Plan* p) const {
+  const std::uint64_t k = next_index_;
+  const std::int64_t stamp = keyStamp(k, frame.t_ns);
+  p->timestamps = {{X(k), stamp}, {V(k), stamp}, {B(k), stamp}};
+
+  // Freeze the smart factors on poses about to leave the window.
+  const std::vector<Key> leaving =
+      keysLeavingWindow(smoother_->timestamps(), p->timestamps, smoother_->lag());
+  const std::unordered_set<Key> leaving_set(leaving.begin(), leaving.end());
+  if (!leaving.empty()) {
+    FreezeSummary summary;
+    CANOPY_RETURN_IF_ERROR(freezeBeforeMarginalization(smoother_->factors(), leaving,
+                                                       smoother_->isam2().linearizationPoint(),
+                                                       &p->graph, &p->remove, &summary));
+    for (const std::vector<FactorSlot>* slots : {&summary.frozen_slots, &summary.dropped_slots}) {
+      for (FactorSlot s : *slots) {
+        auto it = slot_track_.find(s);
+        if (it != slot_track_.end()) p->frozen.push_back(it->second);
+      }
+    }
+  }
+  const std::unordered_set<std::int64_t> frozen(p->frozen.begin(), p->frozen.end());
+
+  const Pose3& T_pred = current.at<Pose3>(X(k));
+  for (const TrackObservation& o : frame.observations) {
+    auto it = tracks_.find(o.track_id);
+    const Track* track = it == tracks_.end() ? nullptr : &it->second;
+    if (track != nullptr && track->rejected) continue;
+    const StereoObservation obs{X(k), StereoMeasurement(o.u_left, o.u_right, o.v_left)};
+    if (track != nullptr && track->slot && frozen.count(o.track_id) == 0) {
+      const auto* f = dynamic_cast<const SmartStereoFactor*>(smoother_->factors().at(*track->slot));
+      CANOPY_CHECK(f != nullptr) << "slot " << *track->slot << " of track " << o.track_id;
+      if (f->state() == SmartStereoFactor::State::kValid) {
+        StereoMeasurement z;
+        bool ok = camera_.project(T_pred, f->point(), &z);
+        if (ok) {
+          Eigen::Vector3d d = z - obs.z;
+          if (isMono(obs.z)) d[1] = 0.0;
+          ok = d.norm() <= params_.prediction_gate_px;
+        }
+        if (!ok) {
+          ++p->gated;
+          continue;
+        }
+      }
+      Expected<std::unique_ptr<SmartStereoFactor>> extended = f->withObservation(obs);
+      if (!extended.isOk()) continue;
+      p->remove.push_back(*track->slot);
+      p->added.push_back({o.track_id, p->graph.add(std::move(extended).value()), false, {obs}});
+      continue;
+    }
+    std::vector<StereoObservation> pending;
+    if (track != nullptr && frozen.count(o.track_id) == 0) {
+      for (const StereoObservation& q : track->pending) {
+        if (leaving_set.count(q.pose) == 0 && current.exists(q.pose)) pending.push_back(q);
+      }
+    }
+    pending.push_back(obs);
+    if (static_cast<int>(pending.size()) >= params_.min_track_observations) {
+      Expected<std::unique_ptr<SmartStereoFactor>> f =
+          SmartStereoFactor::create(pending, camera_, smart_params_);
+      if (f.isOk()) {
+        Expected<SmartStereoFactor::State> state = (*f)->triangulate(current);
+        if (state.isOk() && *state == SmartStereoFactor::State::kValid) {
+          p->added.push_back({o.track_id, p->graph.add(std::move(f).value()), true, pending});
+          continue;
+        }
+        if (state.isOk() && *state != SmartStereoFactor::State::kDegenerate) {
+          p->rejected.push_back(o.track_id);
+          continue;
+        }
+      }
+      // Degenerate for now (too little parallax): keep the newest observations only.
+      const auto cap = static_cast<std::size_t>(2 * params_.min_track_observations);
+      if (pending.size() > cap) pending.erase(pending.begin(), pending.end() - cap);
+    }
+    p->pending.push_back({o.track_id, std::move(pending)});
+  }
+
+  // Inertial factors, priors.
+  if (k == 0) {
+    addPriors(0, current_prediction_, current_bias_, init_rotation_sigma_,
+              params_.init_position_sigma, init_velocity_sigma_, params_.init_accel_bias_sigma,
+              params_.init_gyro_bias_sigma, &p->graph);
+  } else {
+    Expected<std::unique_ptr<CombinedImuFactor>> imu =
+        CombinedImuFactor::create(X(k - 1), V(k - 1), B(k - 1), X(k), V(k), B(k), pim_);
+    if (!imu.isOk()) return imu.status();
+    p->graph.add(std::move(imu).value());
+    if (p->zero_motion) addZeroMotion(k, &p->graph);
+    if (recovery) {
+      addPriors(k, current_prediction_, current_bias_, params_.recovery_rotation_sigma,
+                params_.recovery_position_sigma, params_.recovery_velocity_sigma,
+                params_.recovery_bias_sigma, params_.recovery_bias_sigma, &p->graph);
+    }
+  }
+  CANOPY_RETURN_IF_ERROR(p->values.insert(X(k), current_prediction_.pose()));
+  CANOPY_RETURN_IF_ERROR(p->values.insert(V(k), current_prediction_.velocity()));
+  CANOPY_RETURN_IF_ERROR(p->values.insert(B(k), current_bias_));
+  return Status::ok();
+}
+
+KeyframeOutput Backend::processKeyframe(const StereoFrame& frame) {
+  const Clock::time_point t_start = Clock::now();
+  const std::uint64_t k = next_index_;
+  KeyframeOutput out;
+  out.t_ns = frame.t_ns;
+  out.index = k;
+  auto fail = [&](const Status& st) {
+    out.status = st;
+    out.keyframe_status = KeyframeStatus::kFailed;
+    out.stats.seconds_total = secondsSince(t_start);
+    return out;
+  };
+
+  // 1. Preintegrate and predict.
+  const NavState& from_state = k == 0 ? init_state_ : last_state_;
+  const ImuBias& from_bias = k == 0 ? init_bias_ : last_bias_;
+  const std::int64_t from_t = k == 0 ? init_t_ns_ : last_kf_t_;
+  current_prediction_ = from_state;
+  current_bias_ = from_bias;
+  pim_.reset(from_bias);
+  if (frame.t_ns > from_t) {
+    Status st = pim_.integrateInterval(imu_buffer_, from_t, frame.t_ns, params_.imu_interpolation);
+    if (!st.isOk()) return fail(st);
+    current_prediction_ = pim_.predict(from_state, from_bias);
+  }
+  out.stats.seconds_preintegrate = secondsSince(t_start);
+
+  // 2. No-motion check.
+  bool zero_motion = false;
+  if (k > 0 && params_.zero_motion_enabled) {
+    Eigen::Vector3d acc, gyro;
+    if (imuMeans(last_kf_t_, frame.t_ns, &acc, &gyro)) {
+      const bool still = (gyro - from_bias.gyro).norm() < params_.zero_motion_max_gyro &&
+                         std::abs((acc - from_bias.acc).norm() - imu_.gravity_w.norm()) <
+                             params_.zero_motion_max_acc;
+      const double pixels = medianPixelMotion(frame);
+      zero_motion = still && (std::isnan(pixels) || pixels < params_.zero_motion_max_pixel_motion);
+    }
+  }
+
+  // 3.-4. Freeze, tracks and factors; 5. update (once more with recovery priors on failure).
+  Values current = smoother_->calculateEstimate();
+  current.insertOrAssign(X(k), current_prediction_.pose());
+  FixedLagResult result;
+  Plan p;
+  bool recovered = false;
+  for (int attempt = 0; attempt < 2; ++attempt) {
+    p = Plan();
+    p.zero_motion = zero_motion;
+    const Clock::time_point t_plan = Clock::now();
+    Status st = plan(frame, current, attempt == 1, &p);
+    out.stats.seconds_tracks += secondsSince(t_plan);
+    if (!st.isOk()) return fail(st);
+    const Clock::time_point t_update = Clock::now();
+    result = smoother_->update(std::move(p.graph), p.values, p.timestamps, p.remove);
+    out.stats.seconds_update += secondsSince(t_update);
+    if (result.status.isOk()) {
+      recovered = attempt == 1;
+      break;
+    }
+    if (attempt == 1 || k == 0) {
+      return fail(Status(result.status.code(), "keyframe " + std::to_string(k) + " at " +
+                                                   ns(frame.t_ns) + ": " +
+                                                   result.status.message()));
+    }
+  }
+
+  // Commit the bookkeeping.
+  const Clock::time_point t_output = Clock::now();
+  for (FactorSlot s : p.remove) slot_track_.erase(s);
+  for (FactorSlot s : result.removed_factor_slots) slot_track_.erase(s);
+  for (std::int64_t id : p.frozen) {
+    auto it = tracks_.find(id);
+    if (it != tracks_.end()) it->second.slot.reset();
+  }
+  for (const Added& a : p.added) {
+    Track& t = tracks_[a.track];
+    const FactorSlot slot = result.new_factor_slots[a.index];
+    t.slot = slot;
+    t.pending.clear();
+    t.last_keyframe = k;
+    slot_track_[slot] = a.track;
+    if (params_.keep_history) {
+      std::vector<StereoObservation>& h = history_tracks_[a.track];
+      h.insert(h.end(), a.observations.begin(), a.observations.end());
+    }
+    ++(a.created ? out.stats.new_tracks : out.stats.extended_tracks);
+  }
+  for (auto& [id, pending] : p.pending) {
+    Track& t = tracks_[id];
+    t.pending = std::move(pending);
+    t.last_keyframe = k;
+  }
+  for (std::int64_t id : p.rejected) {
+    Track& t = tracks_[id];
+    t.rejected = true;
+    t.pending.clear();
+    t.last_keyframe = k;
+  }
+  for (const TrackObservation& o : frame.observations) {
+    auto it = tracks_.find(o.track_id);
+    if (it != tracks_.end()) it->second.last_keyframe = k;
+  }
+  // Tracks not seen in this keyframe have ended (ids are never reused); a track with a live
+  // factor is kept until the factor is frozen.
+  for (auto it = tracks_.begin(); it != tracks_.end();) {
+    if (it->second.last_keyframe < k && !it->second.slot) {
+      it = tracks_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+  // A slot that no longer holds the track's factor (frozen): the track restarts with its
+  // next observation.
+  for (auto& [id, t] : tracks_) {
+    if (t.slot && slot_track_.count(*t.slot) == 0) t.slot.reset();
+  }
+
+  // Output.
+  Pose3 T;
+  Eigen::Vector3d v;
+  ImuBias b;
+  if (!smoother_->calculateEstimate(X(k), &T).isOk() ||
+      !smoother_->calculateEstimate(V(k), &v).isOk() ||
+      !smoother_->calculateEstimate(B(k), &b).isOk()) {
+    // Cannot happen after a successful update (the keys are the newest).
+    CANOPY_CHECK(false) << "keyframe " << k << ": no estimate of the new state";
+  }
+  out.T_w_b = T;
+  out.v_w = v;
+  out.bias = b;
+  out.stats.frozen_tracks = static_cast<int>(p.frozen.size());
+  out.stats.rejected_tracks = static_cast<int>(p.rejected.size());
+  out.stats.gated_observations = p.gated;
+  out.stats.factors = static_cast<int>(smoother_->factors().size());
+  out.stats.smart_factors = static_cast<int>(slot_track_.size());
+  for (const auto& [slot, id] : slot_track_) {
+    const auto* f = static_cast<const SmartStereoFactor*>(smoother_->factors().at(slot));
+    if (f != nullptr && f->state() == SmartStereoFactor::State::kValid) ++out.stats.landmarks;
+  }
+  out.stats.cliques = result.cliques;
+  out.stats.relinearized = result.isam2.variables_relinearized;
+  out.stats.reeliminated = result.isam2.variables_reeliminated;
+  out.stats.marginalized = static_cast<int>(result.marginalized_keys.size());
+  out.stats.seconds_isam2_relinearize = result.isam2.seconds_relinearize;
+  out.stats.seconds_isam2_ordering = result.isam2.seconds_ordering;
+  out.stats.seconds_isam2_eliminate = result.isam2.seconds_eliminate;
+  out.stats.seconds_isam2_backsubstitute = result.isam2.seconds_backsubstitute;
+  out.stats.seconds_marginalize = result.seconds_marginalize;
+  const bool want_cov = covariance_requested_ ||
+                        (params_.covariance_every_n_keyframes > 0 &&
+                         k % static_cast<std::uint64_t>(params_.covariance_every_n_keyframes) == 0);
+  if (want_cov) {
+    Eigen::MatrixXd cx, cv, cb;
+    if (smoother_->marginalCovariance(X(k), &cx).isOk() &&
+        smoother_->marginalCovariance(V(k), &cv).isOk() &&
+        smoother_->marginalCovariance(B(k), &cb).isOk()) {
+      Matrix15d c = Matrix15d::Zero();
+      c.block<6, 6>(0, 0) = cx;
+      c.block<3, 3>(6, 6) = cv;
+      c.block<6, 6>(9, 9) = cb;
+      out.covariance = c;
+    }
+    covariance_requested_ = false;
+  }
+  if (recovered) {
+    out.keyframe_status = KeyframeStatus::kRecovered;
+  } else if (zero_motion) {
+    out.keyframe_status = KeyframeStatus::kZeroMotion;
+  } else if (p.added.empty()) {
+    out.keyframe_status = KeyframeStatus::kImuOnly;
+  }
+
+  if (params_.keep_history) {
+    HistoryKeyframe h;
+    h.t_ns = frame.t_ns;
+    if (k > 0) h.pim = pim_;
+    h.zero_motion = zero_motion;
+    h.state = NavState(T, v);
+    h.bias = b;
+    if (k == 0) {
+      history_init_ = {current_prediction_, current_bias_, init_velocity_sigma_,
+                       init_rotation_sigma_};
+    }
+    history_.push_back(std::move(h));
+    for (std::int64_t id : p.rejected) history_tracks_.erase(id);
+  }
+
+  next_index_ = k + 1;
+  last_kf_t_ = frame.t_ns;
+  last_state_ = NavState(T, v);
+  last_bias_ = b;
+  last_kf_pixels_.clear();
+  for (const TrackObservation& o : frame.observations) {
+    last_kf_pixels_[o.track_id] = Eigen::Vector2d(o.u_left, o.v_left);
+  }
+  trimImu(last_kf_t_);
+  out.stats.seconds_output = secondsSince(t_output);
+  out.stats.seconds_total = secondsSince(t_start);
+  return out;
+}
+
+Status Backend::buildBatchProblem(FactorGraph* graph, Values* initial) const {
+  if (!params_.keep_history) {
+    return Status(StatusCode::kFailedPrecondition,
+                  "Backend::buildBatchProblem needs BackendParams::keep_history");
+  }
+  if (history_.empty()) {
+    return Status(StatusCode::kFailedPrecondition, "Backend::buildBatchProblem: no keyframes");
+  }
+  addPriors(0, history_init_.state, history_init_.bias, history_init_.rotation_sigma,
+            params_.init_position_sigma, history_init_.velocity_sigma,
+            params_.init_accel_bias_sigma, params_.init_gyro_bias_sigma, graph);
+  for (std::uint64_t k = 0; k < history_.size(); ++k) {
+    const HistoryKeyframe& h = history_[k];
+    initial->insertOrAssign(X(k), h.state.pose());
+    initial->insertOrAssign(V(k), h.state.velocity());
+    initial->insertOrAssign(B(k), h.bias);
+    if (k == 0) continue;
+    Expected<std::unique_ptr<CombinedImuFactor>> imu =
+        CombinedImuFactor::create(X(k - 1), V(k - 1), B(k - 1), X(k), V(k), B(k), *h.pim);
+    if (!imu.isOk()) return imu.status();
+    graph->add(std::move(imu).value());
+    if (h.zero_motion) addZeroMotion(k, graph);
+  }
+  // Tracks in id order, so that the graph does not depend on hashing.
+  std::vector<std::int64_t> ids;
+  ids.reserve(history_tracks_.size());
+  for (const auto& [id, obs] : history_tracks_) ids.push_back(id);
+  std::sort(ids.begin(), ids.end());
+  for (std::int64_t id : ids) {
+    const std::vector<StereoObservation>& obs = history_tracks_.at(id);
+    if (static_cast<int>(obs.size()) < params_.min_track_observations) continue;
+    Expected<std::unique_ptr<SmartStereoFactor>> f =
+        SmartStereoFactor::create(obs, camera_, smart_params_);
+    if (!f.isOk()) return f.status();
+    graph->add(std::move(f).value());
+  }
+  return Status::ok();
+}
+
+}  // namespace canopy::vio

@@ -1,0 +1,263 @@
+// Backend: the stereo-inertial fixed-lag back end that a front end links against
+// (DESIGN.md; Kimera-VIO's VioBackend plays the same role). It puts together the IMU
+// preintegration with CombinedImuFactor (vio/imu/), smart stereo factors (smart_factors/)
+// and the FixedLagSmoother (core/smoother/).
+//
+//   auto backend = Backend::create(params, imu_params, camera).value();
+//   backend->initialize(t0_ns, NavState(T_w_b, v_w), bias);   // or initializeStatic()
+//   for each sensor message, in arrival order:
+//     backend->addImu(sample);        // Status
+//     backend->addFrame(frame);       // Status; the frame waits until the IMU covers it
+//     KeyframeOutput out;
+//     while (backend->popOutput(&out)) ...
+//
+// State per keyframe k: X(k) Pose3 T_w_b, V(k) velocity (world), B(k) ImuBias, with key
+// timestamps t_k (or k with a lag in keyframes). Per keyframe:
+//   1. preintegrate the IMU over [t_{k-1}, t_k] at the bias estimate of B(k-1), predict the
+//      state, add CombinedImuFactor(k-1, k);
+//   2. no-motion check (IMU still and tracks not moving): zero-velocity prior on V(k) and an
+//      identity BetweenFactor X(k-1) → X(k);
+//   3. freeze every smart factor that uses a pose about to leave the window
+//      (smart_factors/freeze.h); its track continues as a new factor;
+//   4. tracks: an observation extends its track's smart factor (the old slot is removed and
+//      the extended factor added in the same update), after a gate against the landmark
+//      projected at the predicted pose; a track becomes a factor once it has
+//      min_track_observations keyframes and triangulates without outliers; tracks that fail
+//      are rejected for good;
+//   5. FixedLagSmoother::update; when it fails (e.g. a singular system) the update is
+//      retried once with weak priors on the new state at its prediction (KeyframeStatus
+//      kRecovered); when that fails too the keyframe is dropped, the state is as before it
+//      and the output carries the error.
+//
+// Bad input never changes the state: addImu() refuses non-finite samples (kInvalidArgument),
+// a repeated timestamp (kAlreadyExists) and one that goes back (kInvalidArgument); addFrame()
+// refuses frames before initialization (kFailedPrecondition), frames not after the previous
+// one, observations with non-finite left pixels or a track id twice (kInvalidArgument).
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <deque>
+#include <memory>
+#include <optional>
+#include <unordered_map>
+#include <vector>
+
+#include "core/common/expected.h"
+#include "core/graph/factor_graph.h"
+#include "core/graph/values.h"
+#include "core/manifold/imu_bias.h"
+#include "core/manifold/nav_state.h"
+#include "core/smoother/fixed_lag_smoother.h"
+#include "smart_factors/smart_stereo_factor.h"
+#include "smart_factors/stereo_camera.h"
+#include "vio/backend/backend_params.h"
+#include "vio/imu/imu_params.h"
+#include "vio/imu/preintegration.h"
+
+namespace canopy::vio {
+
+// One observation of a feature track in a rectified stereo frame [px]; u_right NaN when the
+// point was not matched in the right image.
+struct TrackObservation {
+  std::int64_t track_id = 0;
+  double u_left = 0.0;
+  double v_left = 0.0;
+  double u_right = 0.0;
+};
+
+struct StereoFrame {
+  std::int64_t t_ns = 0;
+  std::vector<TrackObservation> observations;
+};
+
+enum class KeyframeStatus {
+  kTracking,    // visual and inertial factors
+  kImuOnly,     // no smart factor on the new pose: the state continues on the IMU
+  kZeroMotion,  // the no-motion priors were added
+  kRecovered,   // the smoother refused the update; accepted with the recovery priors
+  kFailed,      // both attempts failed: keyframe dropped, state unchanged (see status)
+};
+const char* toString(KeyframeStatus status);
+
+struct BackendStats {
+  int factors = 0;        // live factors in the smoother (incl. frozen and marginal)
+  int smart_factors = 0;  // live smart factors
+  int landmarks = 0;      // live smart factors with a valid triangulation
+  int new_tracks = 0, extended_tracks = 0, frozen_tracks = 0, rejected_tracks = 0;
+  int gated_observations = 0;
+  int cliques = 0;
+  int relinearized = 0;
+  int reeliminated = 0;
+  int marginalized = 0;
+  // Wall time per phase [s].
+  double seconds_total = 0.0;
+  double seconds_preintegrate = 0.0;
+  double seconds_tracks = 0.0;  // freeze + smart factor creation / extension + gating
+  double seconds_update = 0.0;  // FixedLagSmoother::update
+  double seconds_isam2_relinearize = 0.0, seconds_isam2_ordering = 0.0;
+  double seconds_isam2_eliminate = 0.0, seconds_isam2_backsubstitute = 0.0;
+  double seconds_marginalize = 0.0;
+  double seconds_output = 0.0;  // estimate, landmark count, covariance
+};
+
+struct KeyframeOutput {
+  Status status;  // not ok only with KeyframeStatus::kFailed
+  KeyframeStatus keyframe_status = KeyframeStatus::kTracking;
+  std::int64_t t_ns = 0;
+  std::uint64_t index = 0;  // keyframe index k (keys X(k), V(k), B(k))
+  Pose3 T_w_b;
+  Eigen::Vector3d v_w = Eigen::Vector3d::Zero();
+  ImuBias bias;
+  // 15x15 marginal covariance in the order (δθ, δp, δv, δb_a, δb_g) of the smoother's
+  // tangent spaces (X: right perturbation (ω, ρ); V: world; B: (acc, gyro)). The three
+  // blocks on the diagonal are the marginals of X(k), V(k), B(k); the blocks between them
+  // are zero (Isam2 gives single-key marginals only).
+  std::optional<Matrix15d> covariance;
+  BackendStats stats;
+};
+
+class Backend {
+ public:
+  // kInvalidArgument for invalid params or IMU params (named); the camera's calibration is
+  // checked by StereoCalibration::create.
+  static Expected<std::unique_ptr<Backend>> create(const BackendParams& params,
+                                                   const ImuParams& imu,
+                                                   const StereoCamera& camera);
+
+  // The state at t_ns (e.g. ground truth for a replay). The first keyframe is the first
+  // frame at or after t_ns; the state is propagated to it on the IMU. kFailedPrecondition
+  // when already initialized, kInvalidArgument for a non-finite state.
+  Status initialize(std::int64_t t_ns, const NavState& state, const ImuBias& bias);
+  // Initializes by itself at the first frame that has static_duration_s of still IMU before
+  // it: attitude from the averaged accelerometer (gravity direction, yaw 0), gyro bias from
+  // the averaged gyro, zero velocity and accelerometer bias, position 0. Until then frames
+  // are refused with kFailedPrecondition ("waiting for a static start").
+  Status initializeStatic();
+  bool initialized() const { return initialized_; }
+
+  Status addImu(const ImuSample& sample);
+  // Queued; processed as soon as an IMU sample at or after its time has arrived.
+  Status addFrame(const StereoFrame& frame);
+  // Outputs of processed keyframes, oldest first.
+  bool popOutput(KeyframeOutput* out);
+  // The marginal covariance is computed at the next keyframe.
+  void requestCovariance() { covariance_requested_ = true; }
+
+  std::uint64_t numKeyframes() const { return next_index_; }
+  // Frames dropped because they came before the initialization (static start).
+  int framesBeforeInit() const { return frames_before_init_; }
+  const FixedLagSmoother& smoother() const { return *smoother_; }
+  const BackendParams& params() const { return params_; }
+  const StereoCamera& camera() const { return camera_; }
+
+  // With params.keep_history: the same factors over all keyframes without marginalization
+  // (priors, every CombinedImuFactor, zero-motion factors, one smart factor per track with
+  // all its accepted observations), and as initial values the state each keyframe had when
+  // it was output. kFailedPrecondition without keep_history.
+  Status buildBatchProblem(FactorGraph* graph, Values* initial) const;
+
+ private:
+  struct Track {
+    std::vector<StereoObservation> pending;  // keyframe observations not in a factor yet
+    std::optional<FactorSlot> slot;          // its live smart factor
+    std::uint64_t last_keyframe = 0;
+    bool rejected = false;
+  };
+  struct HistoryKeyframe {
+    std::int64_t t_ns = 0;
+    std::optional<ImuPreintegrator> pim;  // from the previous keyframe
+    bool zero_motion = false;
+    NavState state;
+    ImuBias bias;
+  };
+  struct HistoryInit {
+    NavState state;
+    ImuBias bias;
+    double velocity_sigma = 0.0;
+    double rotation_sigma = 0.0;
+  };
+  // A smart factor of this keyframe's update: track, index in Plan::graph, created (or
+  // extended), and the observations it adds.
+  struct Added {
+    std::int64_t track = 0;
+    FactorSlot index = 0;
+    bool created = false;
+    std::vector<StereoObservation> observations;
+  };
+  // Everything one keyframe changes, built without touching the state (committed only when
+  // the smoother accepted the update).
+  struct Plan {
+    FactorGraph graph;
+    Values values;
+    KeyTimestamps timestamps;
+    std::vector<FactorSlot> remove;
+    std::vector<Added> added;
+    std::vector<std::pair<std::int64_t, std::vector<StereoObservation>>> pending;
+    std::vector<std::int64_t> frozen;    // tracks whose factor is frozen in this update
+    std::vector<std::int64_t> rejected;  // tracks rejected in this update
+    int gated = 0;
+    bool zero_motion = false;
+  };
+
+  Backend(const BackendParams& params, const ImuParams& imu, const StereoCamera& camera);
+
+  Status validateFrame(const StereoFrame& frame) const;
+  void processReadyFrames();
+  KeyframeOutput processKeyframe(const StereoFrame& frame);
+  Status plan(const StereoFrame& frame, const Values& current, bool recovery, Plan* p) const;
+  bool tryStaticInit(std::int64_t t_ns);
+  // Means of the IMU samples in [t_begin, t_end); false when fewer than two samples or when
+  // a sample deviates from the means by more than the static_* spreads.
+  bool imuMeans(std::int64_t t_begin, std::int64_t t_end, Eigen::Vector3d* mean_acc,
+                Eigen::Vector3d* mean_gyro) const;
+  // Median left-pixel motion of the tracks also seen in the previous keyframe (NaN: none).
+  double medianPixelMotion(const StereoFrame& frame) const;
+  std::int64_t keyStamp(std::uint64_t k, std::int64_t t_ns) const;
+  void trimImu(std::int64_t keep_from_ns);
+  void addPriors(std::uint64_t k, const NavState& state, const ImuBias& bias, double rot_sigma,
+                 double pos_sigma, double vel_sigma, double acc_bias_sigma, double gyro_bias_sigma,
+                 FactorGraph* graph) const;
+  void addZeroMotion(std::uint64_t k, FactorGraph* graph) const;
+
+  BackendParams params_;
+  ImuParams imu_;  // inflated
+  StereoCamera camera_;
+  SmartStereoParams smart_params_;
+  std::unique_ptr<FixedLagSmoother> smoother_;
+
+  bool initialized_ = false;
+  bool static_init_ = false;
+  std::int64_t init_t_ns_ = 0;
+  NavState init_state_;
+  ImuBias init_bias_;
+  double init_velocity_sigma_ = 0.0;
+  double init_rotation_sigma_ = 0.0;
+
+  std::vector<ImuSample> imu_buffer_;
+  std::deque<StereoFrame> frames_;
+  int frames_before_init_ = 0;
+  std::int64_t last_frame_t_ = 0;
+  bool has_frame_ = false;
+  std::deque<KeyframeOutput> outputs_;
+  bool covariance_requested_ = false;
+
+  // The newest keyframe.
+  std::uint64_t next_index_ = 0;
+  std::int64_t last_kf_t_ = 0;
+  NavState last_state_;
+  ImuBias last_bias_;
+  std::unordered_map<std::int64_t, Eigen::Vector2d> last_kf_pixels_;  // track -> (u, v)
+  std::unordered_map<std::int64_t, Track> tracks_;
+  std::unordered_map<FactorSlot, std::int64_t> slot_track_;
+  ImuPreintegrator pim_;
+  NavState current_prediction_;  // of the keyframe being processed
+  ImuBias current_bias_;
+
+  // keep_history
+  std::vector<HistoryKeyframe> history_;
+  std::unordered_map<std::int64_t, std::vector<StereoObservation>> history_tracks_;
+  HistoryInit history_init_;
+};
+
+}  // namespace canopy::vio

@@ -1,0 +1,121 @@
+// BackendParams: everything the VIO back end (backend.h) can be told, with defaults that work
+// on EuRoC-like stereo-inertial data (config/backend/euroc.yaml holds the same values, each
+// documented). The IMU's own noise model comes from the dataset (ImuParams); the inflation
+// factors here say how much the back end distrusts it.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "core/common/expected.h"
+#include "core/common/status.h"
+#include "smart_factors/smart_stereo_factor.h"
+#include "vio/imu/imu_params.h"
+#include "vio/imu/preintegration.h"
+
+namespace canopy::vio {
+
+struct BackendParams {
+  // --- imu: multiplies the dataset's densities (ImuParams). 1 is right for simulated data
+  // (the simulators draw their noise from the datasheet values). On real EuRoC the ADIS16448
+  // datasheet densities are too optimistic (accel ~13x, gyro ~5.5x on V1_02, measured by the
+  // IMU author): use config/backend/euroc_real.yaml (accel 13, gyro 5.5).
+  double accel_noise_inflation = 1.0;
+  double gyro_noise_inflation = 1.0;
+  double bias_random_walk_inflation = 1.0;  // both random walks
+  // kZeroOrderHold for the simulators (a sample holds over [t, t + dt)); kLinear for real IMUs.
+  ImuInterpolation imu_interpolation = ImuInterpolation::kZeroOrderHold;
+
+  // --- keyframes: a frame becomes a keyframe when at least keyframe_interval_s passed since
+  // the previous one (1 ms tolerance for camera jitter), or earlier when fewer than
+  // min_tracked_features of the previous keyframe's tracks are still seen (0: never early).
+  double keyframe_interval_s = 0.2;
+  int min_tracked_features = 0;
+
+  // --- window: keys older than newest - lag_s are marginalized. lag_keyframes > 0 replaces
+  // it by a window of that many keyframes.
+  double lag_s = 5.0;
+  int lag_keyframes = 0;
+
+  // --- smart factors
+  SmartStereoParams::Linearization smart_linearization = SmartStereoParams::Linearization::kHessian;
+  double pixel_sigma = 1.0;                 // px, on u_left, u_right and v
+  double huber_k = 2.0;                     // whitened Huber threshold; 0: no robust loss
+  int min_track_observations = 2;           // keyframes a track needs to become a factor
+  double outlier_threshold_px = 8.0;        // triangulation: max reprojection error
+  double max_landmark_distance_m = 40.0;    // triangulation: kFarPoint beyond
+  double min_disparity_px = 0.5;            // right pixels below this disparity are unused
+  double retriangulation_threshold = 1e-5;  // see TriangulationParams
+  double prediction_gate_px = 6.0;          // a new observation this far from the
+                                            // landmark projected at the predicted pose is
+                                            // not added (the track goes on)
+
+  // --- smoother (Isam2 inside the FixedLagSmoother)
+  double relin_rotation = 0.01;     // rad, X rotation
+  double relin_translation = 0.01;  // m, X translation
+  double relin_velocity = 0.01;     // m/s
+  double relin_bias = 0.001;        // bias (acc m/s², gyro rad/s)
+  int relinearize_skip = 1;
+  double wildfire_threshold = 0.001;
+  bool fix_marginal_linearization = true;
+
+  // --- initialization: prior standard deviations on X(0), V(0), B(0). A static start uses
+  // zero_velocity_sigma for V(0) and at least init_accel_bias_sigma / g for the rotation (the
+  // tilt from the accelerometer is off by the unknown accelerometer bias).
+  double init_rotation_sigma = 1e-3;   // rad (roll, pitch, yaw: yaw is unobservable)
+  double init_position_sigma = 1e-3;   // m
+  double init_velocity_sigma = 1e-2;   // m/s (given state); static start uses zero_velocity_sigma
+  double init_accel_bias_sigma = 0.1;  // m/s²
+  double init_gyro_bias_sigma = 0.01;  // rad/s
+  // Static start (Backend::initializeStatic): the last static_duration_s of IMU before the
+  // first frame must be still: the spread (max deviation from the mean) of the gyro and of the
+  // accelerometer below these.
+  double static_duration_s = 1.0;
+  double static_max_gyro_spread = 0.05;  // rad/s
+  double static_max_acc_spread = 0.5;    // m/s²
+
+  // --- zero-motion (no-motion) detection between consecutive keyframes: the IMU is still
+  // (spreads as for the static start) and the median pixel motion of the tracks seen in both
+  // keyframes is below zero_motion_max_pixel_motion (when there are such tracks). Then V(k)
+  // gets a zero-velocity prior and X(k-1), X(k) an identity between factor.
+  // The IMU is still when, over the interval, the bias-corrected mean angular rate is below
+  // zero_motion_max_gyro, the bias-corrected mean specific force is within zero_motion_max_acc
+  // of gravity, and no sample deviates from the means by more than the static_* spreads.
+  bool zero_motion_enabled = true;
+  double zero_motion_max_gyro = 0.02;           // rad/s
+  double zero_motion_max_acc = 0.2;             // m/s²
+  double zero_motion_max_pixel_motion = 2.5;    // px (a still point moves by a median
+                                                // 1.67 σ_px between two noisy frames)
+  double zero_velocity_sigma = 1e-3;            // m/s
+  double zero_motion_rotation_sigma = 1e-3;     // rad
+  double zero_motion_translation_sigma = 1e-3;  // m
+
+  // --- output: the marginal covariance of the newest state every n keyframes (0: only on
+  // request, Backend::requestCovariance()).
+  int covariance_every_n_keyframes = 0;
+
+  // --- recovery: when the smoother rejects an update (e.g. a singular system), the update is
+  // retried once with priors of these sigmas on the new X, V, B at their predicted values.
+  double recovery_rotation_sigma = 0.1;  // rad
+  double recovery_position_sigma = 0.5;  // m
+  double recovery_velocity_sigma = 0.5;  // m/s
+  double recovery_bias_sigma = 0.1;
+
+  // Keep what a batch solution over all keyframes needs (Backend::buildBatchProblem).
+  bool keep_history = false;
+
+  // kInvalidArgument naming the parameter when a value is out of range.
+  Status validate() const;
+  // The IMU noise the back end uses: `imu` with the inflation factors applied.
+  ImuParams inflate(const ImuParams& imu) const;
+  SmartStereoParams smartParams() const;
+  // The window length in smoother time units (ns, or keyframe indices with lag_keyframes).
+  std::int64_t smootherLag() const;
+};
+
+// Reads config/backend/*.yaml: sections imu, keyframes, window, smart_factors, smoother,
+// initialization, zero_motion, output, recovery; every key optional (the default stays), an
+// unknown section or key is an error naming the file and line.
+Expected<BackendParams> loadBackendParams(const std::string& path);
+
+}  // namespace canopy::vio

@@ -1,0 +1,80 @@
+// canopy_euroc_replay: runs the VIO back end on a sequence in the EuRoC ASL layout with
+// Canopy's mav0/tracks0/ (from canopy_simulate or a front end) and writes the trajectory,
+// per-keyframe statistics, summary.json and the evaluation plots (vio/tools/replay.h).
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+
+#include "vio/tools/replay.h"
+
+namespace {
+
+void usage(std::FILE* out) {
+  std::fprintf(out,
+               "usage: canopy_euroc_replay --dataset DIR --out DIR [--groundtruth FILE]\n"
+               "                           [--config FILE] [--mode fixed-lag|batch]\n"
+               "                           [--static-init] [--nees-every N]\n"
+               "  --dataset DIR      the mav0 folder (imu0/, tracks0/) or the folder holding it\n"
+               "  --out DIR          trajectory.{csv,tum}, keyframes.csv, summary.json, eval/\n"
+               "  --groundtruth FILE trajectory to evaluate against (default: the dataset's\n"
+               "                     state_groundtruth_estimate0, also used to initialize)\n"
+               "  --config FILE      back end yaml (default: the built-in values of\n"
+               "                     config/backend/euroc.yaml)\n"
+               "  --mode batch       also solve the same factors over all keyframes with the\n"
+               "                     batch solver (trajectory_batch.*, eval_batch/)\n"
+               "  --static-init      initialize from a static start even with ground truth\n"
+               "  --nees-every N     pose covariance and NEES every N keyframes\n");
+}
+
+int fail(const std::string& message) {
+  std::fprintf(stderr, "canopy_euroc_replay: %s\n", message.c_str());
+  return 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  canopy::vio::ReplayOptions options;
+  options.progress = true;
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg == "--help" || arg == "-h") {
+      usage(stdout);
+      return 0;
+    }
+    if (arg == "--static-init") {
+      options.static_init = true;
+      continue;
+    }
+    if (i + 1 >= argc) {
+      usage(stderr);
+      return fail("missing value after " + arg);
+    }
+    const std::string value = argv[++i];
+    if (arg == "--dataset") {
+      options.dataset = value;
+    } else if (arg == "--out") {
+      options.out_dir = value;
+    } else if (arg == "--groundtruth") {
+      options.groundtruth = value;
+    } else if (arg == "--config") {
+      options.config = value;
+    } else if (arg == "--mode") {
+      if (value != "batch" && value != "fixed-lag") return fail("--mode: fixed-lag or batch");
+      options.batch = value == "batch";
+    } else if (arg == "--nees-every") {
+      options.nees_every_n = std::atoi(value.c_str());
+    } else {
+      usage(stderr);
+      return fail("unknown option " + arg);
+    }
+  }
+  if (options.dataset.empty() || options.out_dir.empty()) {
+    usage(stderr);
+    return fail("--dataset and --out are required");
+  }
+  canopy::Expected<canopy::vio::ReplaySummary> s = canopy::vio::runReplay(options);
+  if (!s.isOk()) return fail(s.status().toString());
+  std::printf("%s\n", s->json.c_str());
+  return 0;
+}
