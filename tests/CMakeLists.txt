@@ -7,11 +7,23 @@ target_link_libraries(canopy_test_support INTERFACE canopy::core GTest::gtest GT
 target_compile_definitions(canopy_test_support INTERFACE
   CANOPY_DATA_DIR="${CANOPY_DATA_DIR}")
 
-# canopy_add_test(<name> SOURCES <files...> LABELS <labels...> [LIBS <targets...>] [TIMEOUT s])
+# Build time (CI builds everything three times: native, arm64, armhf): test code is compiled
+# at -O1 (what it runs is mostly the libraries, which keep the release flags), and the headers
+# every test includes (GoogleTest, Eigen) are precompiled once and reused by every test.
+set(CANOPY_TEST_OPT -O1)
+add_executable(canopy_test_pch pch_host.cc)
+target_link_libraries(canopy_test_pch PRIVATE canopy_test_support canopy_warnings)
+target_compile_options(canopy_test_pch PRIVATE ${CANOPY_TEST_OPT})
+target_precompile_headers(canopy_test_pch PRIVATE <gtest/gtest.h> <Eigen/Core> <Eigen/Dense>
+                          <map> <memory> <random> <string> <vector>)
+
+# canopy_add_test(<name> SOURCES <files...> LABELS <labels...> [LIBS <targets...>] [TIMEOUT s]
+#                 [NO_PCH])
 # One executable per call; every test case it holds is registered with ctest, labelled and
-# given a timeout (a hang, e.g. under qemu, must fail rather than stall CI).
+# given a timeout (a hang, e.g. under qemu, must fail rather than stall CI). NO_PCH for a test
+# that must see its own definitions before Eigen is included (EIGEN_RUNTIME_NO_MALLOC).
 function(canopy_add_test name)
-  cmake_parse_arguments(T "" "TIMEOUT" "SOURCES;LABELS;LIBS" ${ARGN})
+  cmake_parse_arguments(T "NO_PCH" "TIMEOUT" "SOURCES;LABELS;LIBS" ${ARGN})
   if(CANOPY_UNIT_TESTS_ONLY AND NOT "unit" IN_LIST T_LABELS)
     return()
   endif()
@@ -21,6 +33,10 @@ function(canopy_add_test name)
   add_executable(${name} ${T_SOURCES})
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
   target_link_libraries(${name} PRIVATE canopy_test_support canopy_warnings ${T_LIBS})
+  target_compile_options(${name} PRIVATE ${CANOPY_TEST_OPT})
+  if(NOT T_NO_PCH)
+    target_precompile_headers(${name} REUSE_FROM canopy_test_pch)
+  endif()
   if(CMAKE_CROSSCOMPILING)
     math(EXPR T_TIMEOUT "${T_TIMEOUT} * 3")  # emulated
   endif()

@@ -15,19 +15,24 @@ target_include_directories(canopy_vio PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/canopy>)
 target_link_libraries(canopy_vio PUBLIC canopy::core canopy::smart_factors PRIVATE canopy_warnings)
 
-# Replay of EuRoC-layout data (IMU + mav0/tracks0) through the back end.
+# The OpenCV stereo front end (issue 9): its own target, canopy::frontend.
+if(CANOPY_WITH_OPENCV)
+  add_subdirectory(frontend)
+endif()
+
+# Replay of EuRoC-layout data (IMU + mav0/tracks0) through the back end; with the front end
+# built, a dataset with images but no tracks0 is tracked first.
 if(TARGET canopy_datasets)
   add_library(canopy_vio_replay STATIC tools/replay.cc)
   target_link_libraries(canopy_vio_replay PUBLIC canopy::vio canopy::datasets
                         PRIVATE canopy_warnings)
+  if(TARGET canopy_frontend)
+    target_link_libraries(canopy_vio_replay PRIVATE canopy::frontend)
+    target_compile_definitions(canopy_vio_replay PRIVATE CANOPY_HAVE_FRONTEND)
+  endif()
   if(CANOPY_BUILD_TOOLS)
     add_executable(canopy_euroc_replay tools/euroc_replay_main.cc)
     target_link_libraries(canopy_euroc_replay PRIVATE canopy_vio_replay canopy_warnings)
     install(TARGETS canopy_euroc_replay RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
   endif()
-endif()
-
-# The OpenCV stereo front end (issue 9): its own target, canopy::frontend.
-if(CANOPY_WITH_OPENCV)
-  add_subdirectory(frontend)
 endif()

@@ -161,11 +161,86 @@ std::vector<const Clique*> BayesTree::cliquesTopDown() const {
 }
 
 Eigen::MatrixXd BayesTree::marginalCovariance(Key key) const {
-  const Clique* target = cliqueOf(key);
-  CANOPY_CHECK(target != nullptr) << "marginal covariance of " << key
-                                  << ", which is not in the tree";
+  Eigen::MatrixXd out;
+  const Status s = jointMarginalCovariance({key}, &out);
+  CANOPY_CHECK(s.isOk()) << s.toString();
+  return out;
+}
+
+Status BayesTree::jointMarginalCovariance(const std::vector<Key>& keys,
+                                          Eigen::MatrixXd* covariance) const {
+  // Keys in different trees are independent: zero cross blocks, each tree on its own.
+  std::vector<const Clique*> root_of(keys.size(), nullptr);
+  std::vector<int> dims(keys.size(), 0), offsets(keys.size() + 1, 0);
+  for (std::size_t i = 0; i < keys.size(); ++i) {
+    const Clique* c = cliqueOf(keys[i]);
+    if (c == nullptr) {
+      return Status(StatusCode::kNotFound, "key " + keys[i].toString() + " is not in the tree");
+    }
+    while (c->parent != nullptr) c = c->parent;
+    root_of[i] = c;
+    const Clique* own = cliqueOf(keys[i]);
+    const int pos = own->layout.find(keys[i]);
+    dims[i] = own->layout.offsets[pos + 1] - own->layout.offsets[pos];
+    offsets[i + 1] = offsets[i] + dims[i];
+  }
+  std::vector<const Clique*> roots_seen;
+  for (const Clique* r : root_of) {
+    if (std::find(roots_seen.begin(), roots_seen.end(), r) == roots_seen.end())
+      roots_seen.push_back(r);
+  }
+  if (roots_seen.size() > 1) {
+    Eigen::MatrixXd out = Eigen::MatrixXd::Zero(offsets.back(), offsets.back());
+    for (const Clique* r : roots_seen) {
+      std::vector<Key> group;
+      std::vector<std::size_t> at;
+      for (std::size_t i = 0; i < keys.size(); ++i) {
+        if (root_of[i] == r) {
+          group.push_back(keys[i]);
+          at.push_back(i);
+        }
+      }
+      Eigen::MatrixXd part;
+      CANOPY_RETURN_IF_ERROR(jointMarginalCovariance(group, &part));
+      int pa = 0;
+      for (std::size_t a = 0; a < at.size(); ++a) {
+        int pb = 0;
+        for (std::size_t b = 0; b < at.size(); ++b) {
+          out.block(offsets[at[a]], offsets[at[b]], dims[at[a]], dims[at[b]]) =
+              part.block(pa, pb, dims[at[a]], dims[at[b]]);
+          pb += dims[at[b]];
+        }
+        pa += dims[at[a]];
+      }
+    }
+    *covariance = out;
+    return Status::ok();
+  }
+  // One tree: the deepest of the keys' cliques; all of them must be on its path to the root.
+  const Clique* target = nullptr;
+  int target_depth = -1;
+  for (Key k : keys) {
+    const Clique* c = cliqueOf(k);
+    if (c == nullptr)
+      return Status(StatusCode::kNotFound, "key " + k.toString() + " is not in the tree");
+    int depth = 0;
+    for (const Clique* p = c->parent; p != nullptr; p = p->parent) ++depth;
+    if (depth > target_depth) {
+      target = c;
+      target_depth = depth;
+    }
+  }
+  if (target == nullptr) return Status(StatusCode::kInvalidArgument, "no keys");
   std::vector<const Clique*> path;
   for (const Clique* c = target; c != nullptr; c = c->parent) path.push_back(c);
+  for (Key k : keys) {
+    if (std::find(path.begin(), path.end(), cliqueOf(k)) == path.end()) {
+      return Status(StatusCode::kInvalidArgument,
+                    "joint marginal covariance: " + k.toString() + " and " +
+                        target->frontal(0).toString() +
+                        " are not on one path from the root of the Bayes tree");
+    }
+  }
   std::reverse(path.begin(), path.end());
 
   // Σ over the kept keys K (with their dimensions), built down the path.
@@ -218,7 +293,7 @@ Eigen::MatrixXd BayesTree::marginalCovariance(Key key) const {
     }
     Sigma = std::move(grown);
     // Keep only what the rest of the path (or the answer) needs.
-    std::unordered_set<Key> needed = {key};
+    std::unordered_set<Key> needed(keys.begin(), keys.end());
     for (std::size_t later = step + 1; later < path.size(); ++later) {
       const CliqueLayout& L = path[later]->layout;
       needed.insert(L.keys.begin() + L.num_frontals, L.keys.end());
@@ -244,12 +319,13 @@ Eigen::MatrixXd BayesTree::marginalCovariance(Key key) const {
     }
   }
   std::vector<int> idx;
-  offsetsOf({key}, &idx);
+  offsetsOf(keys, &idx);
   Eigen::MatrixXd out(idx.size(), idx.size());
   for (std::size_t a = 0; a < idx.size(); ++a) {
     for (std::size_t b = 0; b < idx.size(); ++b) out(a, b) = Sigma(idx[a], idx[b]);
   }
-  return 0.5 * (out + out.transpose());
+  *covariance = 0.5 * (out + out.transpose());
+  return Status::ok();
 }
 
 BayesTreeStats BayesTree::stats() const {

@@ -80,6 +80,11 @@ class BayesTree {
   // Marginal covariance of `key`'s tangent, computed down the path from the root to the
   // key's clique (only the variables that later cliques on the path need are kept).
   Eigen::MatrixXd marginalCovariance(Key key) const;
+  // The joint marginal covariance of `keys` (distinct), blocks in the order given. Keys in
+  // different trees are independent (zero cross blocks); within one tree their cliques must
+  // lie on one path from the root (the keys of the newest state do, being eliminated last):
+  // kInvalidArgument otherwise, kNotFound for a key not in the tree.
+  Status jointMarginalCovariance(const std::vector<Key>& keys, Eigen::MatrixXd* covariance) const;
 
   BayesTreeStats stats() const;
   // Structural invariants (for tests): every key frontal in exactly one clique, separators

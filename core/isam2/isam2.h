@@ -82,6 +82,10 @@ class Isam2 {
   // Marginal covariance of `key` in its tangent space at the linearization point (from the
   // conditionals on the path from the root to the key's clique).
   Status marginalCovariance(Key key, Eigen::MatrixXd* covariance) const;
+  // Joint marginal covariance of several keys (see BayesTree::jointMarginalCovariance).
+  Status jointMarginalCovariance(const std::vector<Key>& keys, Eigen::MatrixXd* covariance) const {
+    return tree_.jointMarginalCovariance(keys, covariance);
+  }
 
   const Values& linearizationPoint() const { return theta_; }
   const BayesTree::DeltaMap& delta() const { return delta_; }

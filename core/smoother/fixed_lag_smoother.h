@@ -74,6 +74,9 @@ class FixedLagSmoother {
   Status marginalCovariance(Key key, Eigen::MatrixXd* covariance) const {
     return isam_.marginalCovariance(key, covariance);
   }
+  Status jointMarginalCovariance(const std::vector<Key>& keys, Eigen::MatrixXd* covariance) const {
+    return isam_.jointMarginalCovariance(keys, covariance);
+  }
 
   // The live factors by slot (user factors and marginal factors).
   const FactorGraph& factors() const { return isam_.factors(); }

@@ -1,5 +1,6 @@
-// The whole pipeline on real images: the front end writes mav0/tracks0 for the 4.7 s V1_01 clip
-// (kimera_micro_euroc), and the back end replay (vio/tools/replay.h) runs it with the clip's IMU,
+// The whole pipeline on real images: the replay (vio/tools/replay.h), given the 4.7 s V1_01 clip
+// (kimera_micro_euroc) without tracks0, runs the front end, which writes mav0/tracks0, then
+// the back end with the clip's IMU,
 // initialized from the ground truth (openvins_euroc_mav/V1_01_easy.csv) at the first frame.
 // The estimate must stay within bounds of the ground truth at every keyframe.
 #include <gtest/gtest.h>
@@ -38,15 +39,14 @@ TEST(FrontendPipelineRealData, ClipRunsThroughTheBackEnd) {
   fs::copy_file(src + "/state_groundtruth_estimate0/sensor.yaml",
                 mav0 / "state_groundtruth_estimate0" / "sensor.yaml");
 
-  Expected<TrackingRunSummary> tracked = runEurocTracking(root.string(), TrackingRunOptions());
-  ASSERT_TRUE(tracked.isOk()) << tracked.status().toString();
-  ASSERT_EQ(tracked->frames_written, 95);
-
+  // No tracks0: the replay runs the front end itself and writes it.
   vio::ReplayOptions options;
   options.dataset = root.string();
   options.out_dir = (root / "out").string();
   Expected<vio::ReplaySummary> replay = vio::runReplay(options);
   ASSERT_TRUE(replay.isOk()) << replay.status().toString();
+  EXPECT_TRUE(fs::exists(mav0 / "tracks0" / "data.csv"));
+  EXPECT_TRUE(fs::exists(mav0 / "tracks0" / "sensor.yaml"));
   EXPECT_GE(replay->keyframes, 20);
   EXPECT_EQ(replay->failed_keyframes, 0);
   ASSERT_TRUE(replay->has_groundtruth);

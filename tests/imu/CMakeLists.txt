@@ -20,7 +20,7 @@ canopy_add_test(canopy_test_imu_no_malloc
                         ${PROJECT_SOURCE_DIR}/vio/imu/preintegration.cc
                         ${PROJECT_SOURCE_DIR}/vio/imu/combined_imu_factor.cc
                         ${PROJECT_SOURCE_DIR}/vio/imu/imu_factor.cc
-                LABELS imu unit)
+                LABELS imu unit NO_PCH)
 target_compile_definitions(canopy_test_imu_no_malloc PRIVATE EIGEN_RUNTIME_NO_MALLOC)
 # Eigen checks the flag with eigen_assert, which NDEBUG (Release) compiles out.
 target_compile_options(canopy_test_imu_no_malloc PRIVATE -UNDEBUG)

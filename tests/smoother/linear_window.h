@@ -199,6 +199,19 @@ class DenseReference {
     E.middleRows(o, d).setIdentity();
     return llt_.solve(E).middleRows(o, d);
   }
+  // The joint covariance of `keys`, blocks in that order.
+  Eigen::MatrixXd jointCovariance(const std::vector<Key>& keys) const {
+    solve();
+    int n = 0;
+    for (Key k : keys) n += index_.at(k).second;
+    Eigen::MatrixXd E = Eigen::MatrixXd::Zero(H_.rows(), n);
+    int c = 0;
+    for (Key k : keys) {
+      E.block(index_.at(k).first, c, index_.at(k).second, index_.at(k).second).setIdentity();
+      c += index_.at(k).second;
+    }
+    return E.transpose() * llt_.solve(E);
+  }
   // The information matrix over `keys` (in that order) of the current problem.
   Eigen::MatrixXd information(const std::vector<Key>& keys) const {
     int n = 0;

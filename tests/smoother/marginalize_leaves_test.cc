@@ -124,6 +124,7 @@ class Twin {
   }
 
   Isam2& isam() { return isam_; }
+  const DenseReference& reference() const { return ref_; }
   std::mt19937& rng() { return rng_; }
 
  private:
@@ -259,6 +260,38 @@ TEST(MarginalizeLeaves, BadRequestsLeaveTheSolverUnchanged) {
     EXPECT_EQ(after.at<Eigen::VectorXd>(x(i)), before.at<Eigen::VectorXd>(x(i)));
   }
   t.check({});
+}
+
+// The joint marginal covariance of keys on one root path equals the dense inverse; keys in
+// sibling subtrees are refused with a status.
+TEST(MarginalizeLeaves, JointMarginalCovarianceOnARootPath) {
+  Twin t;
+  auto f = chain(t.rng(), 0, 6, 3, true);
+  f.push_back(randomBetween(t.rng(), x(0), Key('y', 1), 3));
+  f.push_back(randomBetween(t.rng(), x(0), Key('y', 2), 3));
+  t.add(std::move(f), 3);
+  ASSERT_TRUE(t.marginalize({x(1)}).isOk());
+  const std::vector<Key> newest = {x(6), x(5), x(4)};
+  Eigen::MatrixXd joint;
+  ASSERT_TRUE(t.isam().jointMarginalCovariance(newest, &joint).isOk());
+  EXPECT_LT(relativeError(joint, t.reference().jointCovariance(newest)), 1e-9);
+  EXPECT_GT(joint.block(0, 3, 3, 3).cwiseAbs().maxCoeff(), 1e-6) << "cross terms are missing";
+  const Status siblings = t.isam().jointMarginalCovariance({Key('y', 1), Key('y', 2)}, &joint);
+  if (!siblings.isOk()) {
+    EXPECT_EQ(siblings.code(), StatusCode::kInvalidArgument);
+  } else {  // the ordering put them on one path after all: then the values must be right
+    EXPECT_LT(relativeError(joint, t.reference().jointCovariance({Key('y', 1), Key('y', 2)})),
+              1e-9);
+  }
+  EXPECT_EQ(t.isam().jointMarginalCovariance({x(1)}, &joint).code(), StatusCode::kNotFound);
+  // A key of another tree (its own prior only): independent, zero cross blocks.
+  std::vector<std::unique_ptr<LinearTestFactor>> lone;
+  lone.push_back(randomPrior(t.rng(), Key('z', 0), 3));
+  t.add(std::move(lone), 3);
+  const std::vector<Key> two_trees = {x(6), Key('z', 0), x(5)};
+  ASSERT_TRUE(t.isam().jointMarginalCovariance(two_trees, &joint).isOk());
+  EXPECT_LT(relativeError(joint, t.reference().jointCovariance(two_trees)), 1e-9);
+  EXPECT_EQ(joint.block(0, 3, 3, 3).cwiseAbs().maxCoeff(), 0.0);
 }
 
 // Random trees, random subsets: whatever the structure, the result equals the dense Schur

@@ -585,15 +585,11 @@ KeyframeOutput Backend::processKeyframe(const StereoFrame& frame) {
                         (params_.covariance_every_n_keyframes > 0 &&
                          k % static_cast<std::uint64_t>(params_.covariance_every_n_keyframes) == 0);
   if (want_cov) {
-    Eigen::MatrixXd cx, cv, cb;
-    if (smoother_->marginalCovariance(X(k), &cx).isOk() &&
-        smoother_->marginalCovariance(V(k), &cv).isOk() &&
-        smoother_->marginalCovariance(B(k), &cb).isOk()) {
-      Matrix15d c = Matrix15d::Zero();
-      c.block<6, 6>(0, 0) = cx;
-      c.block<3, 3>(6, 6) = cv;
-      c.block<6, 6>(9, 9) = cb;
-      out.covariance = c;
+    // The joint marginal of the newest state (its keys are eliminated last, so they lie on
+    // one path from the root), with the cross terms between pose, velocity and bias.
+    Eigen::MatrixXd joint;
+    if (smoother_->jointMarginalCovariance({X(k), V(k), B(k)}, &joint).isOk()) {
+      out.covariance = Matrix15d(joint);
     }
     covariance_requested_ = false;
   }

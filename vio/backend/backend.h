@@ -110,9 +110,8 @@ struct KeyframeOutput {
   Eigen::Vector3d v_w = Eigen::Vector3d::Zero();
   ImuBias bias;
   // 15x15 marginal covariance in the order (δθ, δp, δv, δb_a, δb_g) of the smoother's
-  // tangent spaces (X: right perturbation (ω, ρ); V: world; B: (acc, gyro)). The three
-  // blocks on the diagonal are the marginals of X(k), V(k), B(k); the blocks between them
-  // are zero (Isam2 gives single-key marginals only).
+  // tangent spaces (X: right perturbation (ω, ρ); V: world; B: (acc, gyro)): the joint
+  // marginal of X(k), V(k), B(k), cross terms included.
   std::optional<Matrix15d> covariance;
   BackendStats stats;
 };

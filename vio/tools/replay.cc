@@ -20,6 +20,9 @@
 #include "datasets/evaluation/trajectory_io.h"
 #include "datasets/evaluation/trajectory_metrics.h"
 #include "vio/backend/backend.h"
+#ifdef CANOPY_HAVE_FRONTEND
+#include "vio/frontend/euroc_tracking.h"
+#endif
 
 namespace canopy::vio {
 namespace {
@@ -118,6 +121,18 @@ Expected<ReplaySummary> runReplay(const ReplayOptions& options) {
   const Clock::time_point t_start = Clock::now();
   Expected<datasets::EurocSequence> seq = datasets::EurocSequence::open(options.dataset);
   if (!seq.isOk()) return seq.status();
+#ifdef CANOPY_HAVE_FRONTEND
+  // Images but no tracks: run the stereo front end first; it writes mav0/tracks0.
+  if (!seq->hasSensor("tracks0") && seq->hasSensor("cam0") && seq->hasSensor("cam1")) {
+    std::fprintf(stderr, "%s: no tracks0, running the stereo front end on cam0/cam1 first\n",
+                 options.dataset.c_str());
+    Expected<frontend::TrackingRunSummary> tracked =
+        frontend::runEurocTracking(options.dataset, frontend::TrackingRunOptions());
+    if (!tracked.isOk()) return tracked.status();
+    seq = datasets::EurocSequence::open(options.dataset);
+    if (!seq.isOk()) return seq.status();
+  }
+#endif
   Expected<datasets::ImuSensorInfo> imu_info = seq->imuInfo();
   if (!imu_info.isOk()) return imu_info.status();
   Expected<datasets::StereoTracksCalibration> tracks_calib = seq->tracksCalibration();
