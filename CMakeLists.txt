@@ -7,6 +7,8 @@ option(CANOPY_WERROR "Treat warnings as errors (CI)" OFF)
 option(CANOPY_BUILD_TOOLS "Build the command-line tools (canopy_simulate, canopy_evaluate, ...)" ON)
 # The ARM cross builds run only the `unit` tests under qemu: building the rest is wasted time.
 option(CANOPY_UNIT_TESTS_ONLY "Build only the test executables labelled unit" OFF)
+set(CANOPY_TEST_LABELS "" CACHE STRING
+    "When set, build only the test executables carrying one of these labels (a ;-list)")
 set(CANOPY_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
     "Third-party test data (see ../shared/data/README.md); realdata tests skip when absent")
 

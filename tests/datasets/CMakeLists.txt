@@ -5,8 +5,10 @@ canopy_add_test(canopy_test_pose_graph_realdata SOURCES pose_graph_realdata_test
 canopy_add_test(canopy_test_simulator
                 SOURCES simulator_test.cc spline_trajectory_test.cc simulator_config_test.cc
                 LABELS datasets unit LIBS canopy::datasets)
-target_compile_definitions(canopy_test_simulator PRIVATE
-                           CANOPY_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
+if(TARGET canopy_test_simulator)  # not built when the labels leave it out
+  target_compile_definitions(canopy_test_simulator PRIVATE
+                             CANOPY_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
+endif()
 canopy_add_test(canopy_test_euroc_io SOURCES euroc_io_test.cc LABELS datasets unit
                 LIBS canopy::datasets)
 canopy_add_test(canopy_test_euroc_realdata SOURCES euroc_realdata_test.cc

@@ -21,9 +21,13 @@ canopy_add_test(canopy_test_imu_no_malloc
                         ${PROJECT_SOURCE_DIR}/vio/imu/combined_imu_factor.cc
                         ${PROJECT_SOURCE_DIR}/vio/imu/imu_factor.cc
                 LABELS imu unit NO_PCH)
-target_compile_definitions(canopy_test_imu_no_malloc PRIVATE EIGEN_RUNTIME_NO_MALLOC)
+if(TARGET canopy_test_imu_no_malloc)  # not built when the labels leave it out
+  target_compile_definitions(canopy_test_imu_no_malloc PRIVATE EIGEN_RUNTIME_NO_MALLOC)
+endif()
 # Eigen checks the flag with eigen_assert, which NDEBUG (Release) compiles out.
-target_compile_options(canopy_test_imu_no_malloc PRIVATE -UNDEBUG)
+if(TARGET canopy_test_imu_no_malloc)  # not built when the labels leave it out
+  target_compile_options(canopy_test_imu_no_malloc PRIVATE -UNDEBUG)
+endif()
 
 # IMU-only fixed-lag smoothing (needs core/smoother's FixedLagSmoother).
 canopy_add_test(canopy_test_imu_smoother SOURCES imu_smoother_test.cc

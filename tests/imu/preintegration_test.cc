@@ -219,9 +219,11 @@ void checkStraddlingSplit(ImuInterpolation interp) {
   ImuPreintegrator first_piece(params, bias);
   ASSERT_TRUE(first_piece.integrateInterval(samples, t0, s4.t_ns, interp).isOk());
   EXPECT_EQ(first_piece.numSamples(), 1);
-  EXPECT_TRUE(first_piece.deltaR().isApprox(manual.deltaR(), 0.0));
-  EXPECT_EQ(first_piece.deltaV(), manual.deltaV());
-  EXPECT_EQ(first_piece.deltaP(), manual.deltaP());
+  // The same arithmetic up to rounding: aarch64 contracts a*b+c into fused multiply-adds
+  // where x86-64 does not, so equality is to a few ulps, not bitwise.
+  EXPECT_TRUE(first_piece.deltaR().isApprox(manual.deltaR(), 1e-14));
+  EXPECT_LT((first_piece.deltaV() - manual.deltaV()).norm(), 1e-15 * (1.0 + manual.deltaV().norm()));
+  EXPECT_LT((first_piece.deltaP() - manual.deltaP()).norm(), 1e-15 * (1.0 + manual.deltaP().norm()));
 
   // Splitting one interval in two changes the midpoint scheme (and, for kLinear, the
   // midpoint value) of that one step only: O(dt³).
