@@ -35,43 +35,73 @@ void positionsOf(const CliqueLayout& layout, const std::vector<Key>& keys, std::
   }
 }
 
-// Adds the symmetric augmented information I = [G g; gᵀ f] of a factor (whose key k has
-// dimension dims(k) at offset offset(k) in I) to the lower triangle of W, in clique order.
-template <class F, class M>
-void scatterAugmented(const CliqueLayout& layout, const F& factor, const Eigen::MatrixXd& I,
-                      const std::vector<int>& pos, M* W) {
-  const int n = layout.dim();
-  const int fn = factor.cols();
+// A maximal run of a factor's keys that are consecutive in the clique too: one block of
+// the factor's information maps onto one block of the clique's (both key orders follow the
+// elimination order, so a child's marginal is usually a few runs, not one block per key).
+struct Run {
+  int factor_offset;
+  int clique_offset;
+  int dim;
+};
+
+template <class F>
+void runsOf(const CliqueLayout& layout, const F& factor, const std::vector<int>& pos,
+            std::vector<Run>* runs) {
+  runs->clear();
   for (int a = 0; a < factor.numKeys(); ++a) {
-    const int ra = layout.offsets[pos[a]];
-    for (int b = 0; b < factor.numKeys(); ++b) {
-      const int cb = layout.offsets[pos[b]];
-      if (ra < cb) continue;  // lower triangle only
-      W->block(ra, cb, factor.dim(a), factor.dim(b)) +=
-          I.block(factor.offset(a), factor.offset(b), factor.dim(a), factor.dim(b));
+    if (a > 0 && pos[a] == pos[a - 1] + 1) {
+      runs->back().dim += factor.dim(a);
+    } else {
+      runs->push_back({factor.offset(a), layout.offsets[pos[a]], factor.dim(a)});
     }
-    W->block(n, ra, 1, factor.dim(a)) += I.block(fn, factor.offset(a), 1, factor.dim(a));
   }
-  (*W)(n, n) += I(fn, fn);
 }
 
-// Adds a gathered factor's augmented information to the lower triangle of W. `work` is
-// scratch space for a Jacobian factor's [A b]ᵀ[A b], which is formed at the factor's own
-// size and then scattered (never at the clique's size).
+// Adds the symmetric augmented information I = [G g; gᵀ f] of a factor (rows and columns
+// of its keys in `runs`) to the lower triangle of W, in clique order. Blocks on the
+// diagonal are added whole: W's strict upper triangle is never read.
+template <class M>
+void scatterAugmented(const std::vector<Run>& runs, int factor_cols, const Eigen::MatrixXd& I,
+                      M* W) {
+  const int n = static_cast<int>(W->rows()) - 1;
+  for (const Run& a : runs) {
+    for (const Run& b : runs) {
+      if (a.clique_offset < b.clique_offset) continue;  // lower triangle only
+      W->block(a.clique_offset, b.clique_offset, a.dim, b.dim) +=
+          I.block(a.factor_offset, b.factor_offset, a.dim, b.dim);
+    }
+    W->block(n, a.clique_offset, 1, a.dim) += I.block(factor_cols, a.factor_offset, 1, a.dim);
+  }
+  (*W)(n, n) += I(factor_cols, factor_cols);
+}
+
+// Reused between calls (per thread): key positions, runs, and a Jacobian factor's
+// information.
+struct ScatterWorkspace {
+  std::vector<int> pos;
+  std::vector<Run> runs;
+  Eigen::MatrixXd work;
+};
+
+// Adds a gathered factor's augmented information to the lower triangle of W. A Jacobian
+// factor's [A b]ᵀ[A b] is formed at the factor's own size and then scattered (never at
+// the clique's size).
 template <class M>
 void addToAugmented(const CliqueLayout& layout, const GatheredFactor& factor, M* W,
-                    std::vector<int>* pos, Eigen::MatrixXd* work) {
-  positionsOf(layout, factor.keys(), pos);
+                    ScatterWorkspace* ws) {
+  positionsOf(layout, factor.keys(), &ws->pos);
   if (const JacobianFactor* jf = factor.jacobian) {
     if (jf->rows() == 0) return;
     const int m = jf->cols() + 1;
-    work->setZero(m, m);
-    work->selfadjointView<Eigen::Lower>().rankUpdate(jf->matrix().transpose());
-    work->triangularView<Eigen::StrictlyUpper>() = work->transpose();
-    scatterAugmented(layout, *jf, *work, *pos, W);
+    ws->work.setZero(m, m);
+    ws->work.selfadjointView<Eigen::Lower>().rankUpdate(jf->matrix().transpose());
+    ws->work.triangularView<Eigen::StrictlyUpper>() = ws->work.transpose();
+    runsOf(layout, *jf, ws->pos, &ws->runs);
+    scatterAugmented(ws->runs, jf->cols(), ws->work, W);
     return;
   }
-  scatterAugmented(layout, *factor.hessian, factor.hessian->augmentedInformation(), *pos, W);
+  runsOf(layout, *factor.hessian, ws->pos, &ws->runs);
+  scatterAugmented(ws->runs, factor.hessian->cols(), factor.hessian->augmentedInformation(), W);
 }
 
 // First pivot index at which an unblocked Cholesky of the lower-triangular symmetric M
@@ -121,9 +151,8 @@ Status eliminateCholesky(const CliqueLayout& layout, const std::vector<GatheredF
   if (buffer.size() < static_cast<std::size_t>((n + 1) * (n + 1))) buffer.resize((n + 1) * (n + 1));
   Eigen::Map<Eigen::MatrixXd> W(buffer.data(), n + 1, n + 1);
   W.setZero();
-  std::vector<int> pos;
-  Eigen::MatrixXd work;
-  for (const GatheredFactor& f : factors) addToAugmented(layout, f, &W, &pos, &work);
+  thread_local ScatterWorkspace ws;
+  for (const GatheredFactor& f : factors) addToAugmented(layout, f, &W, &ws);
   if (!W.allFinite()) {
     return Status(StatusCode::kNonFinite,
                   "non-finite information gathered on key " + layout.keys.front().toString());
@@ -135,7 +164,7 @@ Status eliminateCholesky(const CliqueLayout& layout, const std::vector<GatheredF
   Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>, Eigen::Lower> llt(W_FF);
   if (llt.info() != Eigen::Success) {
     Eigen::MatrixXd fresh = Eigen::MatrixXd::Zero(n + 1, n + 1);
-    for (const GatheredFactor& f : factors) addToAugmented(layout, f, &fresh, &pos, &work);
+    for (const GatheredFactor& f : factors) addToAugmented(layout, f, &fresh, &ws);
     return notPositiveDefinite(layout, failingPivot(fresh, nf));
   }
   for (int j = 0; j < nf; ++j) {

@@ -46,22 +46,38 @@ std::size_t commentStart(std::string_view s) {
   return std::string_view::npos;
 }
 
-// Position of the ':' that ends a mapping key (followed by a blank or the end of the
-// text, outside quotes and brackets), or npos.
-std::size_t keyColon(std::string_view s) {
+// Reads text a character at a time and knows whether it stands inside quotes and how deep
+// inside flow brackets ([...] and {...}): what finding a key's ':' and joining the lines
+// of a flow collection both need.
+struct FlowScanner {
   char quote = 0;
   int depth = 0;
-  for (std::size_t i = 0; i < s.size(); ++i) {
-    const char c = s[i];
+  // Takes `c`; true when it is plain text (outside quotes, and not a quote or a bracket).
+  bool take(char c) {
     if (quote != 0) {
       if (c == quote) quote = 0;
-    } else if (c == '"' || c == '\'') {
+      return false;
+    }
+    if (c == '"' || c == '\'') {
       quote = c;
     } else if (c == '[' || c == '{') {
       ++depth;
     } else if (c == ']' || c == '}') {
       --depth;
-    } else if (c == ':' && depth == 0 && (i + 1 == s.size() || s[i + 1] == ' ')) {
+    } else {
+      return true;
+    }
+    return false;
+  }
+};
+
+// Position of the ':' that ends a mapping key (followed by a blank or the end of the
+// text, outside quotes and brackets), or npos.
+std::size_t keyColon(std::string_view s) {
+  FlowScanner scan;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (scan.take(s[i]) && s[i] == ':' && scan.depth == 0 &&
+        (i + 1 == s.size() || s[i + 1] == ' ')) {
       return i;
     }
   }
@@ -228,20 +244,9 @@ class YamlParser {
   }
 
   static bool balanced(const std::string& s) {
-    int depth = 0;
-    char quote = 0;
-    for (char c : s) {
-      if (quote != 0) {
-        if (c == quote) quote = 0;
-      } else if (c == '"' || c == '\'') {
-        quote = c;
-      } else if (c == '[' || c == '{') {
-        ++depth;
-      } else if (c == ']' || c == '}') {
-        --depth;
-      }
-    }
-    return depth <= 0;
+    FlowScanner scan;
+    for (char c : s) scan.take(c);
+    return scan.depth <= 0;
   }
 
   static void skipBlanks(const std::string& s, std::size_t* pos) {

@@ -120,34 +120,6 @@ Expected<bool> GroundTruthCsvReader::next(GroundTruthState* state) {
   return true;
 }
 
-// ---- TUM -----------------------------------------------------------------------------------
-
-Expected<TumPoseReader> TumPoseReader::open(const std::string& path) {
-  Expected<CsvLineReader> r = CsvLineReader::open(path, CsvLineReader::Separator::kWhitespace);
-  if (!r.isOk()) return r.status();
-  return TumPoseReader(std::move(r).value());
-}
-
-Expected<bool> TumPoseReader::next(StampedPose* pose) {
-  if (!reader_.nextRow(&fields_)) return false;
-  if (fields_.size() < 8) {
-    return reader_.error("expected 8 columns (t tx ty tz qx qy qz qw), found " +
-                         std::to_string(fields_.size()));
-  }
-  std::int64_t t_ns = 0;
-  if (!detail::parseSecondsToNs(fields_[0], &t_ns)) {
-    return reader_.error("timestamp '" + std::string(fields_[0]) + "' is not a time in seconds");
-  }
-  double v[7];
-  CANOPY_RETURN_IF_ERROR(parseFinite(reader_, fields_, 1, 7, v));
-  Rot3 R;
-  CANOPY_RETURN_IF_ERROR(makeRotation(reader_, v[6], v[3], v[4], v[5], &R));
-  CANOPY_RETURN_IF_ERROR(checkIncreasing(reader_, t_ns, &last_t_ns_, &has_last_));
-  pose->t_ns = t_ns;
-  pose->T_w_b = Pose3(R, Eigen::Vector3d(v[0], v[1], v[2]));
-  return true;
-}
-
 // ---- cam0 / cam1 ---------------------------------------------------------------------------
 
 Expected<ImageListReader> ImageListReader::open(const std::string& csv_path) {

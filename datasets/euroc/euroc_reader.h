@@ -63,22 +63,6 @@ class GroundTruthCsvReader {
   bool has_last_ = false;
 };
 
-// TUM trajectory text: `t[s] tx ty tz qx qy qz qw`, space separated; extra columns after the
-// eighth are ignored (OpenVINS's udel_gore.txt has six). Timestamps strictly increase.
-class TumPoseReader {
- public:
-  static Expected<TumPoseReader> open(const std::string& path);
-  Expected<bool> next(StampedPose* pose);
-  const std::string& path() const { return reader_.path(); }
-
- private:
-  explicit TumPoseReader(detail::CsvLineReader reader) : reader_(std::move(reader)) {}
-  detail::CsvLineReader reader_;
-  std::vector<std::string_view> fields_;
-  std::int64_t last_t_ns_ = 0;
-  bool has_last_ = false;
-};
-
 // `cam0/data.csv`: timestamp [ns], filename. The entry's path is <csv folder>/data/<filename>;
 // whether that image exists is not checked here (EuRoC excerpts list images they lack).
 class ImageListReader {

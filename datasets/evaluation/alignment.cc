@@ -91,8 +91,22 @@ Expected<Sim3Alignment> alignTrajectory(const std::vector<Pose3>& groundtruth,
   var_est /= n;
 
   if (type == AlignmentType::kPosYaw) {
-    // Σ(0,0) + Σ(1,1) = 1/n Σ (a_x b_x + a_y b_y), Σ(1,0) - Σ(0,1) = 1/n Σ (a_y b_x - a_x b_y).
-    a.R = rotZ(std::atan2(Sigma(1, 0) - Sigma(0, 1), Sigma(0, 0) + Sigma(1, 1)));
+    double spread_xy = 0.0;  // mean squared horizontal distance of the estimate from its mean
+    for (int k = 0; k < n; ++k) {
+      spread_xy += (estimate[k].translation() - mu_est).head<2>().squaredNorm();
+    }
+    spread_xy /= n;
+    if (spread_xy < kMinYawSpreadM * kMinYawSpreadM) {
+      Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
+      for (int k = 0; k < n; ++k) {
+        M.noalias() +=
+            groundtruth[k].rotation().matrix() * estimate[k].rotation().matrix().transpose();
+      }
+      a.R = rotZ(closestYaw(M));
+    } else {
+      // Σ(0,0) + Σ(1,1) = 1/n Σ (a_x b_x + a_y b_y), Σ(1,0) - Σ(0,1) = 1/n Σ (a_y b_x - a_x b_y).
+      a.R = rotZ(std::atan2(Sigma(1, 0) - Sigma(0, 1), Sigma(0, 0) + Sigma(1, 1)));
+    }
     a.t = mu_gt - a.R * mu_est;
     return a;
   }

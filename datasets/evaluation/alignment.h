@@ -13,6 +13,10 @@
 // With num_frames == 1, kSe3 and kPosYaw use the first pose itself: R = R_gt0 · R_est0ᵀ
 // (kPosYaw: the yaw closest to it, θ = atan2(M10 - M01, M00 + M11)), t = p_gt0 - R p_est0,
 // as rpg_trajectory_evaluation does. kSim3 needs at least 2 frames.
+// kPosYaw on a short path: when the estimate's horizontal RMS spread about its mean is below
+// kMinYawSpreadM, positions hardly determine θ (a position error e turns it by about
+// e / spread: on a 2 mm hover, any angle), so θ is the yaw closest to the summed orientation
+// offsets Σ_k R_gt_k · R_est_kᵀ instead; t = μ_gt - Rz μ_est as before.
 #pragma once
 
 #include <Eigen/Core>
@@ -25,6 +29,9 @@
 namespace canopy::eval {
 
 enum class AlignmentType { kNone, kSe3, kPosYaw, kSim3 };
+
+// Below this horizontal RMS spread [m] kPosYaw takes its yaw from the orientations.
+inline constexpr double kMinYawSpreadM = 0.1;
 
 // "none", "se3", "posyaw", "sim3".
 const char* toString(AlignmentType type);

@@ -6,6 +6,7 @@
 #include "datasets/euroc/euroc_reader.h"
 #include "datasets/euroc/euroc_writer.h"
 #include "datasets/euroc/sensor_yaml.h"
+#include "datasets/evaluation/trajectory_io.h"
 
 namespace canopy::datasets {
 namespace {
@@ -17,37 +18,23 @@ Status take(Expected<T> e, std::optional<T>* out) {
   return Status::ok();
 }
 
-template <class Reader, class Row>
-Status readAll(Expected<Reader> opened, std::vector<StampedPose>* poses,
-               StampedPose (*convert)(const Row&)) {
-  if (!opened.isOk()) return opened.status();
-  Reader reader = std::move(opened).value();
-  Row row;
-  for (;;) {
-    Expected<bool> got = reader.next(&row);
-    if (!got.isOk()) return got.status();
-    if (!*got) return Status::ok();
-    poses->push_back(convert(row));
-  }
-}
-
-StampedPose fromState(const GroundTruthState& s) { return {s.t_ns, s.T_w_b}; }
-StampedPose fromPose(const StampedPose& p) { return p; }
-
 }  // namespace
 
 Expected<std::vector<StampedPose>> readTrajectoryFile(const std::string& path) {
-  std::vector<StampedPose> poses;
-  if (std::filesystem::path(path).extension() == ".csv") {
-    const Status read = readAll(GroundTruthCsvReader::open(path), &poses, &fromState);
-    if (!read.isOk()) return read;
-  } else {
-    const Status read = readAll(TumPoseReader::open(path), &poses, &fromPose);
-    if (!read.isOk()) return read;
-  }
-  if (poses.size() < 2) {
+  eval::ReadOptions options;
+  options.format = std::filesystem::path(path).extension() == ".csv"
+                       ? eval::TrajectoryFormat::kEurocCsv
+                       : eval::TrajectoryFormat::kTum;
+  options.time_unit = options.format == eval::TrajectoryFormat::kEurocCsv
+                          ? eval::TimeUnit::kNanoseconds
+                          : eval::TimeUnit::kSeconds;
+  Expected<eval::Trajectory> read = eval::readTrajectory(path, options);
+  if (!read.isOk()) return read.status();
+  if (read->size() < 2) {
     return Status(StatusCode::kInvalidArgument, path + ": fewer than 2 poses");
   }
+  std::vector<StampedPose> poses(read->size());
+  for (std::size_t i = 0; i < poses.size(); ++i) poses[i] = {read->t_ns[i], read->T_w_b[i]};
   return poses;
 }
 

@@ -22,8 +22,9 @@ namespace canopy::datasets {
 // Runs `sim` to its end, streaming every step to the files above.
 Expected<SimulationStats> writeSimulationEuroc(Simulator* sim, const std::string& out_dir);
 
-// A trajectory file for the simulator: EuRoC state csv (".csv", the first 8 of its 17 columns
-// are used) or TUM text (any other extension: `t tx ty tz qx qy qz qw`, seconds).
+// A trajectory file for the simulator, read by eval::readTrajectory: EuRoC csv (".csv":
+// `t[ns], px, py, pz, qw, qx, qy, qz`, further columns ignored) or TUM text (any other
+// extension: `t[s] tx ty tz qx qy qz qw`).
 Expected<std::vector<StampedPose>> readTrajectoryFile(const std::string& path);
 
 }  // namespace canopy::datasets

@@ -125,23 +125,6 @@ TEST_F(EurocIo, GroundTruthFullState) {
               "pose.csv:1:", "expected 17 columns");
 }
 
-TEST_F(EurocIo, TumPosesExactNanoseconds) {
-  const std::string path = write("traj.txt",
-                                 "# t x y z qx qy qz qw\n"
-                                 "1520531829.301144123 1 2 3 0 0 0 1\n"
-                                 "1520531829.4 1 2 3 0 0 0.7071067811865476 0.7071067811865476 "
-                                 "0 0 0 0 0 0\n");
-  std::vector<StampedPose> p;
-  ASSERT_TRUE(drain(TumPoseReader::open(path), &p).isOk());
-  ASSERT_EQ(p.size(), 2u);
-  EXPECT_EQ(p[0].t_ns, 1520531829301144123);
-  EXPECT_EQ(p[1].t_ns, 1520531829400000000);
-  EXPECT_NEAR(p[1].T_w_b.rotation().log().z(), M_PI / 2, 1e-12);  // qx qy qz qw order
-  const std::string short_row = write("short.txt", "1 2 3\n");
-  expectError(drain(TumPoseReader::open(short_row), &p), StatusCode::kParseError,
-              "short.txt:1:", "expected 8 columns");
-}
-
 TEST(EurocCsv, ParseSecondsToNs) {
   std::int64_t t = 0;
   ASSERT_TRUE(detail::parseSecondsToNs("1403715273.262142976", &t));

@@ -6,6 +6,7 @@
 #include <filesystem>
 
 #include "datasets/euroc/euroc_reader.h"
+#include "datasets/evaluation/trajectory_io.h"
 #include "tests/support/data_path.h"
 
 namespace canopy::datasets {
@@ -108,16 +109,15 @@ TEST(EurocRealData, GroundTruthFilesReadCompletely) {
   readAll<GroundTruthCsvReader, GroundTruthState>(
       GroundTruthCsvReader::open(dataPath("openvins_euroc_mav/V1_01_easy.csv")),
       [&](const GroundTruthState& s) { csv.push_back(s); });
-  std::size_t i = 0;
-  const std::int64_t tum = readAll<TumPoseReader, StampedPose>(
-      TumPoseReader::open(dataPath("openvins_euroc_mav/V1_01_easy.txt")),
-      [&](const StampedPose& p) {
-        ASSERT_LT(i, csv.size());
-        EXPECT_LE(std::abs(p.t_ns - csv[i].t_ns), 10000);
-        EXPECT_LT((p.T_w_b.translation() - csv[i].T_w_b.translation()).norm(), 1e-5);
-        ++i;
-      });
-  EXPECT_EQ(tum, 2895);
+  const Expected<eval::Trajectory> tum =
+      eval::readTrajectory(dataPath("openvins_euroc_mav/V1_01_easy.txt"));
+  ASSERT_TRUE(tum.isOk()) << tum.status().toString();
+  ASSERT_EQ(tum->size(), csv.size());
+  for (std::size_t i = 0; i < csv.size(); ++i) {
+    EXPECT_LE(std::abs(tum->t_ns[i] - csv[i].t_ns), 10000);
+    EXPECT_LT((tum->T_w_b[i].translation() - csv[i].T_w_b.translation()).norm(), 1e-5);
+  }
+  EXPECT_EQ(tum->size(), 2895u);
   EXPECT_EQ((readAll<GroundTruthCsvReader, GroundTruthState>(
                 GroundTruthCsvReader::open(dataPath("kimera_v102_excerpt/mav0/gt0/data.csv")),
                 [](const GroundTruthState&) {})),
@@ -135,10 +135,9 @@ TEST(EurocRealData, OpenVinsTrajectoriesReadCompletely) {
       {"udel_gore_zupt.txt", 4360}};
   for (const auto& [name, rows] : files) {
     SCOPED_TRACE(name);
-    EXPECT_EQ(
-        (readAll<TumPoseReader, StampedPose>(TumPoseReader::open(dataPath("openvins_sim/" + name)),
-                                             [](const StampedPose&) {})),
-        rows);
+    const Expected<eval::Trajectory> t = eval::readTrajectory(dataPath("openvins_sim/" + name));
+    ASSERT_TRUE(t.isOk()) << t.status().toString();
+    EXPECT_EQ(static_cast<std::int64_t>(t->size()), rows);
   }
 }
 

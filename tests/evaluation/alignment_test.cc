@@ -78,6 +78,31 @@ TEST(Alignment, PosYawRecoversYawAndTranslation) {
   EXPECT_LT(ate.rotation.max, 1e-7);
 }
 
+TEST(Alignment, PosYawOnAHoverTakesTheYawFromOrientations) {
+  // A 3 mm hover: with 1 mm position noise the positions alone give an arbitrary yaw; the
+  // orientations (same offset Rz(0.8) up to 0.2 degree of noise) give it to that noise.
+  std::mt19937 rng(7);
+  std::normal_distribution<double> mm(0.0, 1e-3), small(0.0, 0.2 / kRadToDeg);
+  const Rot3 R = Rot3::fromYawPitchRoll(0.8, 0.0, 0.0);
+  const Eigen::Vector3d t(0.9, -0.3, 1.2);
+  Pairs p;
+  for (int k = 0; k < 100; ++k) {
+    const double s = 0.1 * k;
+    const Pose3 T_gt(Rot3::fromYawPitchRoll(0.3 * std::sin(s), 0.1 * std::cos(s), 0.05),
+                     Eigen::Vector3d(1.0 + 3e-3 * std::sin(s), 2.0 + 3e-3 * std::cos(s), 1.5));
+    p.gt.push_back(T_gt);
+    const Pose3 T_est = unalign(T_gt, R, t, 1.0);
+    p.est.emplace_back(
+        T_est.rotation() * Rot3::exp(Eigen::Vector3d(small(rng), small(rng), small(rng))),
+        T_est.translation() + Eigen::Vector3d(mm(rng), mm(rng), mm(rng)));
+  }
+  const Sim3Alignment a = alignTrajectory(p.gt, p.est, AlignmentType::kPosYaw).value();
+  EXPECT_NEAR(a.R.matrix()(2, 2), 1.0, 1e-15);
+  EXPECT_LT((a.R.inverse() * R).log().norm() * kRadToDeg, 0.1);
+  EXPECT_LT(computeAte(p.gt, p.est, a).rotation.rmse, 0.5);
+  EXPECT_LT(computeAte(p.gt, p.est, a).translation.rmse, 3e-3);
+}
+
 TEST(Alignment, PosYawLeavesRollAndPitchErrors) {
   // The estimate's world is tilted by 3 degrees of roll and 2 of pitch besides a yaw: a
   // gravity-aligned (VIO) estimate cannot be tilted, and posyaw must not hide that.

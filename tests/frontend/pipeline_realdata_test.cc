@@ -13,6 +13,7 @@
 #include <string>
 
 #include "datasets/euroc/euroc_reader.h"
+#include "datasets/evaluation/trajectory_io.h"
 #include "tests/support/data_path.h"
 #include "vio/frontend/euroc_tracking.h"
 #include "vio/tools/replay.h"
@@ -51,8 +52,9 @@ TEST(FrontendPipelineRealData, ClipRunsThroughTheBackEnd) {
   EXPECT_EQ(replay->failed_keyframes, 0);
   ASSERT_TRUE(replay->has_groundtruth);
 
-  // Unaligned errors at each keyframe (the replay starts at the ground truth): the clip barely
-  // moves, so the position+yaw alignment of the summary is ill-posed for rotation.
+  // Unaligned errors at each keyframe (the replay starts at the ground truth). The clip barely
+  // moves, so the summary's position+yaw alignment takes its yaw from the orientations
+  // (eval::kMinYawSpreadM), and its rotation error is meaningful too.
   std::map<std::int64_t, Pose3> gt;
   {
     Expected<datasets::GroundTruthCsvReader> r =
@@ -62,19 +64,18 @@ TEST(FrontendPipelineRealData, ClipRunsThroughTheBackEnd) {
     datasets::GroundTruthState s;
     while (reader.next(&s).value()) gt[s.t_ns] = s.T_w_b;
   }
-  Expected<datasets::TumPoseReader> est_or =
-      datasets::TumPoseReader::open(options.out_dir + "/trajectory.tum");
-  ASSERT_TRUE(est_or.isOk()) << est_or.status().toString();
-  datasets::TumPoseReader est = std::move(est_or).value();
-  datasets::StampedPose p;
+  const Expected<eval::Trajectory> est = eval::readTrajectory(options.out_dir + "/trajectory.tum");
+  ASSERT_TRUE(est.isOk()) << est.status().toString();
   double sum_p2 = 0.0, sum_r2 = 0.0, max_p = 0.0, max_r = 0.0;
   int n = 0;
-  while (est.next(&p).value()) {
+  for (std::size_t i = 0; i < est->size(); ++i) {
+    const std::int64_t t_ns = est->t_ns[i];
+    const Pose3& T = est->T_w_b[i];
     // TUM seconds carry ~100 ns of rounding; the ground truth is stamped within 1 µs.
-    auto it = gt.lower_bound(p.t_ns - 2000);
-    ASSERT_TRUE(it != gt.end() && std::abs(it->first - p.t_ns) <= 2000) << p.t_ns;
-    const double dp = (p.T_w_b.translation() - it->second.translation()).norm();
-    const double dr = (it->second.rotation().inverse() * p.T_w_b.rotation()).log().norm();
+    auto it = gt.lower_bound(t_ns - 2000);
+    ASSERT_TRUE(it != gt.end() && std::abs(it->first - t_ns) <= 2000) << t_ns;
+    const double dp = (T.translation() - it->second.translation()).norm();
+    const double dr = (it->second.rotation().inverse() * T.rotation()).log().norm();
     sum_p2 += dp * dp;
     sum_r2 += dr * dr;
     max_p = std::max(max_p, dp);
@@ -84,10 +85,12 @@ TEST(FrontendPipelineRealData, ClipRunsThroughTheBackEnd) {
   ASSERT_GE(n, 20);
   const double rms_p = std::sqrt(sum_p2 / n), rms_r = std::sqrt(sum_r2 / n) * 180.0 / M_PI;
   std::cout << "[ pipeline ] " << replay->keyframes << " keyframes, summary ATE (posyaw) "
-            << replay->ate_rmse_m << " m; unaligned position RMS " << rms_p << " m (max " << max_p
-            << "), rotation RMS " << rms_r << " deg (max " << max_r * 180.0 / M_PI << ")\n";
+            << replay->ate_rmse_m << " m, " << replay->rot_rmse_deg
+            << " deg; unaligned position RMS " << rms_p << " m (max " << max_p << "), rotation RMS "
+            << rms_r << " deg (max " << max_r * 180.0 / M_PI << ")\n";
   ::testing::Test::RecordProperty("ate_rmse_m", std::to_string(replay->ate_rmse_m));
   EXPECT_LT(replay->ate_rmse_m, 0.005);
+  EXPECT_LT(replay->rot_rmse_deg, 0.5);
   EXPECT_LT(rms_p, 0.005);
   EXPECT_LT(rms_r, 0.5);
   std::error_code ec;
