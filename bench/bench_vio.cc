@@ -1,19 +1,38 @@
 // canopy_bench_vio: the VIO back end at the default config on a 100 s simulated sequence (the
 // built-in "lissajous" trajectory, EuRoC-like sensors), replayed from its EuRoC-layout files.
 // Prints one JSON object per line: the per-keyframe update time (median, p95, p99, max),
-// keyframes per second, peak resident memory and ATE, then the median time of each phase.
+// keyframes per second, peak resident memory and ATE, then the median time of each phase,
+// then the heap allocations per keyframe (operator new calls during the replay, reading the
+// dataset files included, divided by the keyframes).
 //
 //   canopy_bench_vio [--duration S] [--seed N] [--trajectory NAME] [--config FILE]
+#include <algorithm>
+#include <atomic>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <new>
 #include <string>
 
 #include "datasets/simulator/procedural_trajectory.h"
 #include "datasets/simulator/simulation_writer.h"
 #include "datasets/simulator/simulator.h"
 #include "vio/tools/replay.h"
+
+namespace {
+std::atomic<long long> g_allocations{0};
+}  // namespace
+
+// Counts every allocation of this program (the replaceable global forms; aligned and array
+// forms forward here).
+void* operator new(std::size_t size) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 int main(int argc, char** argv) {
   using namespace canopy;  // NOLINT: a tool's main
@@ -62,7 +81,9 @@ int main(int argc, char** argv) {
   vio::ReplayOptions options;
   options.dataset = dir;
   options.config = config_file;
+  const long long allocations_before = g_allocations.load();
   Expected<vio::ReplaySummary> s = vio::runReplay(options);
+  const long long allocations = g_allocations.load() - allocations_before;
   std::filesystem::remove_all(dir, ec);
   if (!s.isOk()) {
     std::fprintf(stderr, "%s\n", s.status().toString().c_str());
@@ -86,5 +107,7 @@ int main(int argc, char** argv) {
       s->preintegrate_ms_p50, s->tracks_ms_p50, s->update_ms_p50, s->isam2_relinearize_ms_p50,
       s->isam2_ordering_ms_p50, s->isam2_eliminate_ms_p50, s->isam2_backsubstitute_ms_p50,
       s->marginalize_ms_p50, s->output_ms_p50);
+  std::printf("{\"bench\": \"vio_allocations\", \"allocations\": %lld, \"per_keyframe\": %.0f}\n",
+              allocations, static_cast<double>(allocations) / std::max(1, s->keyframes));
   return 0;
 }

@@ -58,8 +58,8 @@ void runsOf(const CliqueLayout& layout, const F& factor, const std::vector<int>&
 }
 
 // Adds the symmetric augmented information I = [G g; gᵀ f] of a factor (rows and columns
-// of its keys in `runs`) to the lower triangle of W, in clique order. Blocks on the
-// diagonal are added whole: W's strict upper triangle is never read.
+// of its keys in `runs`) to the lower triangle of W, in clique order (W's strict upper
+// triangle is never read).
 template <class M>
 void scatterAugmented(const std::vector<Run>& runs, int factor_cols, const Eigen::MatrixXd& I,
                       M* W) {
@@ -67,8 +67,16 @@ void scatterAugmented(const std::vector<Run>& runs, int factor_cols, const Eigen
   for (const Run& a : runs) {
     for (const Run& b : runs) {
       if (a.clique_offset < b.clique_offset) continue;  // lower triangle only
-      W->block(a.clique_offset, b.clique_offset, a.dim, b.dim) +=
-          I.block(a.factor_offset, b.factor_offset, a.dim, b.dim);
+      if (&a != &b) {
+        W->block(a.clique_offset, b.clique_offset, a.dim, b.dim) +=
+            I.block(a.factor_offset, b.factor_offset, a.dim, b.dim);
+        continue;
+      }
+      // A diagonal block: its lower triangle, column by column.
+      for (int c = 0; c < a.dim; ++c) {
+        W->col(a.clique_offset + c).segment(a.clique_offset + c, a.dim - c) +=
+            I.col(a.factor_offset + c).segment(a.factor_offset + c, a.dim - c);
+      }
     }
     W->block(n, a.clique_offset, 1, a.dim) += I.block(factor_cols, a.factor_offset, 1, a.dim);
   }
@@ -125,6 +133,8 @@ int failingPivot(const Eigen::MatrixXd& M_lower, int n) {
 constexpr double kPivotTolerance = 1e-12;
 
 void separatorOf(const CliqueLayout& layout, std::vector<Key>* keys, std::vector<int>* dims) {
+  keys->clear();
+  dims->clear();
   for (std::size_t k = layout.num_frontals; k < layout.keys.size(); ++k) {
     keys->push_back(layout.keys[k]);
     dims->push_back(layout.offsets[k + 1] - layout.offsets[k]);
@@ -159,7 +169,8 @@ Status eliminateCholesky(const CliqueLayout& layout, const std::vector<GatheredF
   }
   // Partial Cholesky: W_FF = L·Lᵀ, then [R_FS d] = L⁻¹·[W_SF; W_bF]ᵀ and the Schur
   // complement on (S, b) is W_(S,b)(S,b) - [R_FS d]ᵀ[R_FS d].
-  const Eigen::VectorXd H_diag = W.diagonal().head(nf);
+  thread_local Eigen::VectorXd H_diag;
+  H_diag = W.diagonal().head(nf);
   Eigen::Ref<Eigen::MatrixXd> W_FF = W.topLeftCorner(nf, nf);
   Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>, Eigen::Lower> llt(W_FF);
   if (llt.info() != Eigen::Success) {
@@ -182,8 +193,8 @@ Status eliminateCholesky(const CliqueLayout& layout, const std::vector<GatheredF
   auto schur = W.bottomRightCorner(ns + 1, ns + 1);
   schur.selfadjointView<Eigen::Lower>().rankUpdate(B, -1.0);
   schur.triangularView<Eigen::StrictlyUpper>() = schur.transpose();
-  std::vector<Key> sep_keys;
-  std::vector<int> sep_dims;
+  thread_local std::vector<Key> sep_keys;
+  thread_local std::vector<int> sep_dims;
   separatorOf(layout, &sep_keys, &sep_dims);
   *marginal = HessianFactor(sep_keys, sep_dims, schur);
   return Status::ok();

@@ -38,4 +38,18 @@ struct SymbolicBayesTree {
 SymbolicBayesTree eliminateSymbolic(int num_variables, const std::vector<std::vector<int>>& factors,
                                     const std::vector<int>* merge_groups = nullptr);
 
+// Scratch space of eliminateSymbolic, reusable between calls.
+struct SymbolicWorkspace {
+  std::vector<std::vector<int>> S, children, factors_at;
+  std::vector<int> parent, first_of_factor, merge_child;
+  std::vector<SymbolicClique> spare_cliques;
+};
+
+// The same into *out, reusing the storage of *out and *workspace from earlier calls (an
+// incremental solver calls it every update): after a few calls of similar size it allocates
+// nothing.
+void eliminateSymbolic(int num_variables, const std::vector<std::vector<int>>& factors,
+                       const std::vector<int>* merge_groups, SymbolicWorkspace* workspace,
+                       SymbolicBayesTree* out);
+
 }  // namespace canopy

@@ -21,6 +21,37 @@ double secondsSince(Clock::time_point t0) {
 
 const std::vector<FactorSlot> kNoSlots;
 
+template <class T>
+void sortUnique(std::vector<T>* v) {
+  std::sort(v->begin(), v->end());
+  v->erase(std::unique(v->begin(), v->end()), v->end());
+}
+
+// Counting sort of the items 0..n-1 by their group (group_of[i] in [0, num_groups), or -1
+// for none): the items of group g are (*items)[(*begin)[g] .. (*begin)[g + 1]), increasing.
+void groupBy(const std::vector<int>& group_of, int num_groups, std::vector<int>* begin,
+             std::vector<int>* items) {
+  std::vector<int>& b = *begin;
+  b.assign(num_groups + 1, 0);
+  for (int g : group_of) {
+    if (g >= 0) ++b[g + 1];
+  }
+  for (int g = 0; g < num_groups; ++g) b[g + 1] += b[g];
+  items->resize(b.back());
+  // Placing item i advances b[g] to the end of group g; then shift the ends back to starts.
+  for (int i = 0; i < static_cast<int>(group_of.size()); ++i) {
+    if (group_of[i] >= 0) (*items)[b[group_of[i]]++] = i;
+  }
+  for (int g = num_groups; g > 0; --g) b[g] = b[g - 1];
+  b[0] = 0;
+}
+
+// `sorted` is sorted.
+template <class T>
+bool contains(const std::vector<T>& sorted, const T& x) {
+  return std::binary_search(sorted.begin(), sorted.end(), x);
+}
+
 // Linearizes `factor` at `theta` into the form the eliminator wants: Hessian-form factors
 // (smart factors, Hessian marginals) stay in information form under Cholesky.
 Status linearizeFor(const NonlinearFactor& factor, const Values& theta, Factorization factorization,
@@ -44,9 +75,9 @@ struct Isam2::Staged {
   std::unordered_set<FactorSlot> removed;
   std::unordered_set<Key> relin;
   std::vector<std::pair<Key, Value>> theta_undo;
-  std::unordered_set<Key> observed;  // keys of new factors
+  std::vector<Key> observed;  // keys of new factors, sorted
   std::vector<Key> marked;
-  std::unordered_set<Key> affected;
+  std::vector<Key> affected;  // sorted
   bool full = false;
 
   // Linear factors of the top: existing slots (cached or relinearized) and new factors.
@@ -224,40 +255,43 @@ Status Isam2::stageAndEliminate(Staged* st) {
   const auto t_relin = Clock::now();
   // Marked variables: touched by new or removed factors, relinearized, or asked for, plus
   // every variable sharing a factor with a relinearized one (those factors change).
-  std::unordered_set<Key> marked;
+  std::vector<Key>& marked = st->marked;
   for (const auto& f : st->new_factors) {
-    for (Key k : f->keys()) {
-      marked.insert(k);
-      st->observed.insert(k);
-    }
+    st->observed.insert(st->observed.end(), f->keys().begin(), f->keys().end());
   }
+  sortUnique(&st->observed);
+  marked = st->observed;
   for (FactorSlot s : st->removed) {
-    for (Key k : graph_.at(s)->keys()) marked.insert(k);
+    const std::vector<Key>& keys = graph_.at(s)->keys();
+    marked.insert(marked.end(), keys.begin(), keys.end());
   }
   for (Key k : st->relin) {
-    marked.insert(k);
+    marked.push_back(k);
     for (FactorSlot s : factorsOf(k)) {
-      for (Key j : graph_.at(s)->keys()) marked.insert(j);
+      const std::vector<Key>& keys = graph_.at(s)->keys();
+      marked.insert(marked.end(), keys.begin(), keys.end());
     }
   }
   for (Key k : st->params->extra_reelim_keys) {
-    if (theta_.exists(k)) marked.insert(k);
+    if (theta_.exists(k)) marked.push_back(k);
   }
-  st->marked.assign(marked.begin(), marked.end());
+  sortUnique(&marked);
 
   // The affected top: every clique on a path from a marked variable to the root (§C.8).
   std::vector<Key> top_keys;
   tree_.collectTop(st->marked, &top_keys);
-  st->affected.insert(top_keys.begin(), top_keys.end());
-  st->affected.insert(st->new_keys.begin(), st->new_keys.end());
+  st->affected = top_keys;
+  st->affected.insert(st->affected.end(), st->new_keys.begin(), st->new_keys.end());
+  sortUnique(&st->affected);
   const std::size_t total = theta_.size() + st->new_keys.size();
   if (static_cast<double>(st->affected.size()) > options_.full_reelimination_fraction * total) {
     st->full = true;
   }
   if (st->full) {
-    for (const auto& [key, value] : theta_) st->affected.insert(key);
     st->marked.clear();
     for (const auto& [key, value] : theta_) st->marked.push_back(key);
+    st->affected.insert(st->affected.end(), st->marked.begin(), st->marked.end());
+    sortUnique(&st->affected);
   }
 
   // Relinearize: θ ← θ ⊞ δ for the relinearized variables (undone on failure).
@@ -280,18 +314,20 @@ Status Isam2::stageAndEliminate(Staged* st) {
 
   // Factors of the top: those whose variables are all affected (the others' information is
   // inside the orphans' cached marginals).
-  std::unordered_set<FactorSlot> candidates;
   for (Key k : st->affected) {
     for (FactorSlot s : factorsOf(k)) {
-      if (st->removed.count(s) == 0) candidates.insert(s);
+      if (st->removed.count(s) == 0) st->top_slots.push_back(s);
     }
   }
-  for (FactorSlot s : candidates) {
-    bool inside = true;
-    for (Key k : graph_.at(s)->keys()) inside = inside && st->affected.count(k) != 0;
-    if (inside) st->top_slots.push_back(s);
-  }
-  std::sort(st->top_slots.begin(), st->top_slots.end());  // deterministic order
+  sortUnique(&st->top_slots);  // a deterministic order, too
+  st->top_slots.erase(std::remove_if(st->top_slots.begin(), st->top_slots.end(),
+                                     [&](FactorSlot s) {
+                                       for (Key k : graph_.at(s)->keys()) {
+                                         if (!contains(st->affected, k)) return true;
+                                       }
+                                       return false;
+                                     }),
+                      st->top_slots.end());
   st->top_slot_linear.resize(st->top_slots.size());
   st->top_slot_fresh.assign(st->top_slots.size(), 0);
   for (std::size_t i = 0; i < st->top_slots.size(); ++i) {
@@ -323,26 +359,63 @@ Status Isam2::stageAndEliminate(Staged* st) {
 Status Isam2::eliminateTop(Staged* st) {
   const auto t_order = Clock::now();
   // The top problem: its factors (existing, new, and the orphans' marginals) as lists of
-  // local variable indices.
-  std::unordered_map<Key, int> local;
-  std::vector<Key> vars;
+  // local variable indices, the variables numbered in the order they are first mentioned.
+  TopWorkspace& ws = top_ws_;
+  ws.flat.clear();
+  ws.list_end.clear();
+  auto addKeys = [&](const std::vector<Key>& keys, std::size_t begin) {
+    ws.flat.insert(ws.flat.end(), keys.begin() + static_cast<std::ptrdiff_t>(begin), keys.end());
+    ws.list_end.push_back(ws.flat.size());
+  };
+  for (FactorSlot s : st->top_slots) addKeys(graph_.at(s)->keys(), 0);
+  for (const auto& f : st->new_factors) addKeys(f->keys(), 0);
+  for (const Clique* o : st->orphans) addKeys(o->layout.keys, o->layout.num_frontals);
+  // (key, first mention) by key, then the distinct keys by first mention.
+  ws.by_key.clear();
+  for (std::size_t i = 0; i < ws.flat.size(); ++i) ws.by_key.emplace_back(ws.flat[i], i);
+  std::sort(ws.by_key.begin(), ws.by_key.end());
+  ws.by_key.erase(std::unique(ws.by_key.begin(), ws.by_key.end(),
+                              [](const auto& a, const auto& b) { return a.first == b.first; }),
+                  ws.by_key.end());
+  ws.by_mention.assign(ws.by_key.begin(), ws.by_key.end());
+  std::sort(ws.by_mention.begin(), ws.by_mention.end(),
+            [](const auto& a, const auto& b) { return a.second < b.second; });
+  std::vector<Key>& vars = ws.vars;
+  vars.clear();
+  for (std::size_t v = 0; v < ws.by_mention.size(); ++v) {
+    vars.push_back(ws.by_mention[v].first);
+    ws.by_mention[v].second = v;
+  }
+  // by_key now maps a key to its variable number.
+  std::sort(ws.by_mention.begin(), ws.by_mention.end());
+  ws.by_key.swap(ws.by_mention);
   auto localOf = [&](Key k) {
-    auto [it, inserted] = local.try_emplace(k, static_cast<int>(vars.size()));
-    if (inserted) vars.push_back(k);
-    return it->second;
+    const auto it =
+        std::lower_bound(ws.by_key.begin(), ws.by_key.end(), std::make_pair(k, std::size_t{0}));
+    return it != ws.by_key.end() && it->first == k ? static_cast<int>(it->second) : -1;
   };
-  std::vector<std::vector<int>> lists;
-  auto addList = [&](const std::vector<Key>& keys, std::size_t begin) {
-    std::vector<int> l;
-    for (std::size_t i = begin; i < keys.size(); ++i) l.push_back(localOf(keys[i]));
-    lists.push_back(std::move(l));
-  };
-  for (FactorSlot s : st->top_slots) addList(graph_.at(s)->keys(), 0);
-  for (const auto& f : st->new_factors) addList(f->keys(), 0);
-  for (const Clique* o : st->orphans) addList(o->layout.keys, o->layout.num_frontals);
+  std::vector<std::vector<int>>& lists = ws.lists;
+  const std::size_t num_lists = ws.list_end.size();
+  // Lists move to and from a pool, keeping their capacity.
+  while (lists.size() > num_lists) {
+    ws.spare_lists.push_back(std::move(lists.back()));
+    lists.pop_back();
+  }
+  while (lists.size() < num_lists) {
+    if (ws.spare_lists.empty()) {
+      lists.emplace_back();
+    } else {
+      lists.push_back(std::move(ws.spare_lists.back()));
+      ws.spare_lists.pop_back();
+    }
+  }
+  for (std::size_t f = 0, begin = 0; f < num_lists; begin = ws.list_end[f++]) {
+    lists[f].clear();
+    for (std::size_t i = begin; i < ws.list_end[f]; ++i) lists[f].push_back(localOf(ws.flat[i]));
+  }
   // Affected variables that no factor mentions any more are dropped from the system.
   for (Key k : st->affected) {
-    if (local.count(k) == 0) st->unused_keys.push_back(k);
+    if (localOf(k) < 0) st->unused_keys.push_back(k);
   }
   std::sort(st->unused_keys.begin(), st->unused_keys.end());
   const int n = static_cast<int>(vars.size());
@@ -356,7 +429,7 @@ Status Isam2::eliminateTop(Staged* st) {
     auto it = st->params->constrained_keys.find(vars[v]);
     user_groups[v] =
         it == st->params->constrained_keys.end() ? st->params->unconstrained_group : it->second;
-    groups[v] = 2 * user_groups[v] + (st->observed.count(vars[v]) != 0 ? 1 : 0);
+    groups[v] = 2 * user_groups[v] + (contains(st->observed, vars[v]) ? 1 : 0);
   }
   // CCOLAMD wants groups in [0, n): compress them, keeping their order.
   std::vector<int> distinct = groups;
@@ -376,28 +449,31 @@ Status Isam2::eliminateTop(Staged* st) {
   }
   std::vector<int> merge_groups(n);
   for (int v = 0; v < n; ++v) merge_groups[position[v]] = user_groups[v];
-  const SymbolicBayesTree symbolic = eliminateSymbolic(n, lists, &merge_groups);
+  eliminateSymbolic(n, lists, &merge_groups, &ws.symbolic_ws, &ws.symbolic);
+  const SymbolicBayesTree& symbolic = ws.symbolic;
   st->seconds_ordering = secondsSince(t_order);
 
   // Numeric elimination, children before parents (§C.27).
   const auto t_elim = Clock::now();
   const std::size_t num_top = st->top_slots.size();
   const std::size_t num_new = st->new_factors.size();
-  std::vector<std::vector<int>> factors_of_clique(symbolic.cliques.size());
-  for (std::size_t f = 0; f < lists.size(); ++f) {
-    factors_of_clique[symbolic.clique_of_factor[f]].push_back(static_cast<int>(f));
-  }
-  std::vector<std::vector<int>> children_of(symbolic.cliques.size());
-  st->cliques.resize(symbolic.cliques.size());
-  st->clique_parent.resize(symbolic.cliques.size());
-  std::vector<GatheredFactor> gathered_factors;
-  for (std::size_t c = 0; c < symbolic.cliques.size(); ++c) {
+  const int num_cliques = static_cast<int>(symbolic.cliques.size());
+  // The factors of each clique and the children of each clique, as ranges of flat arrays.
+  ws.parents.resize(num_cliques);
+  for (int c = 0; c < num_cliques; ++c) ws.parents[c] = symbolic.cliques[c].parent;
+  groupBy(symbolic.clique_of_factor, num_cliques, &ws.factors_begin, &ws.factors);
+  groupBy(ws.parents, num_cliques, &ws.children_begin, &ws.children);
+  st->cliques.resize(num_cliques);
+  st->clique_parent.resize(num_cliques);
+  std::vector<GatheredFactor>& gathered_factors = ws.gathered;
+  for (int c = 0; c < num_cliques; ++c) {
     const SymbolicClique& sc = symbolic.cliques[c];
     st->clique_parent[c] = sc.parent;
-    if (sc.parent >= 0) children_of[sc.parent].push_back(static_cast<int>(c));
     auto clique = std::make_unique<Clique>();
     CliqueLayout& L = clique->layout;
     L.num_frontals = static_cast<int>(sc.frontals.size());
+    L.keys.reserve(sc.frontals.size() + sc.separator.size());
+    L.offsets.reserve(sc.frontals.size() + sc.separator.size() + 1);
     L.offsets.push_back(0);
     auto addKey = [&](int p) {
       L.keys.push_back(st->order[p]);
@@ -406,7 +482,8 @@ Status Isam2::eliminateTop(Staged* st) {
     for (int p : sc.frontals) addKey(p);
     for (int p : sc.separator) addKey(p);
     gathered_factors.clear();
-    for (int f : factors_of_clique[c]) {
+    for (int i = ws.factors_begin[c]; i < ws.factors_begin[c + 1]; ++i) {
+      const int f = ws.factors[i];
       GatheredFactor g;
       if (static_cast<std::size_t>(f) < num_top) {
         g = st->top_slot_fresh[f] ? st->top_slot_linear[f].gathered()
@@ -418,8 +495,9 @@ Status Isam2::eliminateTop(Staged* st) {
       }
       gathered_factors.push_back(g);
     }
-    for (int child : children_of[c])
-      gathered_factors.push_back(gathered(st->cliques[child]->marginal));
+    for (int i = ws.children_begin[c]; i < ws.children_begin[c + 1]; ++i) {
+      gathered_factors.push_back(gathered(st->cliques[ws.children[i]]->marginal));
+    }
     const Status es = eliminateClique(L, gathered_factors, options_.factorization,
                                       &clique->conditional, &clique->marginal);
     if (!es.isOk()) return es;

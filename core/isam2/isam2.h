@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "core/bayes_tree/bayes_tree.h"
+#include "core/bayes_tree/symbolic_elimination.h"
 #include "core/graph/factor_graph.h"
 #include "core/graph/values.h"
 #include "core/isam2/isam2_options.h"
@@ -123,6 +124,22 @@ class Isam2 {
   std::vector<char> linear_valid_;                 // by slot
   BayesTree tree_;
   long update_count_ = 0;
+
+  // Scratch of eliminateTop, kept between updates so that its buffers are not allocated
+  // anew each time.
+  struct TopWorkspace {
+    std::vector<Key> flat;              // the keys of every factor of the top, one after another
+    std::vector<std::size_t> list_end;  // where each factor's keys end in `flat`
+    std::vector<std::pair<Key, std::size_t>> by_key, by_mention;
+    std::vector<Key> vars;
+    std::vector<std::vector<int>> lists;  // the factors as variable numbers
+    std::vector<std::vector<int>> spare_lists;
+    std::vector<int> parents, factors_begin, factors, children_begin, children;  // per clique
+    std::vector<GatheredFactor> gathered;
+    SymbolicWorkspace symbolic_ws;
+    SymbolicBayesTree symbolic;
+  };
+  TopWorkspace top_ws_;
 };
 
 }  // namespace canopy

@@ -150,9 +150,9 @@ Status Backend::addImu(const ImuSample& sample) {
   return Status::ok();
 }
 
-Status Backend::validateFrame(const StereoFrame& frame) const {
-  std::unordered_set<std::int64_t> ids;
-  ids.reserve(frame.observations.size());
+Status Backend::validateFrame(const StereoFrame& frame) {
+  std::vector<std::int64_t>& ids = id_scratch_;
+  ids.clear();
   for (const TrackObservation& o : frame.observations) {
     if (!std::isfinite(o.u_left) || !std::isfinite(o.v_left) || std::isinf(o.u_right)) {
       return Status(StatusCode::kInvalidArgument, "Backend::addFrame: frame " + ns(frame.t_ns) +
@@ -164,11 +164,14 @@ Status Backend::validateFrame(const StereoFrame& frame) const {
                                                       ": negative track id " +
                                                       std::to_string(o.track_id));
     }
-    if (!ids.insert(o.track_id).second) {
-      return Status(StatusCode::kInvalidArgument, "Backend::addFrame: frame " + ns(frame.t_ns) +
-                                                      ": track " + std::to_string(o.track_id) +
-                                                      " observed twice");
-    }
+    ids.push_back(o.track_id);
+  }
+  std::sort(ids.begin(), ids.end());
+  const auto twice = std::adjacent_find(ids.begin(), ids.end());
+  if (twice != ids.end()) {
+    return Status(StatusCode::kInvalidArgument, "Backend::addFrame: frame " + ns(frame.t_ns) +
+                                                    ": track " + std::to_string(*twice) +
+                                                    " observed twice");
   }
   return Status::ok();
 }

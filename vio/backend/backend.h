@@ -201,7 +201,7 @@ class Backend {
 
   Backend(const BackendParams& params, const ImuParams& imu, const StereoCamera& camera);
 
-  Status validateFrame(const StereoFrame& frame) const;
+  Status validateFrame(const StereoFrame& frame);
   void processReadyFrames();
   KeyframeOutput processKeyframe(const StereoFrame& frame);
   Status plan(const StereoFrame& frame, const Values& current, bool recovery, Plan* p) const;
@@ -257,6 +257,8 @@ class Backend {
   std::vector<HistoryKeyframe> history_;
   std::unordered_map<std::int64_t, std::vector<StereoObservation>> history_tracks_;
   HistoryInit history_init_;
+  // Scratch of validateFrame (the track ids of a frame), kept to avoid an allocation per frame.
+  std::vector<std::int64_t> id_scratch_;
 };
 
 }  // namespace canopy::vio
