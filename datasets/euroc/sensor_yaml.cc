@@ -148,6 +148,27 @@ Expected<CameraSensorInfo> readCameraSensorYaml(const std::string& path) {
   return info;
 }
 
+Status writeCameraSensorYaml(const CameraSensorInfo& info, const std::string& path) {
+  std::string out = "%YAML:1.0\nsensor_type: camera\ncomment: " + quoteComment(info.comment) +
+                    "\n\n# Sensor extrinsics wrt. the body-frame.\n";
+  appendTbs(&out, info.T_b_c);
+  out.append("\n# Camera specific definitions.\nrate_hz: ");
+  appendNumber(&out, info.rate_hz);
+  out.append("\nresolution: [" + std::to_string(info.width) + ", " + std::to_string(info.height) +
+             "]\ncamera_model: " + info.camera_model + "\nintrinsics: [");
+  for (int i = 0; i < 4; ++i) {
+    appendNumber(&out, info.intrinsics[i]);
+    out.append(i < 3 ? ", " : "]  # fu, fv, cu, cv\n");
+  }
+  out.append("distortion_model: " + info.distortion_model + "\ndistortion_coefficients: [");
+  for (std::size_t i = 0; i < info.distortion_coefficients.size(); ++i) {
+    if (i > 0) out.append(", ");
+    appendNumber(&out, info.distortion_coefficients[i]);
+  }
+  out.append("]\n");
+  return detail::writeTextFile(path, out);
+}
+
 Expected<StereoTracksCalibration> readStereoTracksYaml(const std::string& path) {
   Expected<YamlDocument> loaded = YamlDocument::load(path);
   if (!loaded.isOk()) return loaded.status();

@@ -22,6 +22,7 @@ Status writeImuSensorYaml(const ImuSensorInfo& info, const std::string& path);
 // cam0/sensor.yaml: T_BS, rate_hz, resolution [w, h], camera_model, intrinsics [fu fv cu cv],
 // distortion_model, distortion_coefficients.
 Expected<CameraSensorInfo> readCameraSensorYaml(const std::string& path);
+Status writeCameraSensorYaml(const CameraSensorInfo& info, const std::string& path);
 
 // tracks0/sensor.yaml: sensor_type stereo_tracks, T_BS, rate_hz, resolution, intrinsics
 // [fx fy cx cy], baseline > 0, optional pixel_noise_sigma.

@@ -4,9 +4,20 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
+#include <optional>
 #include <string>
+#include <vector>
 
+#ifdef CANOPY_SIMULATE_PNG
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#endif
+
+#include "datasets/euroc/csv.h"
+#include "datasets/euroc/sensor_yaml.h"
 #include "datasets/simulator/procedural_trajectory.h"
+#include "datasets/simulator/room_renderer.h"
 #include "datasets/simulator/simulation_writer.h"
 #include "datasets/simulator/simulator.h"
 #include "datasets/simulator/simulator_config.h"
@@ -20,7 +31,7 @@ constexpr double kDefaultProceduralDuration = 60.0;
 void usage(std::FILE* out) {
   std::fprintf(out,
                "usage: canopy_simulate (--trajectory FILE | --procedural NAME) --out DIR\n"
-               "                       [--config FILE] [--seed N] [--duration SECONDS]\n"
+               "                       [--config FILE] [--seed N] [--duration SECONDS] [--render]\n"
                "  --trajectory FILE  EuRoC state csv (.csv) or TUM text (t tx ty tz qx qy qz qw)\n"
                "  --procedural NAME  built-in trajectory:");
   for (const std::string& n : proceduralTrajectoryNames()) std::fprintf(out, " %s", n.c_str());
@@ -31,8 +42,17 @@ void usage(std::FILE* out) {
                "                     config/simulator/euroc_like.yaml)\n"
                "  --seed N           random seed (default 1)\n"
                "  --duration S       seconds to simulate (default: the whole trajectory file, "
-               "or %.0f s procedural)\n",
-               kDefaultProceduralDuration);
+               "or %.0f s procedural)\n"
+               "  --render           also render the textured room: DIR/mav0/cam0 and cam1 (EuRoC\n"
+               "                     layout: data.csv, data/<t>.png, sensor.yaml; undistorted\n"
+               "                     rectified pinhole pair, the frames of tracks0)%s\n",
+               kDefaultProceduralDuration,
+#ifdef CANOPY_SIMULATE_PNG
+               "");
+#else
+               "\n                     (not available: built without OpenCV, "
+               "CANOPY_WITH_OPENCV=OFF)");
+#endif
 }
 
 int fail(const std::string& message) {
@@ -40,17 +60,70 @@ int fail(const std::string& message) {
   return 1;
 }
 
+#ifdef CANOPY_SIMULATE_PNG
+// Renders every frame of `sim` (a copy of the simulator that wrote the other files, so the
+// frame times and poses are the same) into <out>/mav0/cam0 and cam1. Returns the frame count.
+canopy::Expected<long long> renderCameras(Simulator sim, const std::string& out_dir) {
+  canopy::Expected<RoomRenderer> made = RoomRenderer::create(sim, RoomRendererConfig(), sim.seed());
+  if (!made.isOk()) return made.status();
+  RoomRenderer renderer = std::move(made).value();
+  const std::string cam_dir[2] = {out_dir + "/mav0/cam0", out_dir + "/mav0/cam1"};
+  std::optional<detail::TextFileWriter> lists[2];
+  for (int c = 0; c < 2; ++c) {
+    CANOPY_RETURN_IF_ERROR(
+        writeCameraSensorYaml(renderedCameraInfo(sim.config(), c), cam_dir[c] + "/sensor.yaml"));
+    canopy::Expected<detail::TextFileWriter> list =
+        detail::TextFileWriter::create(cam_dir[c] + "/data.csv");
+    if (!list.isOk()) return list.status();
+    lists[c].emplace(std::move(list).value());
+    lists[c]->buffer() = "#timestamp [ns],filename\n";
+    std::error_code ec;
+    std::filesystem::create_directories(cam_dir[c] + "/data", ec);
+    if (ec) {
+      return canopy::Status(canopy::StatusCode::kIoError,
+                            "cannot create " + cam_dir[c] + "/data: " + ec.message());
+    }
+  }
+  GrayImage images[2];
+  SimulationStep step;
+  long long frames = 0;
+  const std::vector<int> png_params = {cv::IMWRITE_PNG_COMPRESSION, 1};
+  while (sim.next(&step)) {
+    if (!step.has_frame) continue;
+    CANOPY_RETURN_IF_ERROR(renderer.renderStereo(step.state.T_w_b, &images[0], &images[1]));
+    const std::string name = std::to_string(step.frame.t_ns) + ".png";
+    for (int c = 0; c < 2; ++c) {
+      const cv::Mat view(images[c].height, images[c].width, CV_8UC1, images[c].pixels.data());
+      const std::string path = cam_dir[c] + "/data/" + name;
+      if (!cv::imwrite(path, view, png_params)) {
+        return canopy::Status(canopy::StatusCode::kIoError, "cannot write " + path);
+      }
+      lists[c]->buffer() += std::to_string(step.frame.t_ns) + "," + name + "\n";
+      CANOPY_RETURN_IF_ERROR(lists[c]->maybeFlush());
+    }
+    ++frames;
+  }
+  for (int c = 0; c < 2; ++c) CANOPY_RETURN_IF_ERROR(lists[c]->close());
+  return frames;
+}
+#endif
+
 }  // namespace
 
 int main(int argc, char** argv) {
   std::string trajectory_file, procedural, out_dir, config_file;
   std::uint64_t seed = 1;
   double duration = 0.0;
+  bool render = false;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     if (arg == "--help" || arg == "-h") {
       usage(stdout);
       return 0;
+    }
+    if (arg == "--render") {
+      render = true;
+      continue;
     }
     if (i + 1 >= argc) {
       usage(stderr);
@@ -88,6 +161,13 @@ int main(int argc, char** argv) {
     usage(stderr);
     return fail("--out is required");
   }
+#ifndef CANOPY_SIMULATE_PNG
+  if (render) {
+    return fail(
+        "--render writes PNG images through OpenCV, and this canopy_simulate was built without "
+        "it (CANOPY_WITH_OPENCV=OFF)");
+  }
+#endif
 
   const auto t0 = std::chrono::steady_clock::now();
   SimulatorConfig config;
@@ -113,8 +193,20 @@ int main(int argc, char** argv) {
       Simulator::create(std::move(trajectory).value(), config, seed, duration);
   if (!sim.isOk()) return fail(sim.status().toString());
   Simulator simulator = std::move(sim).value();
+#ifdef CANOPY_SIMULATE_PNG
+  // The renderer replays a copy from the start: same frames, same poses.
+  const Simulator replay = simulator;
+#endif
   canopy::Expected<SimulationStats> stats = writeSimulationEuroc(&simulator, out_dir);
   if (!stats.isOk()) return fail(stats.status().toString());
+  long long rendered_frames = 0;
+#ifdef CANOPY_SIMULATE_PNG
+  if (render) {
+    canopy::Expected<long long> rendered = renderCameras(replay, out_dir);
+    if (!rendered.isOk()) return fail(rendered.status().toString());
+    rendered_frames = *rendered;
+  }
+#endif
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const SimulationStats& s = *stats;
@@ -123,13 +215,13 @@ int main(int argc, char** argv) {
       "\"frames\": %lld, \"empty_frames\": %lld, \"landmarks\": %d, \"observations\": %lld, "
       "\"mean_features_per_frame\": %.2f, \"max_features_per_frame\": %d, "
       "\"mono_observations\": %lld, \"outliers\": %lld, \"tracks\": %lld, "
-      "\"mean_track_length_frames\": %.2f, \"wall_s\": %.3f}\n",
+      "\"mean_track_length_frames\": %.2f, \"rendered_frames\": %lld, \"wall_s\": %.3f}\n",
       out_dir.c_str(), static_cast<unsigned long long>(seed),
       static_cast<double>(s.imu_samples * simulator.imuPeriodNs()) * 1e-9,
       static_cast<long long>(s.imu_samples), static_cast<long long>(s.frames),
       static_cast<long long>(s.empty_frames), s.landmarks, static_cast<long long>(s.observations),
       s.meanObservationsPerFrame(), s.max_observations_in_frame,
       static_cast<long long>(s.mono_observations), static_cast<long long>(s.outliers),
-      static_cast<long long>(s.tracks), s.meanEndedTrackLength(), seconds);
+      static_cast<long long>(s.tracks), s.meanEndedTrackLength(), rendered_frames, seconds);
   return 0;
 }

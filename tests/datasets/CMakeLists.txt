@@ -15,3 +15,5 @@ canopy_add_test(canopy_test_euroc_realdata SOURCES euroc_realdata_test.cc
                 LABELS datasets realdata LIBS canopy::datasets)
 canopy_add_test(canopy_test_simulator_realdata SOURCES simulator_realdata_test.cc
                 LABELS datasets realdata LIBS canopy::datasets)
+canopy_add_test(canopy_test_room_renderer SOURCES room_renderer_test.cc LABELS datasets unit
+                LIBS canopy::datasets)

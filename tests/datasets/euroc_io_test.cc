@@ -355,6 +355,30 @@ TEST_F(EurocIo, SensorYamlRoundTrip) {
   EXPECT_EQ(imu_back->gyro_noise_density, imu.gyro_noise_density);
   EXPECT_EQ(imu_back->acc_random_walk, imu.acc_random_walk);
   EXPECT_TRUE(imu_back->T_b_s.isApprox(Pose3(), 0.0));
+
+  CameraSensorInfo cam;
+  cam.T_b_c = calib.T_b_c;
+  cam.rate_hz = 20;
+  cam.width = 752;
+  cam.height = 480;
+  cam.camera_model = "pinhole";
+  cam.intrinsics = Eigen::Vector4d(458.654, 457.296, 367.215, 248.375);
+  cam.distortion_model = "radial-tangential";
+  cam.distortion_coefficients = {-0.28340811, 0.07395907, 0.00019359, 1.76187114e-05};
+  cam.comment = "rendered: cam1";
+  const std::string cam_yaml = dir_ + "/mav0/cam1/sensor.yaml";
+  ASSERT_TRUE(writeCameraSensorYaml(cam, cam_yaml).isOk());
+  Expected<CameraSensorInfo> cam_back = readCameraSensorYaml(cam_yaml);
+  ASSERT_TRUE(cam_back.isOk()) << cam_back.status().toString();
+  EXPECT_TRUE(cam_back->T_b_c.isApprox(cam.T_b_c, 1e-15));
+  EXPECT_EQ(cam_back->rate_hz, 20);
+  EXPECT_EQ(cam_back->width, 752);
+  EXPECT_EQ(cam_back->height, 480);
+  EXPECT_EQ(cam_back->camera_model, "pinhole");
+  EXPECT_EQ(cam_back->intrinsics, cam.intrinsics);
+  EXPECT_EQ(cam_back->distortion_model, "radial-tangential");
+  EXPECT_EQ(cam_back->distortion_coefficients, cam.distortion_coefficients);
+  EXPECT_EQ(cam_back->comment, cam.comment);
 }
 
 TEST_F(EurocIo, SensorYamlErrors) {

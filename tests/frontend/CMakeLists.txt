@@ -14,3 +14,9 @@ if(TARGET canopy_vio_replay)
                   LABELS frontend realdata e2e LIBS canopy::frontend canopy_vio_replay
                   TIMEOUT 600)
 endif()
+# Front end + back end on 60 s of rendered simulated images (in memory), against the back end on
+# the simulator's exact tracks.
+canopy_add_test(canopy_test_frontend_rendered_pipeline
+                SOURCES rendered_pipeline_test.cc
+                LABELS frontend e2e LIBS canopy::frontend canopy::vio canopy::datasets
+                TIMEOUT 300)

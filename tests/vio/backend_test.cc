@@ -59,8 +59,52 @@ TEST(Backend, RefusesBadImuWithoutChange) {
   const Status back = b->addImu(still(50));
   EXPECT_EQ(back.code(), StatusCode::kInvalidArgument);
   EXPECT_NE(back.message().find("50 ns"), std::string::npos) << back.message();
+  // Finite but not a measurement: beyond any IMU's range (it would overflow the
+  // preintegration to infinity and fail every keyframe from then on).
+  ImuSample absurd = still(200);
+  absurd.acc.x() = 1e300;
+  const Status huge = b->addImu(absurd);
+  EXPECT_EQ(huge.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(huge.message().find("200 ns"), std::string::npos) << huge.message();
+  absurd = still(200);
+  absurd.gyro.z() = -1e5;
+  EXPECT_EQ(b->addImu(absurd).code(), StatusCode::kInvalidArgument);
   // The refused samples left nothing behind: the next one in order is accepted.
   EXPECT_TRUE(b->addImu(still(200)).isOk());
+}
+
+TEST(Backend, KeyframesContinueAfterARefusedImuSpike) {
+  // A stationary run with one garbage IMU sample in the middle: it is refused, and every
+  // keyframe, including those whose interval it falls in, is solved.
+  std::unique_ptr<Backend> b = makeBackend();
+  ASSERT_TRUE(b->initialize(0, NavState(), ImuBias()).isOk());
+  std::int64_t t = 0;
+  int keyframes = 0;
+  KeyframeOutput out;
+  for (int k = 0; k < 30; ++k) {
+    for (int i = 0; i < 40; ++i, t += 5000000) {
+      ImuSample s = still(t);
+      if (k == 15 && i == 3) {
+        s.acc.x() = 1e300;
+        EXPECT_EQ(b->addImu(s).code(), StatusCode::kInvalidArgument);
+        continue;
+      }
+      ASSERT_TRUE(b->addImu(s).isOk());
+    }
+    StereoFrame f;
+    f.t_ns = t - 5000000;
+    for (int j = 0; j < 30; ++j) {
+      f.observations.push_back({j, 100.0 + 17.0 * j, 100.0 + 9.0 * j, 90.0 + 17.0 * j});
+    }
+    ASSERT_TRUE(b->addFrame(f).isOk());
+    while (b->popOutput(&out)) {
+      ++keyframes;
+      EXPECT_TRUE(out.status.isOk()) << out.status.toString();
+      EXPECT_NE(out.keyframe_status, KeyframeStatus::kFailed);
+      EXPECT_LT(out.T_w_b.translation().norm(), 0.05) << "keyframe " << out.index;
+    }
+  }
+  EXPECT_GE(keyframes, 25);
 }
 
 TEST(Backend, RefusesFramesBeforeInitializationAndBadFrames) {

@@ -131,7 +131,22 @@ TEST(VioReplay, WritesTrajectoriesSummaryAndPlots) {
   EXPECT_EQ(std::count(rows.begin(), rows.end(), '\n'), 61);
 
   // Without ground truth in the sequence: static start (2 s still), evaluated against the
-  // moved-away truth.
+  // moved-away truth. One IMU row is corrupt (an acceleration of 1e300): the replay skips it
+  // and goes on.
+  {
+    const std::string imu_csv = dir + "/seq/mav0/imu0/data.csv";
+    std::stringstream in(readFile(imu_csv));
+    std::ofstream out(imu_csv);
+    std::string line;
+    for (int row = 0; std::getline(in, line); ++row) {
+      if (row == 1200) {  // 6 s in: t,wx,wy,wz,ax,ay,az
+        std::size_t comma = 0;
+        for (int c = 0; c < 4; ++c) comma = line.find(',', comma) + 1;
+        line = line.substr(0, comma) + "1e300" + line.substr(line.find(',', comma));
+      }
+      out << line << '\n';
+    }
+  }
   const std::string gt = dir + "/groundtruth.csv";
   std::filesystem::rename(dir + "/seq/mav0/state_groundtruth_estimate0/data.csv", gt);
   std::filesystem::remove_all(dir + "/seq/mav0/state_groundtruth_estimate0");
@@ -142,6 +157,8 @@ TEST(VioReplay, WritesTrajectoriesSummaryAndPlots) {
   ASSERT_TRUE(s2.isOk()) << s2.status().toString();
   EXPECT_GE(s2->keyframes, 50);  // the first second of IMU is the static window
   EXPECT_GE(s2->zero_motion_keyframes, 3);
+  EXPECT_EQ(s2->refused_imu_samples, 1);
+  EXPECT_EQ(s2->failed_keyframes, 0);
   EXPECT_LT(s2->ate_rmse_m, 0.05);
   std::printf("{\"test\": \"replay\", \"ate_rmse_m\": %.4f, \"static_start_ate_rmse_m\": %.4f}\n",
               s->ate_rmse_m, s2->ate_rmse_m);

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <string>
 #include <unordered_set>
 #include <utility>
@@ -123,6 +124,15 @@ Status Backend::addImu(const ImuSample& sample) {
   if (!sample.acc.allFinite() || !sample.gyro.allFinite()) {
     return Status(StatusCode::kInvalidArgument,
                   "Backend::addImu: non-finite IMU sample at " + ns(sample.t_ns));
+  }
+  if (sample.acc.lpNorm<Eigen::Infinity>() > kMaxImuAcceleration ||
+      sample.gyro.lpNorm<Eigen::Infinity>() > kMaxImuAngularRate) {
+    char values[96];
+    std::snprintf(values, sizeof(values), " (largest |a| %.3g m/s^2, |w| %.3g rad/s)",
+                  sample.acc.lpNorm<Eigen::Infinity>(), sample.gyro.lpNorm<Eigen::Infinity>());
+    return Status(StatusCode::kInvalidArgument, "Backend::addImu: IMU sample at " +
+                                                    ns(sample.t_ns) + " is beyond any IMU's range" +
+                                                    values);
   }
   if (!imu_buffer_.empty()) {
     const std::int64_t last = imu_buffer_.back().t_ns;

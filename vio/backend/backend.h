@@ -29,8 +29,9 @@
 //      kRecovered); when that fails too the keyframe is dropped, the state is as before it
 //      and the output carries the error.
 //
-// Bad input never changes the state: addImu() refuses non-finite samples (kInvalidArgument),
-// a repeated timestamp (kAlreadyExists) and one that goes back (kInvalidArgument); addFrame()
+// Bad input never changes the state: addImu() refuses non-finite samples and samples beyond
+// any IMU's range (kMaxImuAcceleration, kMaxImuAngularRate; kInvalidArgument), a repeated
+// timestamp (kAlreadyExists) and one that goes back (kInvalidArgument); addFrame()
 // refuses frames before initialization (kFailedPrecondition), frames not after the previous
 // one, observations with non-finite left pixels or a track id twice (kInvalidArgument).
 #pragma once
@@ -135,6 +136,10 @@ class Backend {
   Status initializeStatic();
   bool initialized() const { return initialized_; }
 
+  // A component above these is not a measurement (MEMS IMUs saturate at tens of g and a few
+  // thousand deg/s) but corrupt data, which would overflow the preintegration.
+  static constexpr double kMaxImuAcceleration = 1e4;  // m/s², about 1000 g
+  static constexpr double kMaxImuAngularRate = 1e3;   // rad/s
   Status addImu(const ImuSample& sample);
   // Queued; processed as soon as an IMU sample at or after its time has arrived.
   Status addFrame(const StereoFrame& frame);

@@ -41,7 +41,13 @@ void FeatureTracker::setDisparity(std::size_t index, float disparity) {
   features_[index].disparity = disparity;
 }
 
-void FeatureTracker::process(const cv::Mat& image) {
+void FeatureTracker::process(const cv::Mat& image) { processImage(image, nullptr); }
+
+void FeatureTracker::process(const cv::Mat& image, const cv::Matx33d& R_cur_prev) {
+  processImage(image, &R_cur_prev);
+}
+
+void FeatureTracker::processImage(const cv::Mat& image, const cv::Matx33d* R_cur_prev) {
   CANOPY_CHECK(image.type() == CV_8UC1) << "tracker needs an 8-bit grayscale image";
   CANOPY_CHECK(image_size_.empty() || image.size() == image_size_)
       << "image size changed from " << image_size_.width << "x" << image_size_.height << " to "
@@ -55,7 +61,7 @@ void FeatureTracker::process(const cv::Mat& image) {
   // Mat::create inside reuses the buffers of two frames ago (same sizes).
   cv::buildOpticalFlowPyramid(image, cur_pyramid_, win, params_.pyramid_levels, true);
   if (!features_.empty() && !prev_pyramid_.empty()) {
-    track();
+    track(R_cur_prev);
     rejectWithRansac();
   }
   stats_.tracked = static_cast<int>(features_.size());
@@ -85,11 +91,21 @@ void FeatureTracker::compact(const std::vector<unsigned char>& keep) {
   cur_pts_.resize(out);
 }
 
-void FeatureTracker::track() {
+void FeatureTracker::track(const cv::Matx33d* R_cur_prev) {
   const std::size_t n = features_.size();
   prev_pts_.resize(n);
   for (std::size_t i = 0; i < n; ++i) prev_pts_[i] = features_[i].px;
-  cur_pts_ = prev_pts_;  // initial flow: none
+  cur_pts_ = prev_pts_;  // initial flow: none, or the rotation's homography
+  if (R_cur_prev != nullptr) {
+    const cv::Matx33d H = K_ * *R_cur_prev * K_.inv();
+    for (cv::Point2f& p : cur_pts_) {
+      const cv::Vec3d q = H * cv::Vec3d(p.x, p.y, 1.0);
+      // Behind the camera or at infinity: no prediction for this one.
+      if (q[2] > 1e-9) {
+        p = cv::Point2f(static_cast<float>(q[0] / q[2]), static_cast<float>(q[1] / q[2]));
+      }
+    }
+  }
   const cv::Size win(params_.klt_window, params_.klt_window);
   const cv::TermCriteria criteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS,
                                   params_.klt_max_iterations, params_.klt_epsilon);

@@ -78,6 +78,11 @@ class FeatureTracker {
   // Tracks into `image` (8-bit grayscale, rectified left; every call the same size) and
   // replenishes. The first call only detects.
   void process(const cv::Mat& image);
+  // The same with the camera's rotation since the previous image (p_cur = R_cur_prev · p_prev
+  // in the rectified camera frame, e.g. from the integrated gyro): KLT starts each feature at
+  // its prediction through the infinite homography K·R·K⁻¹ instead of its old position, so
+  // tracks survive rotations whose image motion exceeds what the pyramid reaches.
+  void process(const cv::Mat& image, const cv::Matx33d& R_cur_prev);
 
   const std::vector<Feature>& features() const { return features_; }
   // NaN clears it.
@@ -90,7 +95,9 @@ class FeatureTracker {
   std::int64_t nextId() const { return next_id_; }
 
  private:
-  void track();
+  void processImage(const cv::Mat& image, const cv::Matx33d* R_cur_prev);
+  // `R_cur_prev` (may be null): the rotation prior.
+  void track(const cv::Matx33d* R_cur_prev);
   void rejectWithRansac();
   void detect(const cv::Mat& image);
   // Keeps features_[i] (and the matching point entries) for keep[i] != 0.

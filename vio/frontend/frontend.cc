@@ -73,6 +73,16 @@ Status StereoFrontend::checkImage(const cv::Mat& image, const char* side, std::i
 
 Status StereoFrontend::process(std::int64_t t_ns, const cv::Mat& left, const cv::Mat& right,
                                datasets::StereoFrame* frame) {
+  return processFrame(t_ns, left, right, nullptr, frame);
+}
+
+Status StereoFrontend::process(std::int64_t t_ns, const cv::Mat& left, const cv::Mat& right,
+                               const cv::Matx33d& R_cur_prev, datasets::StereoFrame* frame) {
+  return processFrame(t_ns, left, right, &R_cur_prev, frame);
+}
+
+Status StereoFrontend::processFrame(std::int64_t t_ns, const cv::Mat& left, const cv::Mat& right,
+                                    const cv::Matx33d* R_cur_prev, datasets::StereoFrame* frame) {
   CANOPY_CHECK(!has_last_ || t_ns > last_t_ns_)
       << "frame time " << t_ns << " ns does not increase (last " << last_t_ns_ << " ns)";
   CANOPY_RETURN_IF_ERROR(checkImage(left, "left", t_ns));
@@ -95,7 +105,11 @@ Status StereoFrontend::process(std::int64_t t_ns, const cv::Mat& left, const cv:
   }
   timings_.rectify_ms = msSince(t0);
 
-  tracker_.process(rect_left_);
+  if (R_cur_prev != nullptr) {
+    tracker_.process(rect_left_, *R_cur_prev);
+  } else {
+    tracker_.process(rect_left_);
+  }
   timings_.track_ms = tracker_.stats().track_ms;
   timings_.detect_ms = tracker_.stats().detect_ms;
 

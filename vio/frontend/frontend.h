@@ -54,6 +54,12 @@ class StereoFrontend {
   // tracker state is unchanged). Timestamps must increase (CANOPY_CHECK).
   Status process(std::int64_t t_ns, const cv::Mat& left, const cv::Mat& right,
                  datasets::StereoFrame* frame);
+  // The same with a rotation prior for the tracking: R_cur_prev rotates points of the
+  // previous frame's rectified left camera into this frame's (p_cur = R_cur_prev · p_prev),
+  // e.g. the integrated gyro conjugated by the rectified T_b_c (tracksCalibration().T_b_c):
+  // R_cur_prev = R_b_cᵀ · ΔR_bᵀ · R_b_c with ΔR_b = R_w_b(prev)ᵀ R_w_b(cur).
+  Status process(std::int64_t t_ns, const cv::Mat& left, const cv::Mat& right,
+                 const cv::Matx33d& R_cur_prev, datasets::StereoFrame* frame);
 
   // The rectified calibration with the comment and pixel noise filled in, for tracks0/sensor.yaml.
   datasets::StereoTracksCalibration tracksCalibration() const;
@@ -68,6 +74,8 @@ class StereoFrontend {
  private:
   StereoFrontend(StereoRectification rectification, const FrontendParams& params);
   Status checkImage(const cv::Mat& image, const char* side, std::int64_t t_ns) const;
+  Status processFrame(std::int64_t t_ns, const cv::Mat& left, const cv::Mat& right,
+                      const cv::Matx33d* R_cur_prev, datasets::StereoFrame* frame);
 
   FrontendParams params_;
   StereoRectification rectification_;

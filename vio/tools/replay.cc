@@ -207,6 +207,8 @@ Expected<ReplaySummary> runReplay(const ReplayOptions& options) {
   StereoFrame frame;
   bool pending_first = true;
   std::uint64_t frames_read = 0;
+  int refused_imu = 0;
+  constexpr int kMaxImuWarnings = 5;
   const bool progress = options.progress && isatty(fileno(stderr)) != 0;
   for (;;) {
     if (!pending_first) {
@@ -241,8 +243,16 @@ Expected<ReplaySummary> runReplay(const ReplayOptions& options) {
       s.t_ns = raw.t_ns;
       s.acc = raw.acc;
       s.gyro = raw.gyro;
-      Status st = backend.addImu(s);
-      if (!st.isOk()) return st;
+      const Status st = backend.addImu(s);
+      if (st.code() == StatusCode::kInvalidArgument) {
+        // A corrupt sample: the run goes on without it.
+        if (++refused_imu <= kMaxImuWarnings) {
+          std::fprintf(stderr, "canopy replay: %s: sample skipped: %s\n",
+                       imu_reader.value().path().c_str(), st.message().c_str());
+        }
+      } else if (!st.isOk()) {
+        return st;
+      }
     }
     frame.t_ns = dframe.t_ns;
     frame.observations.clear();
@@ -292,6 +302,7 @@ Expected<ReplaySummary> runReplay(const ReplayOptions& options) {
   eval::Trajectory smoothed_estimate;
 
   ReplaySummary sum;
+  sum.refused_imu_samples = refused_imu;
   std::vector<double> lat, pre, trk, upd, outp, rel, ord, eli, bsub, mar;
   eval::Trajectory estimate;
   double nees_sum = 0.0;
@@ -421,6 +432,7 @@ Expected<ReplaySummary> runReplay(const ReplayOptions& options) {
   js << "{\"dataset\": \"" << options.dataset << "\", \"mode\": \""
      << (options.batch ? "batch" : "fixed-lag") << "\", \"keyframes\": " << sum.keyframes
      << ", \"failed_keyframes\": " << sum.failed_keyframes
+     << ", \"refused_imu_samples\": " << sum.refused_imu_samples
      << ", \"zero_motion_keyframes\": " << sum.zero_motion_keyframes
      << ", \"imu_only_keyframes\": " << sum.imu_only_keyframes
      << ", \"recovered_keyframes\": " << sum.recovered_keyframes

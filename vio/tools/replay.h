@@ -44,6 +44,9 @@ struct ReplayOptions {
 struct ReplaySummary {
   int keyframes = 0;
   int failed_keyframes = 0;
+  // IMU samples the back end refused (out of any IMU's range); the replay goes on without
+  // them, and warns on stderr for the first few.
+  int refused_imu_samples = 0;
   int zero_motion_keyframes = 0;
   int imu_only_keyframes = 0;
   int recovered_keyframes = 0;
