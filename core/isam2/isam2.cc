@@ -21,12 +21,6 @@ double secondsSince(Clock::time_point t0) {
 
 const std::vector<FactorSlot> kNoSlots;
 
-template <class T>
-void sortUnique(std::vector<T>* v) {
-  std::sort(v->begin(), v->end());
-  v->erase(std::unique(v->begin(), v->end()), v->end());
-}
-
 // Counting sort of the items 0..n-1 by their group (group_of[i] in [0, num_groups), or -1
 // for none): the items of group g are (*items)[(*begin)[g] .. (*begin)[g + 1]), increasing.
 void groupBy(const std::vector<int>& group_of, int num_groups, std::vector<int>* begin,
@@ -44,12 +38,6 @@ void groupBy(const std::vector<int>& group_of, int num_groups, std::vector<int>*
   }
   for (int g = num_groups; g > 0; --g) b[g] = b[g - 1];
   b[0] = 0;
-}
-
-// `sorted` is sorted.
-template <class T>
-bool contains(const std::vector<T>& sorted, const T& x) {
-  return std::binary_search(sorted.begin(), sorted.end(), x);
 }
 
 // Linearizes `factor` at `theta` into the form the eliminator wants: Hessian-form factors
@@ -75,9 +63,9 @@ struct Isam2::Staged {
   std::unordered_set<FactorSlot> removed;
   std::unordered_set<Key> relin;
   std::vector<std::pair<Key, Value>> theta_undo;
-  std::vector<Key> observed;  // keys of new factors, sorted
+  std::vector<Key> observed;  // keys of new factors
   std::vector<Key> marked;
-  std::vector<Key> affected;  // sorted
+  std::vector<Key> affected;
   bool full = false;
 
   // Linear factors of the top: existing slots (cached or relinearized) and new factors.
@@ -255,43 +243,51 @@ Status Isam2::stageAndEliminate(Staged* st) {
   const auto t_relin = Clock::now();
   // Marked variables: touched by new or removed factors, relinearized, or asked for, plus
   // every variable sharing a factor with a relinearized one (those factors change).
-  std::vector<Key>& marked = st->marked;
+  TopWorkspace& ws = top_ws_;
+  ws.observed.clear(2 * theta_.size());
   for (const auto& f : st->new_factors) {
-    st->observed.insert(st->observed.end(), f->keys().begin(), f->keys().end());
+    for (Key k : f->keys()) {
+      if (ws.observed.insert(k, 0).second) st->observed.push_back(k);
+    }
   }
-  sortUnique(&st->observed);
-  marked = st->observed;
+  std::vector<Key>& marked = st->marked;
+  ws.marked.clear(2 * theta_.size());
+  auto mark = [&](Key k) {
+    if (ws.marked.insert(k, 0).second) marked.push_back(k);
+  };
+  for (Key k : st->observed) mark(k);
   for (FactorSlot s : st->removed) {
-    const std::vector<Key>& keys = graph_.at(s)->keys();
-    marked.insert(marked.end(), keys.begin(), keys.end());
+    for (Key k : graph_.at(s)->keys()) mark(k);
   }
   for (Key k : st->relin) {
-    marked.push_back(k);
+    mark(k);
     for (FactorSlot s : factorsOf(k)) {
-      const std::vector<Key>& keys = graph_.at(s)->keys();
-      marked.insert(marked.end(), keys.begin(), keys.end());
+      for (Key j : graph_.at(s)->keys()) mark(j);
     }
   }
   for (Key k : st->params->extra_reelim_keys) {
-    if (theta_.exists(k)) marked.push_back(k);
+    if (theta_.exists(k)) mark(k);
   }
-  sortUnique(&marked);
 
   // The affected top: every clique on a path from a marked variable to the root (§C.8).
   std::vector<Key> top_keys;
   tree_.collectTop(st->marked, &top_keys);
-  st->affected = top_keys;
-  st->affected.insert(st->affected.end(), st->new_keys.begin(), st->new_keys.end());
-  sortUnique(&st->affected);
+  ws.affected.clear(2 * theta_.size());
+  auto affect = [&](Key k) {
+    if (ws.affected.insert(k, 0).second) st->affected.push_back(k);
+  };
+  for (Key k : top_keys) affect(k);
+  for (Key k : st->new_keys) affect(k);
   const std::size_t total = theta_.size() + st->new_keys.size();
   if (static_cast<double>(st->affected.size()) > options_.full_reelimination_fraction * total) {
     st->full = true;
   }
   if (st->full) {
     st->marked.clear();
-    for (const auto& [key, value] : theta_) st->marked.push_back(key);
-    st->affected.insert(st->affected.end(), st->marked.begin(), st->marked.end());
-    sortUnique(&st->affected);
+    for (const auto& [key, value] : theta_) {
+      st->marked.push_back(key);
+      affect(key);
+    }
   }
 
   // Relinearize: θ ← θ ⊞ δ for the relinearized variables (undone on failure).
@@ -313,21 +309,17 @@ Status Isam2::stageAndEliminate(Staged* st) {
   }
 
   // Factors of the top: those whose variables are all affected (the others' information is
-  // inside the orphans' cached marginals).
+  // inside the orphans' cached marginals). Each is met once, from its first key.
   for (Key k : st->affected) {
     for (FactorSlot s : factorsOf(k)) {
-      if (st->removed.count(s) == 0) st->top_slots.push_back(s);
+      const std::vector<Key>& keys = graph_.at(s)->keys();
+      if (keys.front() != k || st->removed.count(s) != 0) continue;
+      bool inside = true;
+      for (Key j : keys) inside = inside && ws.affected.contains(j);
+      if (inside) st->top_slots.push_back(s);
     }
   }
-  sortUnique(&st->top_slots);  // a deterministic order, too
-  st->top_slots.erase(std::remove_if(st->top_slots.begin(), st->top_slots.end(),
-                                     [&](FactorSlot s) {
-                                       for (Key k : graph_.at(s)->keys()) {
-                                         if (!contains(st->affected, k)) return true;
-                                       }
-                                       return false;
-                                     }),
-                      st->top_slots.end());
+  std::sort(st->top_slots.begin(), st->top_slots.end());  // deterministic order
   st->top_slot_linear.resize(st->top_slots.size());
   st->top_slot_fresh.assign(st->top_slots.size(), 0);
   for (std::size_t i = 0; i < st->top_slots.size(); ++i) {
@@ -361,41 +353,16 @@ Status Isam2::eliminateTop(Staged* st) {
   // The top problem: its factors (existing, new, and the orphans' marginals) as lists of
   // local variable indices, the variables numbered in the order they are first mentioned.
   TopWorkspace& ws = top_ws_;
-  ws.flat.clear();
-  ws.list_end.clear();
-  auto addKeys = [&](const std::vector<Key>& keys, std::size_t begin) {
-    ws.flat.insert(ws.flat.end(), keys.begin() + static_cast<std::ptrdiff_t>(begin), keys.end());
-    ws.list_end.push_back(ws.flat.size());
-  };
-  for (FactorSlot s : st->top_slots) addKeys(graph_.at(s)->keys(), 0);
-  for (const auto& f : st->new_factors) addKeys(f->keys(), 0);
-  for (const Clique* o : st->orphans) addKeys(o->layout.keys, o->layout.num_frontals);
-  // (key, first mention) by key, then the distinct keys by first mention.
-  ws.by_key.clear();
-  for (std::size_t i = 0; i < ws.flat.size(); ++i) ws.by_key.emplace_back(ws.flat[i], i);
-  std::sort(ws.by_key.begin(), ws.by_key.end());
-  ws.by_key.erase(std::unique(ws.by_key.begin(), ws.by_key.end(),
-                              [](const auto& a, const auto& b) { return a.first == b.first; }),
-                  ws.by_key.end());
-  ws.by_mention.assign(ws.by_key.begin(), ws.by_key.end());
-  std::sort(ws.by_mention.begin(), ws.by_mention.end(),
-            [](const auto& a, const auto& b) { return a.second < b.second; });
   std::vector<Key>& vars = ws.vars;
   vars.clear();
-  for (std::size_t v = 0; v < ws.by_mention.size(); ++v) {
-    vars.push_back(ws.by_mention[v].first);
-    ws.by_mention[v].second = v;
-  }
-  // by_key now maps a key to its variable number.
-  std::sort(ws.by_mention.begin(), ws.by_mention.end());
-  ws.by_key.swap(ws.by_mention);
+  ws.local.clear(2 * (theta_.size() + st->new_keys.size()));
   auto localOf = [&](Key k) {
-    const auto it =
-        std::lower_bound(ws.by_key.begin(), ws.by_key.end(), std::make_pair(k, std::size_t{0}));
-    return it != ws.by_key.end() && it->first == k ? static_cast<int>(it->second) : -1;
+    const auto [v, inserted] = ws.local.insert(k, static_cast<int>(vars.size()));
+    if (inserted) vars.push_back(k);
+    return v;
   };
   std::vector<std::vector<int>>& lists = ws.lists;
-  const std::size_t num_lists = ws.list_end.size();
+  const std::size_t num_lists = st->top_slots.size() + st->new_factors.size() + st->orphans.size();
   // Lists move to and from a pool, keeping their capacity.
   while (lists.size() > num_lists) {
     ws.spare_lists.push_back(std::move(lists.back()));
@@ -409,13 +376,18 @@ Status Isam2::eliminateTop(Staged* st) {
       ws.spare_lists.pop_back();
     }
   }
-  for (std::size_t f = 0, begin = 0; f < num_lists; begin = ws.list_end[f++]) {
-    lists[f].clear();
-    for (std::size_t i = begin; i < ws.list_end[f]; ++i) lists[f].push_back(localOf(ws.flat[i]));
-  }
+  std::size_t next_list = 0;
+  auto addList = [&](const std::vector<Key>& keys, std::size_t begin) {
+    std::vector<int>& l = lists[next_list++];
+    l.clear();
+    for (std::size_t i = begin; i < keys.size(); ++i) l.push_back(localOf(keys[i]));
+  };
+  for (FactorSlot s : st->top_slots) addList(graph_.at(s)->keys(), 0);
+  for (const auto& f : st->new_factors) addList(f->keys(), 0);
+  for (const Clique* o : st->orphans) addList(o->layout.keys, o->layout.num_frontals);
   // Affected variables that no factor mentions any more are dropped from the system.
   for (Key k : st->affected) {
-    if (localOf(k) < 0) st->unused_keys.push_back(k);
+    if (!ws.local.contains(k)) st->unused_keys.push_back(k);
   }
   std::sort(st->unused_keys.begin(), st->unused_keys.end());
   const int n = static_cast<int>(vars.size());
@@ -429,7 +401,7 @@ Status Isam2::eliminateTop(Staged* st) {
     auto it = st->params->constrained_keys.find(vars[v]);
     user_groups[v] =
         it == st->params->constrained_keys.end() ? st->params->unconstrained_group : it->second;
-    groups[v] = 2 * user_groups[v] + (contains(st->observed, vars[v]) ? 1 : 0);
+    groups[v] = 2 * user_groups[v] + (ws.observed.contains(vars[v]) ? 1 : 0);
   }
   // CCOLAMD wants groups in [0, n): compress them, keeping their order.
   std::vector<int> distinct = groups;

@@ -20,6 +20,7 @@
 #include "core/bayes_tree/bayes_tree.h"
 #include "core/bayes_tree/symbolic_elimination.h"
 #include "core/graph/factor_graph.h"
+#include "core/graph/key_table.h"
 #include "core/graph/values.h"
 #include "core/isam2/isam2_options.h"
 
@@ -128,10 +129,9 @@ class Isam2 {
   // Scratch of eliminateTop, kept between updates so that its buffers are not allocated
   // anew each time.
   struct TopWorkspace {
-    std::vector<Key> flat;              // the keys of every factor of the top, one after another
-    std::vector<std::size_t> list_end;  // where each factor's keys end in `flat`
-    std::vector<std::pair<Key, std::size_t>> by_key, by_mention;
-    std::vector<Key> vars;
+    KeyTable observed, marked, affected;  // the Staged key lists, as sets
+    KeyTable local;                       // key -> variable number in the top problem
+    std::vector<Key> vars;                // by variable number
     std::vector<std::vector<int>> lists;  // the factors as variable numbers
     std::vector<std::vector<int>> spare_lists;
     std::vector<int> parents, factors_begin, factors, children_begin, children;  // per clique

@@ -1,15 +1,18 @@
 // Key (packing, printing, ordering, hashing) and Values (typed, heterogeneous storage with
-// statuses for missing keys and wrong types, check failures from at<T>(), ⊞ in place).
+// statuses for missing keys and wrong types, check failures from at<T>(), ⊞ in place), and
+// the KeyTable scratch map.
 #include <gtest/gtest.h>
 
 #include <random>
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <unordered_map>
 #include <unordered_set>
 
 #include "core/common/check.h"
 #include "core/graph/key.h"
+#include "core/graph/key_table.h"
 #include "core/graph/values.h"
 #include "tests/support/random.h"
 
@@ -294,9 +297,7 @@ TEST(Values, AtWrongTypeFiresCheck) {
 TEST(Values, HandlerIsRestoredAfterTest) {
   // The fixture above restores the handler: installing another returns our previous one.
   CheckFailureHandler before = setCheckFailureHandler(&throwingHandler);
-  {
-    ThrowingCheckHandler scoped;
-  }
+  { ThrowingCheckHandler scoped; }
   EXPECT_EQ(setCheckFailureHandler(before), &throwingHandler);
 }
 
@@ -410,6 +411,42 @@ TEST(Values, CopiesAreIndependent) {
   b.boxplusInPlace(V(0), d.data());
   EXPECT_EQ(a.at<Eigen::Vector3d>(V(0)), Eigen::Vector3d(1, 1, 1));
   EXPECT_EQ(b.at<Eigen::Vector3d>(V(0)), Eigen::Vector3d(2, 1, 1));
+}
+
+}  // namespace
+}  // namespace canopy
+
+namespace canopy {
+namespace {
+
+// KeyTable against std::unordered_map: many clears of different sizes (reusing the storage,
+// growing past it), keys of several characters, present and absent lookups.
+TEST(KeyTable, AgreesWithUnorderedMapOverManyClears) {
+  std::mt19937_64 rng(11);
+  KeyTable table;
+  for (int round = 0; round < 200; ++round) {
+    const std::size_t n = 1 + rng() % 300;
+    table.clear(round % 3 == 0 ? n : 0);  // sometimes no size hint: it must grow
+    std::unordered_map<Key, int> reference;
+    for (std::size_t i = 0; i < n; ++i) {
+      const Key k("xvbl"[rng() % 4], rng() % 500);
+      const int value = static_cast<int>(rng() % 1000);
+      const auto [stored, inserted] = table.insert(k, value);
+      const auto [it, ref_inserted] = reference.try_emplace(k, value);
+      ASSERT_EQ(inserted, ref_inserted);
+      ASSERT_EQ(stored, it->second);
+    }
+    ASSERT_EQ(table.size(), reference.size());
+    for (int probe = 0; probe < 400; ++probe) {
+      const Key k("xvbl"[rng() % 4], rng() % 500);
+      const auto it = reference.find(k);
+      ASSERT_EQ(table.find(k), it == reference.end() ? -1 : it->second) << k;
+      ASSERT_EQ(table.contains(k), it != reference.end());
+    }
+  }
+  KeyTable empty;
+  EXPECT_EQ(empty.find(X(1)), -1);
+  EXPECT_EQ(empty.size(), 0u);
 }
 
 }  // namespace
