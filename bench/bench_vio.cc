@@ -94,11 +94,12 @@ int main(int argc, char** argv) {
       "\"keyframes\": %d, \"mean_smart_factors\": %.1f, \"mean_landmarks\": %.1f, "
       "\"mean_features_per_frame\": %.1f, \"keyframe_ms_p50\": %.3f, \"keyframe_ms_p95\": %.3f, "
       "\"keyframe_ms_p99\": %.3f, \"keyframe_ms_max\": %.3f, \"keyframes_per_s\": %.1f, "
-      "\"peak_rss_mb\": %.1f, \"ate_rmse_m\": %.4f, \"rot_rmse_deg\": %.3f}\n",
+      "\"peak_rss_mb\": %.1f, \"start_rss_mb\": %.1f, \"ate_rmse_m\": %.4f, \"rot_rmse_deg\": "
+      "%.3f}\n",
       name.c_str(), duration, static_cast<unsigned long long>(seed), s->keyframes,
       s->mean_smart_factors, s->mean_landmarks, stats->meanObservationsPerFrame(),
       s->latency_ms_p50, s->latency_ms_p95, s->latency_ms_p99, s->latency_ms_max,
-      1e3 / s->latency_ms_mean, s->peak_rss_mb, s->ate_rmse_m, s->rot_rmse_deg);
+      1e3 / s->latency_ms_mean, s->peak_rss_mb, s->start_rss_mb, s->ate_rmse_m, s->rot_rmse_deg);
   std::printf(
       "{\"bench\": \"vio_phases_ms_p50\", \"preintegrate\": %.3f, \"tracks\": %.3f, "
       "\"update\": %.3f, \"isam2_relinearize\": %.3f, \"isam2_ordering\": %.3f, "

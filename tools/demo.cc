@@ -117,7 +117,8 @@ int main(int argc, char** argv) {
       s->batch_ate_rmse_m, s->batch_iterations, s->batch_seconds);
   std::printf("  consistency mean pose NEES %.2f (6 dof, %d samples)\n", s->nees_mean,
               s->nees_samples);
-  std::printf("  memory     peak RSS %.0f MB\n", s->peak_rss_mb);
+  std::printf("  memory     peak RSS %.0f MB (%.0f MB of it code and libraries at the start)\n",
+              s->peak_rss_mb, s->start_rss_mb);
   std::printf("  outputs    %s/{trajectory.csv, trajectory.tum, keyframes.csv, summary.json}\n",
               replay_dir.c_str());
   std::printf("  plots      %s/eval/trajectory_top.svg, %s/eval/error_over_time.svg\n",

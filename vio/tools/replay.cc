@@ -117,8 +117,16 @@ double peakRssMb() {
   return static_cast<double>(usage.ru_maxrss) / 1024.0;  // Linux: kilobytes
 }
 
+double currentRssMb() {
+  std::ifstream statm("/proc/self/statm");
+  long pages = 0, resident = 0;
+  if (!(statm >> pages >> resident)) return 0.0;
+  return static_cast<double>(resident) * static_cast<double>(sysconf(_SC_PAGESIZE)) / 1048576.0;
+}
+
 Expected<ReplaySummary> runReplay(const ReplayOptions& options) {
   const Clock::time_point t_start = Clock::now();
+  const double start_rss_mb = currentRssMb();
   Expected<datasets::EurocSequence> seq = datasets::EurocSequence::open(options.dataset);
   if (!seq.isOk()) return seq.status();
 #ifdef CANOPY_HAVE_FRONTEND
@@ -425,6 +433,7 @@ Expected<ReplaySummary> runReplay(const ReplayOptions& options) {
     }
   }
   sum.peak_rss_mb = peakRssMb();
+  sum.start_rss_mb = start_rss_mb;
   sum.wall_s = std::chrono::duration<double>(Clock::now() - t_start).count();
 
   std::ostringstream js;
@@ -450,7 +459,8 @@ Expected<ReplaySummary> runReplay(const ReplayOptions& options) {
      << ", \"marginalize\": " << sum.marginalize_ms_p50 << ", \"output\": " << sum.output_ms_p50
      << "}, \"mean_smart_factors\": " << sum.mean_smart_factors
      << ", \"mean_landmarks\": " << sum.mean_landmarks << ", \"mean_factors\": " << sum.mean_factors
-     << ", \"peak_rss_mb\": " << sum.peak_rss_mb << ", \"wall_s\": " << sum.wall_s;
+     << ", \"peak_rss_mb\": " << sum.peak_rss_mb << ", \"start_rss_mb\": " << sum.start_rss_mb
+     << ", \"wall_s\": " << sum.wall_s;
   if (sum.has_groundtruth) {
     js << ", \"align\": \"posyaw\", \"ate_rmse_m\": " << sum.ate_rmse_m
        << ", \"rot_rmse_deg\": " << sum.rot_rmse_deg

@@ -58,6 +58,9 @@ struct ReplaySummary {
   double isam2_backsubstitute_ms_p50 = 0, marginalize_ms_p50 = 0;
   double mean_smart_factors = 0, mean_landmarks = 0, mean_factors = 0;
   double peak_rss_mb = 0;
+  // Resident set size when the replay started: the program's code and shared libraries
+  // (OpenCV's alone are about 55 MB when the front end is linked), not the back end's data.
+  double start_rss_mb = 0;
   double wall_s = 0;
   double sequence_s = 0;  // time span of the keyframes
   bool has_groundtruth = false;
@@ -76,7 +79,8 @@ struct ReplaySummary {
 
 Expected<ReplaySummary> runReplay(const ReplayOptions& options);
 
-// Peak resident set size of this process [MB].
+// Peak and current resident set size of this process [MB].
 double peakRssMb();
+double currentRssMb();
 
 }  // namespace canopy::vio
