@@ -185,15 +185,7 @@ TEST(Backend, WindowHoldsNoSmartFactorOnMarginalizedPoses) {
   datasets::SimulationStep step;
   bool started = false;
   while (sim.next(&step)) {
-    ASSERT_TRUE(b->addImu({step.imu.t_ns, step.imu.acc, step.imu.gyro}).isOk());
-    if (!step.has_frame) continue;
-    if (!started) {
-      ASSERT_TRUE(b->initialize(step.state.t_ns, NavState(step.state.T_w_b, step.state.v_w),
-                                ImuBias(step.state.bias_acc, step.state.bias_gyro))
-                      .isOk());
-      started = true;
-    }
-    ASSERT_TRUE(b->addFrame(test::toBackendFrame(step.frame, false)).isOk());
+    if (!test::feedStep(b.get(), step, &started)) continue;
     KeyframeOutput out;
     while (b->popOutput(&out)) ASSERT_TRUE(out.status.isOk()) << out.status.toString();
     // Every factor's keys are live; the window holds lag_keyframes poses.
@@ -305,15 +297,7 @@ TEST(Backend, BatchProblemOfTheSameFactors) {
   bool started = false;
   std::vector<std::pair<std::uint64_t, Pose3>> truth;
   while (sim.next(&step)) {
-    ASSERT_TRUE(b->addImu({step.imu.t_ns, step.imu.acc, step.imu.gyro}).isOk());
-    if (!step.has_frame) continue;
-    if (!started) {
-      ASSERT_TRUE(b->initialize(step.state.t_ns, NavState(step.state.T_w_b, step.state.v_w),
-                                ImuBias(step.state.bias_acc, step.state.bias_gyro))
-                      .isOk());
-      started = true;
-    }
-    ASSERT_TRUE(b->addFrame(test::toBackendFrame(step.frame, false)).isOk());
+    if (!test::feedStep(b.get(), step, &started)) continue;
     KeyframeOutput out;
     while (b->popOutput(&out)) truth.emplace_back(out.index, step.state.T_w_b);
   }

@@ -79,6 +79,23 @@ inline StereoFrame toBackendFrame(const datasets::StereoFrame& f, bool blank,
   return out;
 }
 
+// Feeds one simulator step to `backend`: its IMU sample, and on a frame step the frame (the
+// first one initializes the back end from the true state). False on a step without a frame.
+inline bool feedStep(Backend* backend, const datasets::SimulationStep& step, bool* started) {
+  EXPECT_TRUE(backend->addImu({step.imu.t_ns, step.imu.acc, step.imu.gyro}).isOk());
+  if (!step.has_frame) return false;
+  if (!*started) {
+    EXPECT_TRUE(backend
+                    ->initialize(step.state.t_ns, NavState(step.state.T_w_b, step.state.v_w),
+                                 ImuBias(step.state.bias_acc, step.state.bias_gyro))
+                    .isOk());
+    *started = true;
+  }
+  const Status st = backend->addFrame(toBackendFrame(step.frame, false));
+  EXPECT_TRUE(st.isOk()) << st.toString();
+  return true;
+}
+
 // Runs `sim` to its end through a backend made with `params`.
 inline SimRun runSimulation(datasets::Simulator* sim, const BackendParams& params,
                             const SimRunOptions& options = {}) {
