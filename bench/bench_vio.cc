@@ -1,11 +1,21 @@
 // canopy_bench_vio: the VIO back end at the default config on a 100 s simulated sequence (the
 // built-in "lissajous" trajectory, EuRoC-like sensors), replayed from its EuRoC-layout files.
-// Prints one JSON object per line: the per-keyframe update time (median, p95, p99, max),
-// keyframes per second, peak resident memory and ATE, then the median time of each phase,
-// then the heap allocations per keyframe (operator new calls during the replay, reading the
-// dataset files included, divided by the keyframes).
+// Prints one JSON object per line:
+//   vio_replay: the per-keyframe update time (median, p95, p99, max), keyframes per second,
+//     peak and start resident memory, the heap in use after the warm-up and at the end, ATE;
+//   vio_phases_ms_p50, vio_phases_ms_p99: the median and p99 time of each phase;
+//   vio_allocations: heap allocations (operator new calls, and their bytes) per steady-state
+//     keyframe: only while the back end processes the keyframes after the first
+//     ReplayOptions::warmup_keyframes, with the inputs read into memory beforehand
+//     (ReplayOptions::preload), so neither file reading nor the replay's own bookkeeping is
+//     counted; beside them all malloc calls in the same span (operator new's and Eigen's; glibc
+//     only, else 0); and, for comparison, the operator new calls of the whole replay (reading
+//     the files and the evaluation included: the figure this bench printed before).
 //
 //   canopy_bench_vio [--duration S] [--seed N] [--trajectory NAME] [--config FILE]
+//                    [--max-track-length N]
+// --max-track-length sets the simulator's SimulatorConfig::max_track_length_frames (0: tracks
+// live until lost or out of view, as real front-end tracks do; default 40).
 #include <algorithm>
 #include <atomic>
 #include <cstdio>
@@ -21,26 +31,88 @@
 #include "vio/tools/replay.h"
 
 namespace {
+
+// Every operator new of this program, and those (and all malloc calls) while g_steady is set.
 std::atomic<long long> g_allocations{0};
+std::atomic<long long> g_steady_allocations{0}, g_steady_bytes{0}, g_steady_mallocs{0};
+std::atomic<bool> g_steady{false};
+
+void count(std::size_t size) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (g_steady.load(std::memory_order_relaxed)) {
+    g_steady_allocations.fetch_add(1, std::memory_order_relaxed);
+    g_steady_bytes.fetch_add(static_cast<long long>(size), std::memory_order_relaxed);
+  }
+}
+
+void countMalloc() {
+  if (g_steady.load(std::memory_order_relaxed)) {
+    g_steady_mallocs.fetch_add(1, std::memory_order_relaxed);
+  }
+}
+
 }  // namespace
 
-// Counts every allocation of this program (the replaceable global forms; aligned and array
-// forms forward here).
+#ifdef __GLIBC__
+// malloc itself is counted too: Eigen's dynamic matrices (and C code) allocate with malloc, not
+// operator new. glibc's own entry points do the work.
+extern "C" void* __libc_malloc(std::size_t size);
+extern "C" void* __libc_calloc(std::size_t n, std::size_t size);
+extern "C" void* __libc_realloc(void* p, std::size_t size);
+extern "C" void* malloc(std::size_t size) {
+  countMalloc();
+  return __libc_malloc(size);
+}
+extern "C" void* calloc(std::size_t n, std::size_t size) {
+  countMalloc();
+  return __libc_calloc(n, size);
+}
+extern "C" void* realloc(void* p, std::size_t size) {
+  countMalloc();
+  return __libc_realloc(p, size);
+}
+#endif
+
+// The replaceable global forms: the array and nothrow forms of libstdc++ forward to these two.
 void* operator new(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  count(size);
   if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
+  throw std::bad_alloc();
+}
+void* operator new(std::size_t size, std::align_val_t align) {
+  count(size);
+  void* p = nullptr;
+  const std::size_t a = std::max(static_cast<std::size_t>(align), sizeof(void*));
+  if (posix_memalign(&p, a, size == 0 ? 1 : size) == 0) return p;
   throw std::bad_alloc();
 }
 void operator delete(void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+
+namespace {
+
+using namespace canopy;  // NOLINT: a tool's main
+
+int fail(const Status& st) {
+  std::fprintf(stderr, "canopy_bench_vio: %s\n", st.toString().c_str());
+  return 1;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
-  using namespace canopy;  // NOLINT: a tool's main
   double duration = 100.0;
   std::uint64_t seed = 7;
   std::string name = "lissajous";
   std::string config_file;
-  for (int a = 1; a + 1 < argc; a += 2) {
+  datasets::SimulatorConfig config;
+  for (int a = 1; a < argc; a += 2) {
+    if (a + 1 >= argc) {
+      std::fprintf(stderr, "missing value after %s\n", argv[a]);
+      return 2;
+    }
     if (std::strcmp(argv[a], "--duration") == 0) {
       duration = std::atof(argv[a + 1]);
     } else if (std::strcmp(argv[a], "--seed") == 0) {
@@ -49,6 +121,8 @@ int main(int argc, char** argv) {
       name = argv[a + 1];
     } else if (std::strcmp(argv[a], "--config") == 0) {
       config_file = argv[a + 1];
+    } else if (std::strcmp(argv[a], "--max-track-length") == 0) {
+      config.max_track_length_frames = std::atoi(argv[a + 1]);
     } else {
       std::fprintf(stderr, "unknown option %s\n", argv[a]);
       return 2;
@@ -59,56 +133,58 @@ int main(int argc, char** argv) {
           .string();
   std::error_code ec;
   std::filesystem::remove_all(dir, ec);
-  const datasets::SimulatorConfig config;
   Expected<datasets::SplineTrajectory> traj = datasets::proceduralTrajectory(
       name, duration + 1.0, static_cast<std::int64_t>(config.knot_spacing_s * 1e9));
-  if (!traj.isOk()) {
-    std::fprintf(stderr, "%s\n", traj.status().toString().c_str());
-    return 1;
-  }
+  if (!traj.isOk()) return fail(traj.status());
   Expected<datasets::Simulator> sim =
       datasets::Simulator::create(std::move(traj).value(), config, seed, duration);
-  if (!sim.isOk()) {
-    std::fprintf(stderr, "%s\n", sim.status().toString().c_str());
-    return 1;
-  }
+  if (!sim.isOk()) return fail(sim.status());
   datasets::Simulator simulator = std::move(sim).value();
   Expected<datasets::SimulationStats> stats = datasets::writeSimulationEuroc(&simulator, dir);
-  if (!stats.isOk()) {
-    std::fprintf(stderr, "%s\n", stats.status().toString().c_str());
-    return 1;
-  }
+  if (!stats.isOk()) return fail(stats.status());
+
   vio::ReplayOptions options;
   options.dataset = dir;
   options.config = config_file;
+  options.preload = true;
+  const int warmup = options.warmup_keyframes;
+  options.before_backend = [warmup](int keyframes_out) {
+    g_steady.store(keyframes_out >= warmup, std::memory_order_relaxed);
+  };
+  options.after_backend = [] { g_steady.store(false, std::memory_order_relaxed); };
   const long long allocations_before = g_allocations.load();
   Expected<vio::ReplaySummary> s = vio::runReplay(options);
   const long long allocations = g_allocations.load() - allocations_before;
   std::filesystem::remove_all(dir, ec);
-  if (!s.isOk()) {
-    std::fprintf(stderr, "%s\n", s.status().toString().c_str());
-    return 1;
-  }
+  if (!s.isOk()) return fail(s.status());
+
   std::printf(
       "{\"bench\": \"vio_replay\", \"trajectory\": \"%s\", \"duration_s\": %.0f, \"seed\": %llu, "
-      "\"keyframes\": %d, \"mean_smart_factors\": %.1f, \"mean_landmarks\": %.1f, "
-      "\"mean_features_per_frame\": %.1f, \"keyframe_ms_p50\": %.3f, \"keyframe_ms_p95\": %.3f, "
-      "\"keyframe_ms_p99\": %.3f, \"keyframe_ms_max\": %.3f, \"keyframes_per_s\": %.1f, "
-      "\"peak_rss_mb\": %.1f, \"start_rss_mb\": %.1f, \"ate_rmse_m\": %.4f, \"rot_rmse_deg\": "
-      "%.3f}\n",
-      name.c_str(), duration, static_cast<unsigned long long>(seed), s->keyframes,
-      s->mean_smart_factors, s->mean_landmarks, stats->meanObservationsPerFrame(),
+      "\"max_track_length\": %d, \"keyframes\": %d, \"mean_smart_factors\": %.1f, "
+      "\"mean_landmarks\": %.1f, \"mean_features_per_frame\": %.1f, \"keyframe_ms_p50\": %.3f, "
+      "\"keyframe_ms_p95\": %.3f, \"keyframe_ms_p99\": %.3f, \"keyframe_ms_max\": %.3f, "
+      "\"keyframes_per_s\": %.1f, \"peak_rss_mb\": %.1f, \"start_rss_mb\": %.1f, "
+      "\"heap_mb_after_warmup\": %.2f, \"heap_mb_end\": %.2f, \"ate_rmse_m\": %.4f, "
+      "\"rot_rmse_deg\": %.3f}\n",
+      name.c_str(), duration, static_cast<unsigned long long>(seed), config.max_track_length_frames,
+      s->keyframes, s->mean_smart_factors, s->mean_landmarks, stats->meanObservationsPerFrame(),
       s->latency_ms_p50, s->latency_ms_p95, s->latency_ms_p99, s->latency_ms_max,
-      1e3 / s->latency_ms_mean, s->peak_rss_mb, s->start_rss_mb, s->ate_rmse_m, s->rot_rmse_deg);
+      1e3 / s->latency_ms_mean, s->peak_rss_mb, s->start_rss_mb, s->heap_mb_after_warmup,
+      s->heap_mb_end, s->ate_rmse_m, s->rot_rmse_deg);
+  std::printf("{\"bench\": \"vio_phases_ms_p50\", %s}\n",
+              vio::phaseJsonFields(s->phase_ms_p50).c_str());
+  std::printf("{\"bench\": \"vio_phases_ms_p99\", %s}\n",
+              vio::phaseJsonFields(s->phase_ms_p99).c_str());
+  const int outputs = s->keyframes + s->failed_keyframes;
+  const int steady = std::max(1, outputs - warmup);
   std::printf(
-      "{\"bench\": \"vio_phases_ms_p50\", \"preintegrate\": %.3f, \"tracks\": %.3f, "
-      "\"update\": %.3f, \"isam2_relinearize\": %.3f, \"isam2_ordering\": %.3f, "
-      "\"isam2_eliminate\": %.3f, \"isam2_backsubstitute\": %.3f, \"marginalize\": %.3f, "
-      "\"output\": %.3f}\n",
-      s->preintegrate_ms_p50, s->tracks_ms_p50, s->update_ms_p50, s->isam2_relinearize_ms_p50,
-      s->isam2_ordering_ms_p50, s->isam2_eliminate_ms_p50, s->isam2_backsubstitute_ms_p50,
-      s->marginalize_ms_p50, s->output_ms_p50);
-  std::printf("{\"bench\": \"vio_allocations\", \"allocations\": %lld, \"per_keyframe\": %.0f}\n",
-              allocations, static_cast<double>(allocations) / std::max(1, s->keyframes));
+      "{\"bench\": \"vio_allocations\", \"warmup_keyframes\": %d, \"steady_keyframes\": %d, "
+      "\"per_keyframe_steady\": %.1f, \"bytes_per_keyframe_steady\": %.0f, "
+      "\"malloc_calls_per_keyframe_steady\": %.1f, \"allocations_whole_replay\": %lld, "
+      "\"per_keyframe_whole_replay\": %.0f}\n",
+      warmup, outputs - warmup, static_cast<double>(g_steady_allocations.load()) / steady,
+      static_cast<double>(g_steady_bytes.load()) / steady,
+      static_cast<double>(g_steady_mallocs.load()) / steady, allocations,
+      static_cast<double>(allocations) / std::max(1, s->keyframes));
   return 0;
 }

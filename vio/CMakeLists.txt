@@ -20,16 +20,13 @@ if(CANOPY_WITH_OPENCV)
   add_subdirectory(frontend)
 endif()
 
-# Replay of EuRoC-layout data (IMU + mav0/tracks0) through the back end; with the front end
-# built, a dataset with images but no tracks0 is tracked first.
+# Replay of EuRoC-layout data (IMU + mav0/tracks0) through the back end. A dataset with images
+# but no tracks0 is tracked first by running the canopy_track program: the replay does not link
+# OpenCV (its shared libraries alone are about 50 MB of resident memory).
 if(TARGET canopy_datasets)
-  add_library(canopy_vio_replay STATIC tools/replay.cc)
+  add_library(canopy_vio_replay STATIC tools/replay.cc tools/replay_input.cc tools/subprocess.cc)
   target_link_libraries(canopy_vio_replay PUBLIC canopy::vio canopy::datasets
                         PRIVATE canopy_warnings)
-  if(TARGET canopy_frontend)
-    target_link_libraries(canopy_vio_replay PRIVATE canopy::frontend)
-    target_compile_definitions(canopy_vio_replay PRIVATE CANOPY_HAVE_FRONTEND)
-  endif()
   if(CANOPY_BUILD_TOOLS)
     add_executable(canopy_euroc_replay tools/euroc_replay_main.cc)
     target_link_libraries(canopy_euroc_replay PRIVATE canopy_vio_replay canopy_warnings)

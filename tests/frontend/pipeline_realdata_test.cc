@@ -1,8 +1,8 @@
 // The whole pipeline on real images: the replay (vio/tools/replay.h), given the 4.7 s V1_01 clip
-// (kimera_micro_euroc) without tracks0, runs the front end, which writes mav0/tracks0, then
-// the back end with the clip's IMU,
-// initialized from the ground truth (openvins_euroc_mav/V1_01_easy.csv) at the first frame.
-// The estimate must stay within bounds of the ground truth at every keyframe.
+// (kimera_micro_euroc) without tracks0, runs the front end (the canopy_track program, which
+// writes the tracks into the replay's output folder, not into the dataset), then the back end
+// with the clip's IMU, initialized from the ground truth (openvins_euroc_mav/V1_01_easy.csv) at
+// the first frame. The estimate must stay within bounds of the ground truth at every keyframe.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -15,7 +15,6 @@
 #include "datasets/euroc/euroc_reader.h"
 #include "datasets/evaluation/trajectory_io.h"
 #include "tests/support/data_path.h"
-#include "vio/frontend/euroc_tracking.h"
 #include "vio/tools/replay.h"
 
 namespace canopy::frontend {
@@ -40,14 +39,17 @@ TEST(FrontendPipelineRealData, ClipRunsThroughTheBackEnd) {
   fs::copy_file(src + "/state_groundtruth_estimate0/sensor.yaml",
                 mav0 / "state_groundtruth_estimate0" / "sensor.yaml");
 
-  // No tracks0: the replay runs the front end itself and writes it.
+  // No tracks0: the replay runs canopy_track (the one built with this test), which writes
+  // <out>/tracks0.
   vio::ReplayOptions options;
   options.dataset = root.string();
   options.out_dir = (root / "out").string();
+  options.tracker = CANOPY_TRACK_PROGRAM;
   Expected<vio::ReplaySummary> replay = vio::runReplay(options);
   ASSERT_TRUE(replay.isOk()) << replay.status().toString();
-  EXPECT_TRUE(fs::exists(mav0 / "tracks0" / "data.csv"));
-  EXPECT_TRUE(fs::exists(mav0 / "tracks0" / "sensor.yaml"));
+  EXPECT_TRUE(fs::exists(root / "out" / "tracks0" / "data.csv"));
+  EXPECT_TRUE(fs::exists(root / "out" / "tracks0" / "sensor.yaml"));
+  EXPECT_FALSE(fs::exists(mav0 / "tracks0"));
   EXPECT_GE(replay->keyframes, 20);
   EXPECT_EQ(replay->failed_keyframes, 0);
   ASSERT_TRUE(replay->has_groundtruth);

@@ -10,5 +10,9 @@ canopy_add_test(vio_backend_test SOURCES backend_test.cc LABELS vio unit
                 LIBS canopy::vio canopy::datasets TIMEOUT 120)
 canopy_add_test(vio_e2e_test SOURCES e2e_test.cc LABELS vio e2e
                 LIBS canopy_vio_replay canopy::datasets TIMEOUT 300)
+# The replay's inputs: tracking by a separate program (a stand-in script here), preloading,
+# the hooks; and the subprocess helpers it uses.
+canopy_add_test(vio_replay_test SOURCES replay_tracking_test.cc subprocess_test.cc
+                LABELS vio e2e LIBS canopy_vio_replay canopy::datasets TIMEOUT 300)
 canopy_add_test(vio_e2e_realdata_test SOURCES e2e_realdata_test.cc LABELS vio e2e realdata
                 LIBS canopy_vio_replay canopy::datasets TIMEOUT 300)

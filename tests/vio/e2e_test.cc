@@ -123,12 +123,32 @@ TEST(VioReplay, WritesTrajectoriesSummaryAndPlots) {
   const std::string json = readFile(o.out_dir + "/summary.json");
   for (const char* key :
        {"\"keyframes\": 60", "\"latency_ms_p50\"", "\"latency_ms_p99\"", "\"latency_ms_max\"",
-        "\"peak_rss_mb\"", "\"ate_rmse_m\"", "\"rpe_trans_mean_pct\"", "\"batch_ate_rmse_m\""}) {
+        "\"phase_ms_p50\": {\"preintegrate\"", "\"phase_ms_p99\": {\"preintegrate\"",
+        "\"isam2_relinearize\"", "\"peak_rss_mb\"", "\"start_rss_mb\"", "\"warmup_keyframes\": 50",
+        "\"heap_mb_after_warmup\"", "\"heap_mb_end\"", "\"ate_rmse_m\"", "\"rpe_trans_mean_pct\"",
+        "\"batch_ate_rmse_m\""}) {
     EXPECT_NE(json.find(key), std::string::npos) << key << " in " << json;
   }
-  // keyframes.csv: a header and one row per keyframe.
+  // Each phase's p99 is at least its median; the heap figures are there (glibc) and plausible.
+  const PhaseMs& p50 = s->phase_ms_p50;
+  const PhaseMs& p99 = s->phase_ms_p99;
+  EXPECT_GE(p99.update, p50.update);
+  EXPECT_GE(p99.isam2_relinearize, p50.isam2_relinearize);
+  EXPECT_GE(p99.isam2_eliminate, p50.isam2_eliminate);
+  EXPECT_GE(p99.tracks, p50.tracks);
+  EXPECT_GT(p50.update, 0.0);
+  EXPECT_GT(s->heap_mb_after_warmup, 0.1);
+  EXPECT_GT(s->heap_mb_end, 0.1);
+  EXPECT_LT(s->heap_mb_end, 1000.0);
+  // keyframes.csv: a header naming every phase, and one row per keyframe.
   const std::string rows = readFile(o.out_dir + "/keyframes.csv");
   EXPECT_EQ(std::count(rows.begin(), rows.end(), '\n'), 61);
+  const std::string header = rows.substr(0, rows.find('\n'));
+  for (const char* column :
+       {"preintegrate_ms", "tracks_ms", "update_ms", "relinearize_ms", "ordering_ms",
+        "eliminate_ms", "backsubstitute_ms", "marginalize_ms", "output_ms", "backend_ms"}) {
+    EXPECT_NE(header.find(column), std::string::npos) << column << " in " << header;
+  }
 
   // Without ground truth in the sequence: static start (2 s still), evaluated against the
   // moved-away truth. One IMU row is corrupt (an acceleration of 1e300): the replay skips it

@@ -1,6 +1,7 @@
 // canopy_euroc_replay: runs the VIO back end on a sequence in the EuRoC ASL layout with
-// Canopy's mav0/tracks0/ (from canopy_simulate or a front end) and writes the trajectory,
-// per-keyframe statistics, summary.json and the evaluation plots (vio/tools/replay.h).
+// Canopy's mav0/tracks0/ (from canopy_simulate or a front end; for a sequence with images but
+// no tracks0, from canopy_track, which it runs first) and writes the trajectory, per-keyframe
+// statistics, summary.json and the evaluation plots (vio/tools/replay.h).
 #include <cstdio>
 #include <cstdlib>
 #include <string>
@@ -13,8 +14,10 @@ void usage(std::FILE* out) {
   std::fprintf(out,
                "usage: canopy_euroc_replay --dataset DIR --out DIR [--groundtruth FILE]\n"
                "                           [--config FILE] [--mode fixed-lag|batch]\n"
-               "                           [--static-init] [--nees-every N]\n"
-               "  --dataset DIR      the mav0 folder (imu0/, tracks0/) or the folder holding it\n"
+               "                           [--static-init] [--nees-every N] [--tracker FILE]\n"
+               "  --dataset DIR      the mav0 folder (imu0/, tracks0/) or the folder holding it;\n"
+               "                     with cam0/ and cam1/ but no tracks0/, canopy_track runs\n"
+               "                     first and writes its tracks into <out>/tracks0/\n"
                "  --out DIR          trajectory.{csv,tum}, keyframes.csv, summary.json, eval/\n"
                "  --groundtruth FILE trajectory to evaluate against (default: the dataset's\n"
                "                     state_groundtruth_estimate0, also used to initialize)\n"
@@ -23,7 +26,9 @@ void usage(std::FILE* out) {
                "  --mode batch       also solve the same factors over all keyframes with the\n"
                "                     batch solver (trajectory_batch.*, eval_batch/)\n"
                "  --static-init      initialize from a static start even with ground truth\n"
-               "  --nees-every N     pose covariance and NEES every N keyframes\n");
+               "  --nees-every N     pose covariance and NEES every N keyframes\n"
+               "  --tracker FILE     the canopy_track to run (default: the one next to this\n"
+               "                     program, else the first on PATH)\n");
 }
 
 int fail(const std::string& message) {
@@ -64,6 +69,8 @@ int main(int argc, char** argv) {
       options.batch = value == "batch";
     } else if (arg == "--nees-every") {
       options.nees_every_n = std::atoi(value.c_str());
+    } else if (arg == "--tracker") {
+      options.tracker = value;
     } else {
       usage(stderr);
       return fail("unknown option " + arg);

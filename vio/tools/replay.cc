@@ -7,27 +7,52 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
+#include <cstdlib>  // defines __GLIBC__ on glibc
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <unordered_map>
 
+#if defined(__GLIBC__) && (__GLIBC__ > 2 || (__GLIBC__ == 2 && __GLIBC_MINOR__ >= 33))
+#define CANOPY_GLIBC_MALLOC 1
+#include <malloc.h>
+#endif
+
 #include "core/batch/batch_solver.h"
 #include "datasets/euroc/euroc_reader.h"
+#include "datasets/euroc/sensor_yaml.h"
 #include "datasets/evaluation/evaluation_report.h"
 #include "datasets/evaluation/trajectory_io.h"
 #include "datasets/evaluation/trajectory_metrics.h"
 #include "vio/backend/backend.h"
-#ifdef CANOPY_HAVE_FRONTEND
-#include "vio/frontend/euroc_tracking.h"
-#endif
+#include "vio/tools/replay_input.h"
 
 namespace canopy::vio {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+// The phases of BackendStats, as reported in summary.json and by canopy_bench_vio.
+struct Phase {
+  const char* name;
+  double BackendStats::*seconds;
+  double PhaseMs::*ms;
+};
+constexpr Phase kPhases[] = {
+    {"preintegrate", &BackendStats::seconds_preintegrate, &PhaseMs::preintegrate},
+    {"tracks", &BackendStats::seconds_tracks, &PhaseMs::tracks},
+    {"update", &BackendStats::seconds_update, &PhaseMs::update},
+    {"isam2_relinearize", &BackendStats::seconds_isam2_relinearize, &PhaseMs::isam2_relinearize},
+    {"isam2_ordering", &BackendStats::seconds_isam2_ordering, &PhaseMs::isam2_ordering},
+    {"isam2_eliminate", &BackendStats::seconds_isam2_eliminate, &PhaseMs::isam2_eliminate},
+    {"isam2_backsubstitute", &BackendStats::seconds_isam2_backsubstitute,
+     &PhaseMs::isam2_backsubstitute},
+    {"marginalize", &BackendStats::seconds_marginalize, &PhaseMs::marginalize},
+    {"output", &BackendStats::seconds_output, &PhaseMs::output},
+};
 
 double percentile(std::vector<double> v, double q) {
   if (v.empty()) return 0.0;
@@ -50,39 +75,62 @@ std::size_t nearestIndex(const eval::Trajectory& traj, std::int64_t t) {
   return static_cast<std::size_t>(it - traj.t_ns.begin());
 }
 
+// What the replay keeps of each keyframe output: all but the covariance (1.8 KB, which would
+// make the rows the largest part of the replay's own memory on a long sequence).
 struct Row {
-  KeyframeOutput out;
+  std::int64_t t_ns = 0;
+  std::uint64_t index = 0;
+  KeyframeStatus keyframe_status = KeyframeStatus::kTracking;
+  Pose3 T_w_b;
+  Eigen::Vector3d v_w = Eigen::Vector3d::Zero();
+  ImuBias bias;
+  BackendStats stats;
   double latency_s = 0.0;
-  double nees = -1.0;
+  double nees = -1.0;  // pose NEES where a covariance came out, else negative
+};
+
+// What the keyframe loop records.
+struct RunRecord {
+  std::vector<Row> rows;
+  std::unordered_map<std::uint64_t, Pose3> smoothed;  // keyframe -> last estimate in the window
+  int refused_imu = 0;
+  double heap_mb_after_warmup = -1.0;
+  double heap_mb_end = 0.0;
+};
+
+// The ground truth of the sequence: the full state nearest to the first frame
+// (initialization) and, when asked for, its poses (NEES, evaluation).
+struct GroundTruth {
+  std::optional<datasets::GroundTruthState> init;
+  eval::Trajectory poses;
 };
 
 void writeKeyframesCsv(const std::vector<Row>& rows, std::ostream& os) {
   os << "# t_ns,index,status,px,py,pz,qw,qx,qy,qz,vx,vy,vz,bax,bay,baz,bgx,bgy,bgz,"
         "latency_ms,preintegrate_ms,tracks_ms,update_ms,relinearize_ms,ordering_ms,"
-        "eliminate_ms,backsubstitute_ms,marginalize_ms,output_ms,factors,smart_factors,"
-        "landmarks,new_tracks,extended_tracks,frozen_tracks,rejected_tracks,gated,cliques,"
-        "relinearized,reeliminated,marginalized,nees\n";
+        "eliminate_ms,backsubstitute_ms,marginalize_ms,output_ms,backend_ms,factors,"
+        "smart_factors,landmarks,new_tracks,extended_tracks,frozen_tracks,rejected_tracks,gated,"
+        "cliques,relinearized,reeliminated,marginalized,nees\n";
   char buf[1024];
-  for (const Row& r : rows) {
-    const KeyframeOutput& o = r.out;
+  for (const Row& o : rows) {
     const Eigen::Quaterniond q = o.T_w_b.rotation().quaternion();
     const Eigen::Vector3d& p = o.T_w_b.translation();
     const BackendStats& s = o.stats;
     std::snprintf(
         buf, sizeof(buf),
         "%lld,%llu,%s,%.9f,%.9f,%.9f,%.9f,%.9f,%.9f,%.9f,%.6f,%.6f,%.6f,%.6g,%.6g,%.6g,%.6g,"
-        "%.6g,%.6g,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%d,%d,%d,%d,%d,%d,%d,%d,"
-        "%d,%d,%d,%d,%.4g\n",
+        "%.6g,%.6g,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%d,%d,%d,%d,%d,%d,%d,"
+        "%d,%d,%d,%d,%d,%.4g\n",
         static_cast<long long>(o.t_ns), static_cast<unsigned long long>(o.index),
         toString(o.keyframe_status), p.x(), p.y(), p.z(), q.w(), q.x(), q.y(), q.z(), o.v_w.x(),
         o.v_w.y(), o.v_w.z(), o.bias.acc.x(), o.bias.acc.y(), o.bias.acc.z(), o.bias.gyro.x(),
-        o.bias.gyro.y(), o.bias.gyro.z(), r.latency_s * 1e3, s.seconds_preintegrate * 1e3,
+        o.bias.gyro.y(), o.bias.gyro.z(), o.latency_s * 1e3, s.seconds_preintegrate * 1e3,
         s.seconds_tracks * 1e3, s.seconds_update * 1e3, s.seconds_isam2_relinearize * 1e3,
         s.seconds_isam2_ordering * 1e3, s.seconds_isam2_eliminate * 1e3,
         s.seconds_isam2_backsubstitute * 1e3, s.seconds_marginalize * 1e3, s.seconds_output * 1e3,
-        s.factors, s.smart_factors, s.landmarks, s.new_tracks, s.extended_tracks, s.frozen_tracks,
-        s.rejected_tracks, s.gated_observations, s.cliques, s.relinearized, s.reeliminated,
-        s.marginalized, r.nees);
+        s.seconds_total * 1e3, s.factors, s.smart_factors, s.landmarks, s.new_tracks,
+        s.extended_tracks, s.frozen_tracks, s.rejected_tracks, s.gated_observations, s.cliques,
+        s.relinearized, s.reeliminated, s.marginalized, o.nees);
     os << buf;
   }
 }
@@ -101,6 +149,24 @@ void recordOldest(const Backend& backend, std::unordered_map<std::uint64_t, Pose
   if (found && backend.smoother().calculateEstimate(X(oldest), &T).isOk()) (*smoothed)[oldest] = T;
 }
 
+// Keyframes still in the window at the end: their final estimate is their smoothed one.
+void recordWindow(const Backend& backend, std::unordered_map<std::uint64_t, Pose3>* smoothed) {
+  for (const auto& [key, t] : backend.smoother().timestamps()) {
+    Pose3 T;
+    if (key.chr() == 'x' && backend.smoother().calculateEstimate(key, &T).isOk()) {
+      (*smoothed)[key.index()] = T;
+    }
+  }
+}
+
+// Hands the heap's free pages back to the system: glibc keeps them resident otherwise, and what
+// is allocated next (e.g. the ground truth for the evaluation) would come on top of them.
+void releaseFreeHeap() {
+#ifdef CANOPY_GLIBC_MALLOC
+  malloc_trim(0);
+#endif
+}
+
 Status writeText(const std::string& path, const std::string& text) {
   std::ofstream f(path);
   f << text;
@@ -109,43 +175,7 @@ Status writeText(const std::string& path, const std::string& text) {
   return Status::ok();
 }
 
-}  // namespace
-
-double peakRssMb() {
-  struct rusage usage {};
-  getrusage(RUSAGE_SELF, &usage);
-  return static_cast<double>(usage.ru_maxrss) / 1024.0;  // Linux: kilobytes
-}
-
-double currentRssMb() {
-  std::ifstream statm("/proc/self/statm");
-  long pages = 0, resident = 0;
-  if (!(statm >> pages >> resident)) return 0.0;
-  return static_cast<double>(resident) * static_cast<double>(sysconf(_SC_PAGESIZE)) / 1048576.0;
-}
-
-Expected<ReplaySummary> runReplay(const ReplayOptions& options) {
-  const Clock::time_point t_start = Clock::now();
-  const double start_rss_mb = currentRssMb();
-  Expected<datasets::EurocSequence> seq = datasets::EurocSequence::open(options.dataset);
-  if (!seq.isOk()) return seq.status();
-#ifdef CANOPY_HAVE_FRONTEND
-  // Images but no tracks: run the stereo front end first; it writes mav0/tracks0.
-  if (!seq->hasSensor("tracks0") && seq->hasSensor("cam0") && seq->hasSensor("cam1")) {
-    std::fprintf(stderr, "%s: no tracks0, running the stereo front end on cam0/cam1 first\n",
-                 options.dataset.c_str());
-    Expected<frontend::TrackingRunSummary> tracked =
-        frontend::runEurocTracking(options.dataset, frontend::TrackingRunOptions());
-    if (!tracked.isOk()) return tracked.status();
-    seq = datasets::EurocSequence::open(options.dataset);
-    if (!seq.isOk()) return seq.status();
-  }
-#endif
-  Expected<datasets::ImuSensorInfo> imu_info = seq->imuInfo();
-  if (!imu_info.isOk()) return imu_info.status();
-  Expected<datasets::StereoTracksCalibration> tracks_calib = seq->tracksCalibration();
-  if (!tracks_calib.isOk()) return tracks_calib.status();
-
+Expected<BackendParams> loadParams(const ReplayOptions& options) {
   BackendParams params;
   if (options.params != nullptr) {
     params = *options.params;
@@ -155,287 +185,332 @@ Expected<ReplaySummary> runReplay(const ReplayOptions& options) {
     params = *loaded;
   }
   params.keep_history = params.keep_history || options.batch;
+  return params;
+}
 
+ImuParams imuParams(const datasets::ImuSensorInfo& info) {
   ImuParams imu;
-  imu.gyro_noise_density = imu_info->gyro_noise_density;
-  imu.accel_noise_density = imu_info->acc_noise_density;
-  imu.gyro_random_walk = imu_info->gyro_random_walk;
-  imu.accel_random_walk = imu_info->acc_random_walk;
-  imu.T_b_s = imu_info->T_b_s;
-  imu.rate_hz = imu_info->rate_hz;
+  imu.gyro_noise_density = info.gyro_noise_density;
+  imu.accel_noise_density = info.acc_noise_density;
+  imu.gyro_random_walk = info.gyro_random_walk;
+  imu.accel_random_walk = info.acc_random_walk;
+  imu.T_b_s = info.T_b_s;
+  imu.rate_hz = info.rate_hz;
+  return imu;
+}
+
+// The back end for the sequence's IMU (imu0/sensor.yaml) and tracks (<tracks_dir>/sensor.yaml).
+Expected<std::unique_ptr<Backend>> createBackend(const ReplayOptions& options,
+                                                 const datasets::EurocSequence& seq,
+                                                 const std::string& tracks_dir) {
+  Expected<datasets::ImuSensorInfo> imu_info = seq.imuInfo();
+  if (!imu_info.isOk()) return imu_info.status();
+  const std::string tracks_yaml = tracks_dir + "/sensor.yaml";
+  Expected<datasets::StereoTracksCalibration> tracks_calib =
+      datasets::readStereoTracksYaml(tracks_yaml);
+  if (!tracks_calib.isOk()) return tracks_calib.status();
+  Expected<BackendParams> params = loadParams(options);
+  if (!params.isOk()) return params.status();
   const datasets::StereoTracksCalibration& tc = *tracks_calib;
   Expected<StereoCalibration> K =
       StereoCalibration::create(tc.fx, tc.fy, 0.0, tc.cx, tc.cy, tc.baseline);
-  if (!K.isOk()) return wrap(K.status(), seq->sensorDir("tracks0") + "/sensor.yaml");
-  Expected<std::unique_ptr<Backend>> created =
-      Backend::create(params, imu, StereoCamera(*K, tc.T_b_c));
-  if (!created.isOk()) return created.status();
-  Backend& backend = **created;
+  if (!K.isOk()) return wrap(K.status(), tracks_yaml);
+  return Backend::create(*params, imuParams(*imu_info), StereoCamera(*K, tc.T_b_c));
+}
 
-  Expected<datasets::ImuCsvReader> imu_reader = seq->openImu();
-  if (!imu_reader.isOk()) return imu_reader.status();
-  Expected<datasets::TracksCsvReader> tracks = seq->openTracks();
-  if (!tracks.isOk()) return tracks.status();
-
-  // The first frame, then the ground truth: its poses (evaluation, NEES) and the full state
-  // nearest to the first frame (initialization); the full states are not kept.
-  datasets::StereoFrame dframe;
-  Expected<bool> first = tracks.value().next(&dframe);
-  if (!first.isOk()) return first.status();
-  if (!*first) {
-    return Status(StatusCode::kFailedPrecondition, seq->sensorDir("tracks0") + ": no frames");
-  }
-  eval::Trajectory gt;
-  datasets::GroundTruthState init_state;
-  bool has_init_state = false;
-  if (seq->hasSensor("state_groundtruth_estimate0")) {
-    Expected<datasets::GroundTruthCsvReader> reader = seq->openGroundTruth();
-    if (!reader.isOk()) return reader.status();
-    datasets::GroundTruthState s;
-    for (;;) {
-      Expected<bool> got = reader.value().next(&s);
-      if (!got.isOk()) return got.status();
-      if (!*got) break;
-      gt.add(s.t_ns, s.T_w_b);
-      if (!has_init_state ||
-          std::llabs(s.t_ns - dframe.t_ns) < std::llabs(init_state.t_ns - dframe.t_ns)) {
-        init_state = s;
-        has_init_state = true;
-      }
-    }
-  }
-
-  std::vector<Row> rows;
-  std::unordered_map<std::uint64_t, Pose3> smoothed;  // keyframe -> last estimate in the window
-  datasets::ImuSample raw;
-  bool imu_done = false;
-  bool have_raw = false;
-  std::int64_t last_imu_t = 0;
-  bool started = false;
-  StereoFrame frame;
-  bool pending_first = true;
-  std::uint64_t frames_read = 0;
-  int refused_imu = 0;
-  constexpr int kMaxImuWarnings = 5;
-  const bool progress = options.progress && isatty(fileno(stderr)) != 0;
+// Nothing when the sequence has no state_groundtruth_estimate0. The poses are kept only with
+// keep_poses: held during the keyframe loop they add to the replay's peak memory (2 MB for the
+// 83 s of anchor_sim_V1_02), so they are read then only when NEES needs them.
+Expected<GroundTruth> readGroundTruth(const datasets::EurocSequence& seq,
+                                      std::int64_t t_first_frame, bool keep_poses) {
+  GroundTruth gt;
+  if (!seq.hasSensor("state_groundtruth_estimate0")) return gt;
+  Expected<datasets::GroundTruthCsvReader> reader = seq.openGroundTruth();
+  if (!reader.isOk()) return reader.status();
+  datasets::GroundTruthState s;
   for (;;) {
-    if (!pending_first) {
-      Expected<bool> got = tracks.value().next(&dframe);
-      if (!got.isOk()) return got.status();
-      if (!*got) break;
+    Expected<bool> got = reader.value().next(&s);
+    if (!got.isOk()) return got.status();
+    if (!*got) break;
+    if (keep_poses) gt.poses.add(s.t_ns, s.T_w_b);
+    if (!gt.init ||
+        std::llabs(s.t_ns - t_first_frame) < std::llabs(gt.init->t_ns - t_first_frame)) {
+      gt.init = s;
     }
-    pending_first = false;
-    ++frames_read;
-    if (!started) {
-      Status st;
-      if (has_init_state && !options.static_init) {
-        const datasets::GroundTruthState& g = init_state;
-        st = backend.initialize(g.t_ns, NavState(g.T_w_b, g.v_w), ImuBias(g.bias_acc, g.bias_gyro));
-      } else {
-        st = backend.initializeStatic();
+  }
+  return gt;
+}
+
+// The trajectory to evaluate against: options.groundtruth, else the sequence's ground truth
+// (read again unless `gt` holds its poses already); empty when there is none.
+Expected<eval::Trajectory> evaluationTruth(const ReplayOptions& options,
+                                           const datasets::EurocSequence& seq, GroundTruth* gt) {
+  if (!options.groundtruth.empty()) return eval::readTrajectory(options.groundtruth);
+  if (!gt->poses.empty() || !gt->init) return std::move(gt->poses);
+  Expected<GroundTruth> read = readGroundTruth(seq, gt->init->t_ns, true);
+  if (!read.isOk()) return read.status();
+  return std::move(read.value().poses);
+}
+
+Status initializeBackend(const ReplayOptions& options, const GroundTruth& gt, Backend* backend) {
+  if (gt.init && !options.static_init) {
+    const datasets::GroundTruthState& g = *gt.init;
+    return backend->initialize(g.t_ns, NavState(g.T_w_b, g.v_w), ImuBias(g.bias_acc, g.bias_gyro));
+  }
+  return backend->initializeStatic();
+}
+
+// Where the IMU stream stands between frames.
+struct ImuCursor {
+  bool done = false;  // past the last sample
+  bool any = false;   // a sample was read
+  std::int64_t last_t_ns = 0;
+};
+
+// The IMU samples after the previous call, up to and including the first at or after t_ns.
+Status readImuUpTo(std::int64_t t_ns, ReplayInput* input, ImuCursor* cursor,
+                   std::vector<ImuSample>* samples) {
+  samples->clear();
+  ImuSample s;
+  while (!cursor->done && !(cursor->any && cursor->last_t_ns >= t_ns)) {
+    Expected<bool> got = input->nextImu(&s);
+    if (!got.isOk()) return got.status();
+    if (!*got) {
+      cursor->done = true;
+      break;
+    }
+    cursor->any = true;
+    cursor->last_t_ns = s.t_ns;
+    samples->push_back(s);
+  }
+  return Status::ok();
+}
+
+// Hands the back end the samples and the frame; `latency_s` is the time of addFrame (where a
+// keyframe is processed). Samples the back end refuses as corrupt are skipped with a warning
+// for the first few; a frame refused before the initialization (static start) is no error.
+Status feedBackend(const std::vector<ImuSample>& samples, const StereoFrame& frame,
+                   const std::string& imu_path, Backend* backend, int* refused_imu,
+                   double* latency_s) {
+  constexpr int kMaxImuWarnings = 5;
+  for (const ImuSample& s : samples) {
+    const Status st = backend->addImu(s);
+    if (st.code() == StatusCode::kInvalidArgument) {
+      if (++*refused_imu <= kMaxImuWarnings) {
+        std::fprintf(stderr, "canopy replay: %s: sample skipped: %s\n", imu_path.c_str(),
+                     st.message().c_str());
       }
-      if (!st.isOk()) return st;
-      started = true;
+    } else if (!st.isOk()) {
+      return st;
     }
-    // The IMU up to (and including) the first sample at or after the frame.
-    while (!imu_done && !(have_raw && last_imu_t >= dframe.t_ns)) {
-      Expected<bool> got_imu = imu_reader.value().next(&raw);
-      if (!got_imu.isOk()) return got_imu.status();
-      if (!*got_imu) {
-        imu_done = true;
-        break;
-      }
-      have_raw = true;
-      last_imu_t = raw.t_ns;
-      ImuSample s;
-      s.t_ns = raw.t_ns;
-      s.acc = raw.acc;
-      s.gyro = raw.gyro;
-      const Status st = backend.addImu(s);
-      if (st.code() == StatusCode::kInvalidArgument) {
-        // A corrupt sample: the run goes on without it.
-        if (++refused_imu <= kMaxImuWarnings) {
-          std::fprintf(stderr, "canopy replay: %s: sample skipped: %s\n",
-                       imu_reader.value().path().c_str(), st.message().c_str());
-        }
-      } else if (!st.isOk()) {
-        return st;
-      }
+  }
+  const Clock::time_point t0 = Clock::now();
+  const Status st = backend->addFrame(frame);
+  *latency_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  if (!st.isOk() && st.code() != StatusCode::kFailedPrecondition) return st;
+  return Status::ok();
+}
+
+// The back end's new outputs into run->rows (with the pose NEES where a covariance came out),
+// and the smoothed estimates; the heap once the warm-up is over.
+void collectOutputs(const ReplayOptions& options, const eval::Trajectory& gt, double latency_s,
+                    Backend* backend, RunRecord* run) {
+  KeyframeOutput out;
+  while (backend->popOutput(&out)) {
+    Row row;
+    row.t_ns = out.t_ns;
+    row.index = out.index;
+    row.keyframe_status = out.keyframe_status;
+    row.T_w_b = out.T_w_b;
+    row.v_w = out.v_w;
+    row.bias = out.bias;
+    row.stats = out.stats;
+    row.latency_s = latency_s;
+    if (out.covariance && !gt.empty()) {
+      const Pose3& T_gt = gt.T_w_b[nearestIndex(gt, out.t_ns)];
+      const Eigen::Matrix<double, 6, 1> e = T_gt.boxminus(out.T_w_b);
+      const Eigen::Matrix<double, 6, 6> P = out.covariance->topLeftCorner<6, 6>();
+      row.nees = e.dot(P.ldlt().solve(e));
     }
-    frame.t_ns = dframe.t_ns;
-    frame.observations.clear();
-    for (const datasets::StereoObservation& o : dframe.observations) {
-      frame.observations.push_back(
-          {o.track_id, o.u_left, o.v_left, o.hasRight() ? o.u_right : std::nan("")});
+    run->rows.push_back(std::move(row));
+    recordOldest(*backend, &run->smoothed);
+    if (run->heap_mb_after_warmup < 0.0 &&
+        static_cast<int>(run->rows.size()) >= options.warmup_keyframes) {
+      run->heap_mb_after_warmup = heapInUseMb();
     }
+  }
+}
+
+void printProgress(std::uint64_t frames, const std::vector<Row>& rows) {
+  std::fprintf(
+      stderr, "\r  replay: %llu frames, %zu keyframes, %.1f s of data",
+      static_cast<unsigned long long>(frames), rows.size(),
+      rows.empty() ? 0.0 : static_cast<double>(rows.back().t_ns - rows.front().t_ns) * 1e-9);
+}
+
+// Every frame from `frame` (the first) on, with the IMU in time order.
+Status runKeyframeLoop(const ReplayOptions& options, const eval::Trajectory& gt,
+                       const StereoFrame* frame, ReplayInput* input, Backend* backend,
+                       RunRecord* run) {
+  const bool progress = options.progress && isatty(fileno(stderr)) != 0;
+  ImuCursor cursor;
+  std::vector<ImuSample> samples;
+  std::uint64_t frames = 0;
+  while (frame != nullptr) {
+    ++frames;
+    CANOPY_RETURN_IF_ERROR(readImuUpTo(frame->t_ns, input, &cursor, &samples));
     if (options.nees_every_n > 0 && !gt.empty() &&
-        backend.numKeyframes() % static_cast<std::uint64_t>(options.nees_every_n) == 0) {
-      backend.requestCovariance();
+        backend->numKeyframes() % static_cast<std::uint64_t>(options.nees_every_n) == 0) {
+      backend->requestCovariance();
     }
-    const Clock::time_point t0 = Clock::now();
-    Status st = backend.addFrame(frame);
-    const double latency = std::chrono::duration<double>(Clock::now() - t0).count();
-    if (!st.isOk() && st.code() != StatusCode::kFailedPrecondition) return st;
-    KeyframeOutput out;
-    while (backend.popOutput(&out)) {
-      Row row;
-      row.latency_s = latency;
-      if (out.covariance && !gt.empty()) {
-        const Pose3& T_gt = gt.T_w_b[nearestIndex(gt, out.t_ns)];
-        const Eigen::Matrix<double, 6, 1> e = T_gt.boxminus(out.T_w_b);
-        const Eigen::Matrix<double, 6, 6> P = out.covariance->topLeftCorner<6, 6>();
-        row.nees = e.dot(P.ldlt().solve(e));
-      }
-      row.out = std::move(out);
-      rows.push_back(std::move(row));
-      recordOldest(backend, &smoothed);
-    }
-    if (progress && frames_read % 20 == 0) {
-      std::fprintf(stderr, "\r  replay: %llu frames, %zu keyframes, %.1f s of data",
-                   static_cast<unsigned long long>(frames_read), rows.size(),
-                   rows.empty()
-                       ? 0.0
-                       : static_cast<double>(rows.back().out.t_ns - rows.front().out.t_ns) * 1e-9);
-    }
+    if (options.before_backend) options.before_backend(static_cast<int>(run->rows.size()));
+    double latency_s = 0.0;
+    const Status st =
+        feedBackend(samples, *frame, input->imuPath(), backend, &run->refused_imu, &latency_s);
+    if (options.after_backend) options.after_backend();
+    CANOPY_RETURN_IF_ERROR(st);
+    collectOutputs(options, gt, latency_s, backend, run);
+    if (progress && frames % 20 == 0) printProgress(frames, run->rows);
+    Expected<const StereoFrame*> next = input->nextFrame();
+    if (!next.isOk()) return next.status();
+    frame = *next;
   }
   if (progress) std::fprintf(stderr, "\n");
+  run->heap_mb_end = heapInUseMb();
+  return Status::ok();
+}
 
-  // Keyframes still in the window: their final estimate.
-  for (const auto& [key, t] : backend.smoother().timestamps()) {
-    Pose3 T;
-    if (key.chr() == 'x' && backend.smoother().calculateEstimate(key, &T).isOk()) {
-      smoothed[key.index()] = T;
-    }
-  }
-  eval::Trajectory smoothed_estimate;
-
-  ReplaySummary sum;
-  sum.refused_imu_samples = refused_imu;
-  std::vector<double> lat, pre, trk, upd, outp, rel, ord, eli, bsub, mar;
-  eval::Trajectory estimate;
+// Keyframe counts, latency and phase percentiles, mean sizes; kFailedPrecondition when no
+// keyframe was processed.
+Status summarizeKeyframes(const ReplayOptions& options, const RunRecord& run, ReplaySummary* sum) {
+  std::vector<double> lat;
+  std::vector<std::vector<double>> phases(std::size(kPhases));
   double nees_sum = 0.0;
-  for (const Row& r : rows) {
-    const KeyframeOutput& o = r.out;
+  for (const Row& o : run.rows) {
     if (o.keyframe_status == KeyframeStatus::kFailed) {
-      ++sum.failed_keyframes;
+      ++sum->failed_keyframes;
       continue;
     }
-    ++sum.keyframes;
-    sum.zero_motion_keyframes += o.keyframe_status == KeyframeStatus::kZeroMotion ? 1 : 0;
-    sum.imu_only_keyframes += o.keyframe_status == KeyframeStatus::kImuOnly ? 1 : 0;
-    sum.recovered_keyframes += o.keyframe_status == KeyframeStatus::kRecovered ? 1 : 0;
-    lat.push_back(r.latency_s * 1e3);
-    pre.push_back(o.stats.seconds_preintegrate * 1e3);
-    trk.push_back(o.stats.seconds_tracks * 1e3);
-    upd.push_back(o.stats.seconds_update * 1e3);
-    outp.push_back(o.stats.seconds_output * 1e3);
-    rel.push_back(o.stats.seconds_isam2_relinearize * 1e3);
-    ord.push_back(o.stats.seconds_isam2_ordering * 1e3);
-    eli.push_back(o.stats.seconds_isam2_eliminate * 1e3);
-    bsub.push_back(o.stats.seconds_isam2_backsubstitute * 1e3);
-    mar.push_back(o.stats.seconds_marginalize * 1e3);
-    sum.mean_smart_factors += o.stats.smart_factors;
-    sum.mean_landmarks += o.stats.landmarks;
-    sum.mean_factors += o.stats.factors;
-    if (r.nees >= 0.0) {
-      nees_sum += r.nees;
-      ++sum.nees_samples;
+    ++sum->keyframes;
+    sum->zero_motion_keyframes += o.keyframe_status == KeyframeStatus::kZeroMotion ? 1 : 0;
+    sum->imu_only_keyframes += o.keyframe_status == KeyframeStatus::kImuOnly ? 1 : 0;
+    sum->recovered_keyframes += o.keyframe_status == KeyframeStatus::kRecovered ? 1 : 0;
+    lat.push_back(o.latency_s * 1e3);
+    for (std::size_t i = 0; i < std::size(kPhases); ++i) {
+      phases[i].push_back(o.stats.*kPhases[i].seconds * 1e3);
     }
-    if (estimate.empty() || o.t_ns > estimate.t_ns.back()) {
-      estimate.add(o.t_ns, o.T_w_b);
-      auto it = smoothed.find(o.index);
-      smoothed_estimate.add(o.t_ns, it != smoothed.end() ? it->second : o.T_w_b);
+    sum->mean_smart_factors += o.stats.smart_factors;
+    sum->mean_landmarks += o.stats.landmarks;
+    sum->mean_factors += o.stats.factors;
+    if (o.nees >= 0.0) {
+      nees_sum += o.nees;
+      ++sum->nees_samples;
     }
   }
-  if (sum.keyframes == 0) {
+  if (sum->keyframes == 0) {
     return Status(StatusCode::kFailedPrecondition,
                   "replay of " + options.dataset + ": no keyframe was processed");
   }
-  const double n = sum.keyframes;
-  sum.mean_smart_factors /= n;
-  sum.mean_landmarks /= n;
-  sum.mean_factors /= n;
-  sum.nees_mean = sum.nees_samples > 0 ? nees_sum / sum.nees_samples : 0.0;
-  sum.latency_ms_p50 = percentile(lat, 0.5);
-  sum.latency_ms_p95 = percentile(lat, 0.95);
-  sum.latency_ms_p99 = percentile(lat, 0.99);
-  sum.latency_ms_max = percentile(lat, 1.0);
-  for (double l : lat) sum.latency_ms_mean += l / n;
-  sum.preintegrate_ms_p50 = percentile(pre, 0.5);
-  sum.tracks_ms_p50 = percentile(trk, 0.5);
-  sum.update_ms_p50 = percentile(upd, 0.5);
-  sum.output_ms_p50 = percentile(outp, 0.5);
-  sum.isam2_relinearize_ms_p50 = percentile(rel, 0.5);
-  sum.isam2_ordering_ms_p50 = percentile(ord, 0.5);
-  sum.isam2_eliminate_ms_p50 = percentile(eli, 0.5);
-  sum.isam2_backsubstitute_ms_p50 = percentile(bsub, 0.5);
-  sum.marginalize_ms_p50 = percentile(mar, 0.5);
-  sum.sequence_s = static_cast<double>(estimate.t_ns.back() - estimate.t_ns.front()) * 1e-9;
+  const double n = sum->keyframes;
+  sum->mean_smart_factors /= n;
+  sum->mean_landmarks /= n;
+  sum->mean_factors /= n;
+  sum->nees_mean = sum->nees_samples > 0 ? nees_sum / sum->nees_samples : 0.0;
+  sum->latency_ms_p50 = percentile(lat, 0.5);
+  sum->latency_ms_p95 = percentile(lat, 0.95);
+  sum->latency_ms_p99 = percentile(lat, 0.99);
+  sum->latency_ms_max = percentile(lat, 1.0);
+  for (double l : lat) sum->latency_ms_mean += l / n;
+  for (std::size_t i = 0; i < std::size(kPhases); ++i) {
+    sum->phase_ms_p50.*kPhases[i].ms = percentile(phases[i], 0.5);
+    sum->phase_ms_p99.*kPhases[i].ms = percentile(phases[i], 0.99);
+  }
+  sum->refused_imu_samples = run.refused_imu;
+  sum->heap_mb_after_warmup = run.heap_mb_after_warmup;
+  sum->heap_mb_end = run.heap_mb_end;
+  return Status::ok();
+}
 
-  // Batch refinement of the same factors.
-  eval::Trajectory batch_estimate;
-  if (options.batch) {
-    FactorGraph graph;
-    Values values;
-    CANOPY_RETURN_IF_ERROR(backend.buildBatchProblem(&graph, &values));
-    BatchOptions bo;
-    const BatchSummary bs = optimizeBatch(graph, bo, &values);
-    if (!bs.status.isOk()) return wrap(bs.status, "batch solve");
-    sum.has_batch = true;
-    sum.batch_seconds = bs.seconds;
-    sum.batch_iterations = bs.iterations;
-    for (const Row& r : rows) {
-      if (r.out.keyframe_status == KeyframeStatus::kFailed) continue;
-      const Pose3* T = values.find<Pose3>(X(r.out.index));
-      if (T == nullptr) continue;
-      if (batch_estimate.empty() || r.out.t_ns > batch_estimate.t_ns.back()) {
-        batch_estimate.add(r.out.t_ns, *T);
-      }
+// The output at each keyframe and each keyframe's smoothed estimate (failed keyframes and
+// repeated timestamps left out).
+void buildEstimates(const RunRecord& run, eval::Trajectory* estimate,
+                    eval::Trajectory* smoothed_estimate) {
+  for (const Row& o : run.rows) {
+    if (o.keyframe_status == KeyframeStatus::kFailed) continue;
+    if (estimate->empty() || o.t_ns > estimate->t_ns.back()) {
+      estimate->add(o.t_ns, o.T_w_b);
+      auto it = run.smoothed.find(o.index);
+      smoothed_estimate->add(o.t_ns, it != run.smoothed.end() ? it->second : o.T_w_b);
     }
   }
+}
 
-  // Evaluation against the ground truth.
-  eval::Trajectory truth;
-  if (!options.groundtruth.empty()) {
-    Expected<eval::Trajectory> read = eval::readTrajectory(options.groundtruth);
-    if (!read.isOk()) return read.status();
-    truth = std::move(read).value();
-  } else {
-    truth = std::move(gt);
-  }
-  eval::EvaluationResult ev, ev_batch;
-  if (!truth.empty()) {
-    Expected<eval::EvaluationResult> e = eval::evaluateTrajectory(truth, estimate);
-    if (!e.isOk()) return e.status();
-    ev = std::move(e).value();
-    sum.has_groundtruth = true;
-    sum.ate_rmse_m = ev.ate.translation.rmse;
-    sum.rot_rmse_deg = ev.ate.rotation.rmse;
-    double tp = 0.0, rd = 0.0;
-    int segs = 0;
-    for (const eval::RpeSegment& s : ev.rpe) {
-      if (s.pairs == 0) continue;
-      tp += s.translation_percent.mean;
-      rd += s.rotation.mean / s.length_m;
-      ++segs;
-    }
-    sum.rpe_trans_mean_pct = segs > 0 ? tp / segs : 0.0;
-    sum.rpe_rot_mean_deg_per_m = segs > 0 ? rd / segs : 0.0;
-    Expected<eval::EvaluationResult> es = eval::evaluateTrajectory(truth, smoothed_estimate);
-    if (!es.isOk()) return es.status();
-    sum.smoothed_ate_rmse_m = es->ate.translation.rmse;
-    if (options.batch) {
-      Expected<eval::EvaluationResult> eb = eval::evaluateTrajectory(truth, batch_estimate);
-      if (!eb.isOk()) return eb.status();
-      ev_batch = std::move(eb).value();
-      sum.batch_ate_rmse_m = ev_batch.ate.translation.rmse;
-      sum.batch_rot_rmse_deg = ev_batch.ate.rotation.rmse;
+// The same factors over all keyframes, solved by the batch solver from the fixed-lag
+// estimate.
+Status solveBatch(const Backend& backend, const RunRecord& run, ReplaySummary* sum,
+                  eval::Trajectory* batch_estimate) {
+  FactorGraph graph;
+  Values values;
+  CANOPY_RETURN_IF_ERROR(backend.buildBatchProblem(&graph, &values));
+  BatchOptions bo;
+  const BatchSummary bs = optimizeBatch(graph, bo, &values);
+  if (!bs.status.isOk()) return wrap(bs.status, "batch solve");
+  sum->has_batch = true;
+  sum->batch_seconds = bs.seconds;
+  sum->batch_iterations = bs.iterations;
+  for (const Row& r : run.rows) {
+    if (r.keyframe_status == KeyframeStatus::kFailed) continue;
+    const Pose3* T = values.find<Pose3>(X(r.index));
+    if (T == nullptr) continue;
+    if (batch_estimate->empty() || r.t_ns > batch_estimate->t_ns.back()) {
+      batch_estimate->add(r.t_ns, *T);
     }
   }
-  sum.peak_rss_mb = peakRssMb();
-  sum.start_rss_mb = start_rss_mb;
-  sum.wall_s = std::chrono::duration<double>(Clock::now() - t_start).count();
+  return Status::ok();
+}
 
+struct Estimates {
+  eval::Trajectory fixed_lag, smoothed, batch;
+};
+
+struct Evaluations {
+  eval::EvaluationResult fixed_lag, batch;
+};
+
+// ATE, rotation error and RPE of the estimates against the truth (nothing when it is empty).
+Status evaluate(const eval::Trajectory& truth, const Estimates& est, ReplaySummary* sum,
+                Evaluations* ev) {
+  if (truth.empty()) return Status::ok();
+  Expected<eval::EvaluationResult> e = eval::evaluateTrajectory(truth, est.fixed_lag);
+  if (!e.isOk()) return e.status();
+  ev->fixed_lag = std::move(e).value();
+  sum->has_groundtruth = true;
+  sum->ate_rmse_m = ev->fixed_lag.ate.translation.rmse;
+  sum->rot_rmse_deg = ev->fixed_lag.ate.rotation.rmse;
+  double tp = 0.0, rd = 0.0;
+  int segs = 0;
+  for (const eval::RpeSegment& s : ev->fixed_lag.rpe) {
+    if (s.pairs == 0) continue;
+    tp += s.translation_percent.mean;
+    rd += s.rotation.mean / s.length_m;
+    ++segs;
+  }
+  sum->rpe_trans_mean_pct = segs > 0 ? tp / segs : 0.0;
+  sum->rpe_rot_mean_deg_per_m = segs > 0 ? rd / segs : 0.0;
+  Expected<eval::EvaluationResult> es = eval::evaluateTrajectory(truth, est.smoothed);
+  if (!es.isOk()) return es.status();
+  sum->smoothed_ate_rmse_m = es->ate.translation.rmse;
+  if (sum->has_batch) {
+    Expected<eval::EvaluationResult> eb = eval::evaluateTrajectory(truth, est.batch);
+    if (!eb.isOk()) return eb.status();
+    ev->batch = std::move(eb).value();
+    sum->batch_ate_rmse_m = ev->batch.ate.translation.rmse;
+    sum->batch_rot_rmse_deg = ev->batch.ate.rotation.rmse;
+  }
+  return Status::ok();
+}
+
+std::string summaryJson(const ReplayOptions& options, const ReplaySummary& sum) {
   std::ostringstream js;
   js.precision(6);
   js << "{\"dataset\": \"" << options.dataset << "\", \"mode\": \""
@@ -450,17 +525,15 @@ Expected<ReplaySummary> runReplay(const ReplayOptions& options) {
      << ", \"latency_ms_p99\": " << sum.latency_ms_p99
      << ", \"latency_ms_max\": " << sum.latency_ms_max
      << ", \"latency_ms_mean\": " << sum.latency_ms_mean << ", \"phase_ms_p50\": {"
-     << "\"preintegrate\": " << sum.preintegrate_ms_p50 << ", \"tracks\": " << sum.tracks_ms_p50
-     << ", \"update\": " << sum.update_ms_p50
-     << ", \"isam2_relinearize\": " << sum.isam2_relinearize_ms_p50
-     << ", \"isam2_ordering\": " << sum.isam2_ordering_ms_p50
-     << ", \"isam2_eliminate\": " << sum.isam2_eliminate_ms_p50
-     << ", \"isam2_backsubstitute\": " << sum.isam2_backsubstitute_ms_p50
-     << ", \"marginalize\": " << sum.marginalize_ms_p50 << ", \"output\": " << sum.output_ms_p50
-     << "}, \"mean_smart_factors\": " << sum.mean_smart_factors
+     << phaseJsonFields(sum.phase_ms_p50) << "}, \"phase_ms_p99\": {"
+     << phaseJsonFields(sum.phase_ms_p99) << "}, \"mean_smart_factors\": " << sum.mean_smart_factors
      << ", \"mean_landmarks\": " << sum.mean_landmarks << ", \"mean_factors\": " << sum.mean_factors
      << ", \"peak_rss_mb\": " << sum.peak_rss_mb << ", \"start_rss_mb\": " << sum.start_rss_mb
-     << ", \"wall_s\": " << sum.wall_s;
+     << ", \"warmup_keyframes\": " << options.warmup_keyframes;
+  if (sum.heap_mb_after_warmup >= 0.0) {
+    js << ", \"heap_mb_after_warmup\": " << sum.heap_mb_after_warmup;
+  }
+  js << ", \"heap_mb_end\": " << sum.heap_mb_end << ", \"wall_s\": " << sum.wall_s;
   if (sum.has_groundtruth) {
     js << ", \"align\": \"posyaw\", \"ate_rmse_m\": " << sum.ate_rmse_m
        << ", \"rot_rmse_deg\": " << sum.rot_rmse_deg
@@ -480,36 +553,123 @@ Expected<ReplaySummary> runReplay(const ReplayOptions& options) {
     }
   }
   js << "}";
-  sum.json = js.str();
+  return js.str();
+}
 
+Status writeOutputs(const std::string& dir, const RunRecord& run, const Estimates& est,
+                    const Evaluations& ev, const ReplaySummary& sum) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) return Status(StatusCode::kIoError, "cannot create " + dir + ": " + ec.message());
+  CANOPY_RETURN_IF_ERROR(eval::writeTrajectory(est.fixed_lag, dir + "/trajectory.csv",
+                                               eval::TrajectoryFormat::kEurocCsv));
+  CANOPY_RETURN_IF_ERROR(
+      eval::writeTrajectory(est.fixed_lag, dir + "/trajectory.tum", eval::TrajectoryFormat::kTum));
+  CANOPY_RETURN_IF_ERROR(eval::writeTrajectory(est.smoothed, dir + "/trajectory_smoothed.tum",
+                                               eval::TrajectoryFormat::kTum));
+  std::ostringstream kf;
+  writeKeyframesCsv(run.rows, kf);
+  CANOPY_RETURN_IF_ERROR(writeText(dir + "/keyframes.csv", kf.str()));
+  CANOPY_RETURN_IF_ERROR(writeText(dir + "/summary.json", sum.json + "\n"));
+  eval::ReportContext ctx;
+  ctx.estimate_path = dir + "/trajectory.csv";
+  if (sum.has_groundtruth)
+    CANOPY_RETURN_IF_ERROR(eval::writeReport(ev.fixed_lag, ctx, dir + "/eval"));
+  if (!sum.has_batch) return Status::ok();
+  CANOPY_RETURN_IF_ERROR(eval::writeTrajectory(est.batch, dir + "/trajectory_batch.csv",
+                                               eval::TrajectoryFormat::kEurocCsv));
+  CANOPY_RETURN_IF_ERROR(eval::writeTrajectory(est.batch, dir + "/trajectory_batch.tum",
+                                               eval::TrajectoryFormat::kTum));
+  if (sum.has_groundtruth) {
+    ctx.estimate_path = dir + "/trajectory_batch.csv";
+    CANOPY_RETURN_IF_ERROR(eval::writeReport(ev.batch, ctx, dir + "/eval_batch"));
+  }
+  return Status::ok();
+}
+
+}  // namespace
+
+std::string phaseJsonFields(const PhaseMs& phases) {
+  std::ostringstream js;
+  js.precision(6);
+  for (const Phase& p : kPhases) {
+    js << (&p == kPhases ? "" : ", ") << '"' << p.name << "\": " << phases.*p.ms;
+  }
+  return js.str();
+}
+
+double peakRssMb() {
+  struct rusage usage {};
+  getrusage(RUSAGE_SELF, &usage);
+  return static_cast<double>(usage.ru_maxrss) / 1024.0;  // Linux: kilobytes
+}
+
+double currentRssMb() {
+  std::ifstream statm("/proc/self/statm");
+  long pages = 0, resident = 0;
+  if (!(statm >> pages >> resident)) return 0.0;
+  return static_cast<double>(resident) * static_cast<double>(sysconf(_SC_PAGESIZE)) / 1048576.0;
+}
+
+double heapInUseMb() {
+#ifdef CANOPY_GLIBC_MALLOC
+  const struct mallinfo2 m = mallinfo2();
+  return static_cast<double>(m.uordblks + m.hblkhd) / 1048576.0;
+#else
+  return 0.0;
+#endif
+}
+
+Expected<ReplaySummary> runReplay(const ReplayOptions& options) {
+  const Clock::time_point t_start = Clock::now();
+  const double start_rss_mb = currentRssMb();
+  Expected<datasets::EurocSequence> seq = datasets::EurocSequence::open(options.dataset);
+  if (!seq.isOk()) return seq.status();
+  Expected<std::string> tracks_dir =
+      resolveTracksDir(*seq, options.dataset, options.out_dir, options.tracker);
+  if (!tracks_dir.isOk()) return tracks_dir.status();
+  Expected<std::unique_ptr<Backend>> created = createBackend(options, *seq, *tracks_dir);
+  if (!created.isOk()) return created.status();
+  std::unique_ptr<Backend> backend = std::move(created).value();
+  Expected<ReplayInput> opened = ReplayInput::open(*seq, *tracks_dir, options.preload);
+  if (!opened.isOk()) return opened.status();
+  ReplayInput input = std::move(opened).value();
+
+  Expected<const StereoFrame*> first = input.nextFrame();
+  if (!first.isOk()) return first.status();
+  if (*first == nullptr) {
+    return Status(StatusCode::kFailedPrecondition, input.tracksPath() + ": no frames");
+  }
+  Expected<GroundTruth> gt = readGroundTruth(*seq, (*first)->t_ns, options.nees_every_n > 0);
+  if (!gt.isOk()) return gt.status();
+  CANOPY_RETURN_IF_ERROR(initializeBackend(options, *gt, backend.get()));
+
+  RunRecord run;
+  CANOPY_RETURN_IF_ERROR(runKeyframeLoop(options, gt->poses, *first, &input, backend.get(), &run));
+  recordWindow(*backend, &run.smoothed);
+
+  ReplaySummary sum;
+  CANOPY_RETURN_IF_ERROR(summarizeKeyframes(options, run, &sum));
+  Estimates est;
+  buildEstimates(run, &est.fixed_lag, &est.smoothed);
+  sum.sequence_s =
+      static_cast<double>(est.fixed_lag.t_ns.back() - est.fixed_lag.t_ns.front()) * 1e-9;
+  if (options.batch) CANOPY_RETURN_IF_ERROR(solveBatch(*backend, run, &sum, &est.batch));
+  // The back end is done with: its memory goes back before the evaluation reads the ground
+  // truth (83 s of it are 2 MB), so that the replay's peak is that of the keyframe loop.
+  backend.reset();
+  releaseFreeHeap();
+
+  Expected<eval::Trajectory> truth = evaluationTruth(options, *seq, &gt.value());
+  if (!truth.isOk()) return truth.status();
+  Evaluations ev;
+  CANOPY_RETURN_IF_ERROR(evaluate(*truth, est, &sum, &ev));
+  sum.peak_rss_mb = peakRssMb();
+  sum.start_rss_mb = start_rss_mb;
+  sum.wall_s = std::chrono::duration<double>(Clock::now() - t_start).count();
+  sum.json = summaryJson(options, sum);
   if (!options.out_dir.empty()) {
-    const std::string& dir = options.out_dir;
-    std::error_code ec;
-    std::filesystem::create_directories(dir, ec);
-    if (ec) return Status(StatusCode::kIoError, "cannot create " + dir + ": " + ec.message());
-    CANOPY_RETURN_IF_ERROR(eval::writeTrajectory(estimate, dir + "/trajectory.csv",
-                                                 eval::TrajectoryFormat::kEurocCsv));
-    CANOPY_RETURN_IF_ERROR(
-        eval::writeTrajectory(estimate, dir + "/trajectory.tum", eval::TrajectoryFormat::kTum));
-    CANOPY_RETURN_IF_ERROR(eval::writeTrajectory(
-        smoothed_estimate, dir + "/trajectory_smoothed.tum", eval::TrajectoryFormat::kTum));
-    std::ostringstream kf;
-    writeKeyframesCsv(rows, kf);
-    CANOPY_RETURN_IF_ERROR(writeText(dir + "/keyframes.csv", kf.str()));
-    CANOPY_RETURN_IF_ERROR(writeText(dir + "/summary.json", sum.json + "\n"));
-    eval::ReportContext ctx;
-    ctx.estimate_path = dir + "/trajectory.csv";
-    if (sum.has_groundtruth) CANOPY_RETURN_IF_ERROR(eval::writeReport(ev, ctx, dir + "/eval"));
-    if (sum.has_batch) {
-      CANOPY_RETURN_IF_ERROR(eval::writeTrajectory(batch_estimate, dir + "/trajectory_batch.csv",
-                                                   eval::TrajectoryFormat::kEurocCsv));
-      CANOPY_RETURN_IF_ERROR(eval::writeTrajectory(batch_estimate, dir + "/trajectory_batch.tum",
-                                                   eval::TrajectoryFormat::kTum));
-      if (sum.has_groundtruth) {
-        ctx.estimate_path = dir + "/trajectory_batch.csv";
-        CANOPY_RETURN_IF_ERROR(eval::writeReport(ev_batch, ctx, dir + "/eval_batch"));
-      }
-    }
+    CANOPY_RETURN_IF_ERROR(writeOutputs(options.out_dir, run, est, ev, sum));
   }
   return sum;
 }

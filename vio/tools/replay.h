@@ -7,14 +7,19 @@
 //   trajectory.csv (EuRoC: t_ns,px,py,pz,qw,qx,qy,qz), trajectory.tum (the output at each
 //   keyframe, as a front end gets it), trajectory_smoothed.tum (each keyframe's estimate when
 //   it left the window),
-//   keyframes.csv (per keyframe: state, velocity, biases, status, statistics, phase times),
-//   summary.json (keyframes, latency_ms_p50/p95/p99/max/mean, peak_rss_mb, and with ground
-//   truth ate_rmse_m (position+yaw alignment), rot_rmse_deg, RPE), eval/ (the evaluation
-//   report with SVG plots, datasets/evaluation/evaluation_report.h);
+//   keyframes.csv (per keyframe: state, velocity, biases, status, statistics, the time of each
+//   phase of the back end),
+//   summary.json (keyframes, latency_ms_p50/p95/p99/max/mean, phase_ms_p50 and phase_ms_p99,
+//   peak_rss_mb, start_rss_mb, heap_mb_after_warmup, heap_mb_end, and with ground truth
+//   ate_rmse_m (position+yaw alignment), rot_rmse_deg, RPE), eval/ (the evaluation report
+//   with SVG plots, datasets/evaluation/evaluation_report.h);
 //   with batch: trajectory_batch.{csv,tum}, eval_batch/ and batch_* keys in summary.json.
+// A dataset with cam0/cam1 images but no tracks0 is tracked first by the separate canopy_track
+// program, into <out_dir>/tracks0 (vio/tools/replay_input.h: resolveTracksDir).
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -39,7 +44,32 @@ struct ReplayOptions {
   // Every n-th keyframe: the marginal covariance of the pose, and its NEES against the ground
   // truth (0: off).
   int nees_every_n = 0;
+  // The tracker run when the dataset has images but no tracks0 (empty: canopy_track next to
+  // this program's executable, else on PATH).
+  std::string tracker;
+  // Read imu0 and tracks0 completely before the first keyframe, so that the keyframe loop does
+  // no file I/O (canopy_bench_vio counts the back end's heap allocations in it). Costs the
+  // inputs' size in memory (about 7 MB for the tracks of anchor_sim_V1_02); off, the files are
+  // streamed.
+  bool preload = false;
+  // heap_mb_after_warmup is taken once this many keyframes are out.
+  int warmup_keyframes = 50;
+  // Called just before and just after the back end is handed each frame and the IMU samples
+  // up to it (addImu, addFrame); the replay does nothing else in between, so what a caller
+  // measures between the two (e.g. heap allocations) is the back end's. The argument is the
+  // number of keyframe outputs so far. Either may be empty.
+  std::function<void(int keyframes_out)> before_backend;
+  std::function<void()> after_backend;
 };
+
+// The wall time of each phase of the back end per keyframe [ms] (BackendStats::seconds_*):
+// one percentile of each over the keyframes.
+struct PhaseMs {
+  double preintegrate = 0, tracks = 0, update = 0, isam2_relinearize = 0, isam2_ordering = 0;
+  double isam2_eliminate = 0, isam2_backsubstitute = 0, marginalize = 0, output = 0;
+};
+// `"preintegrate": 0.1, "tracks": 0.4, ...`: the members as JSON fields, without braces.
+std::string phaseJsonFields(const PhaseMs& phases);
 
 struct ReplaySummary {
   int keyframes = 0;
@@ -52,15 +82,17 @@ struct ReplaySummary {
   int recovered_keyframes = 0;
   double latency_ms_p50 = 0, latency_ms_p95 = 0, latency_ms_p99 = 0, latency_ms_max = 0;
   double latency_ms_mean = 0;
-  // Medians of the phases [ms].
-  double preintegrate_ms_p50 = 0, tracks_ms_p50 = 0, update_ms_p50 = 0, output_ms_p50 = 0;
-  double isam2_relinearize_ms_p50 = 0, isam2_ordering_ms_p50 = 0, isam2_eliminate_ms_p50 = 0;
-  double isam2_backsubstitute_ms_p50 = 0, marginalize_ms_p50 = 0;
+  PhaseMs phase_ms_p50, phase_ms_p99;
   double mean_smart_factors = 0, mean_landmarks = 0, mean_factors = 0;
   double peak_rss_mb = 0;
-  // Resident set size when the replay started: the program's code and shared libraries
-  // (OpenCV's alone are about 55 MB when the front end is linked), not the back end's data.
+  // Resident set size when the replay started: the program's code and shared libraries, not
+  // the back end's data.
   double start_rss_mb = 0;
+  // Heap in use by the whole process (heapInUseMb) once warmup_keyframes keyframes are out
+  // (negative when the run had fewer), and after the last keyframe. Besides the back end it
+  // holds the replay's inputs (all of them with preload), the ground truth's poses when NEES
+  // is on, and about 400 bytes per keyframe output.
+  double heap_mb_after_warmup = -1, heap_mb_end = 0;
   double wall_s = 0;
   double sequence_s = 0;  // time span of the keyframes
   bool has_groundtruth = false;
@@ -82,5 +114,8 @@ Expected<ReplaySummary> runReplay(const ReplayOptions& options);
 // Peak and current resident set size of this process [MB].
 double peakRssMb();
 double currentRssMb();
+// Heap in use by this process [MB]: malloc's allocated bytes (glibc mallinfo2's uordblks, plus
+// its mmapped blocks hblkhd); 0 where that is not available.
+double heapInUseMb();
 
 }  // namespace canopy::vio
