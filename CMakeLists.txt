@@ -39,6 +39,13 @@ if(CANOPY_WITH_OPENCV)
   find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs video calib3d features2d)
 endif()
 
+# Code for the build machine's own CPU (-march=native: AVX2/FMA on current x86-64, which
+# doubles the throughput of the dense clique kernels). Off by default so that binaries run
+# on any CPU of the target architecture; aarch64's baseline already has NEON and FMA. The
+# flag is a PUBLIC option of canopy::core (core/CMakeLists.txt): whatever links Canopy must
+# be compiled with it too, since Eigen's fixed-size members change alignment with AVX.
+option(CANOPY_NATIVE_ARCH "Compile for the build machine's CPU (-march=native)" OFF)
+
 # Per-target warnings; errors only when CANOPY_WERROR is on (CI).
 add_library(canopy_warnings INTERFACE)
 target_compile_options(canopy_warnings INTERFACE -Wall -Wextra -Wpedantic
@@ -85,5 +92,5 @@ install(FILES ${PROJECT_BINARY_DIR}/canopyConfig.cmake ${PROJECT_BINARY_DIR}/can
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/canopy)
 
 message(STATUS "Canopy ${PROJECT_VERSION}: build type ${CMAKE_BUILD_TYPE}, tests ${CANOPY_BUILD_TESTS}, "
-               "benchmarks ${CANOPY_BUILD_BENCHMARKS}, OpenCV front end ${CANOPY_WITH_OPENCV}, tools ${CANOPY_BUILD_TOOLS}, unit tests only "
+               "benchmarks ${CANOPY_BUILD_BENCHMARKS}, native arch ${CANOPY_NATIVE_ARCH}, OpenCV front end ${CANOPY_WITH_OPENCV}, tools ${CANOPY_BUILD_TOOLS}, unit tests only "
                "${CANOPY_UNIT_TESTS_ONLY}, Werror ${CANOPY_WERROR}, data ${CANOPY_DATA_DIR}")

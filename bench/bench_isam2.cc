@@ -41,6 +41,7 @@
 #include <vector>
 
 #include "core/batch/batch_solver.h"
+#include "core/common/timing.h"
 #include "core/graph/between_factor.h"
 #include "core/graph/prior_factor.h"
 #include "core/isam2/isam2.h"
@@ -65,10 +66,6 @@ struct BenchOptions {
   int batch_every = 100;      // updates between batch solves; 0: none
   std::size_t max_poses = 0;  // 0: the whole graph
 };
-
-double secondsSince(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
 
 double percentile(std::vector<double> v, double p) {
   std::sort(v.begin(), v.end());

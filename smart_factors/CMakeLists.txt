@@ -1,10 +1,9 @@
-# canopy::smart_factors: rectified stereo camera, triangulation, smart stereo factors and
-# freezing them before marginalization (issue 6). Depends on canopy::core only.
+# canopy::smart_factors: rectified stereo camera, triangulation, smart stereo factors
+# (issue 6). Depends on canopy::core only.
 add_library(canopy_smart_factors
   stereo_camera.cc
   triangulation.cc
   smart_stereo_factor.cc
-  freeze.cc
 )
 add_library(canopy::smart_factors ALIAS canopy_smart_factors)
 set_target_properties(canopy_smart_factors PROPERTIES EXPORT_NAME smart_factors)

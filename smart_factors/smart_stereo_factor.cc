@@ -104,7 +104,13 @@ Expected<std::unique_ptr<SmartStereoFactor>> SmartStereoFactor::withObservation(
     const StereoObservation& observation) const {
   std::vector<StereoObservation> more = observations_;
   more.push_back(observation);
-  return create(more, camera_, params_);
+  Expected<std::unique_ptr<SmartStereoFactor>> f = create(more, camera_, params_);
+  // The landmark seen once more barely moves: its first triangulation starts from here.
+  if (f.isOk() && triangulation_state_ == State::kValid) {
+    (*f)->point_ = point_;
+    (*f)->has_seed_ = true;
+  }
+  return f;
 }
 
 namespace {
@@ -144,6 +150,10 @@ SmartStereoFactor::SmartStereoFactor(const std::vector<StereoObservation>& obser
   workspace_.resize(rows, 3 + 6 * static_cast<int>(m) + 1);
 }
 
+bool SmartStereoFactor::hasSchurForm() const {
+  return params_.linearization == SmartStereoParams::Linearization::kHessian;
+}
+
 SmartStereoFactor::LinearForm SmartStereoFactor::linearForm() const {
   return params_.linearization == SmartStereoParams::Linearization::kHessian
              ? LinearForm::kHessian
@@ -167,8 +177,14 @@ Status SmartStereoFactor::updateTriangulation(const Values& values) const {
                     params_.triangulation.retriangulation_threshold;
   }
   if (!retriangulate) return Status::ok();
+  // From the previous point when there is one (triangulation.h: the same point, without
+  // the linear step).
+  const bool warm = has_seed_ || triangulation_state_ == State::kValid;
   const TriangulationResult result =
-      canopy::triangulate(camera_.calibration(), T_w_c_, z_, params_.triangulation);
+      warm ? canopy::triangulateFrom(camera_.calibration(), T_w_c_, z_, point_,
+                                     params_.triangulation)
+           : canopy::triangulate(camera_.calibration(), T_w_c_, z_, params_.triangulation);
+  has_seed_ = false;
   triangulation_state_ = fromTriangulation(result.status);
   point_ = result.point;
   T_w_c_triangulated_ = T_w_c_;  // same size: element-wise copy, no allocation
@@ -230,15 +246,6 @@ Expected<SmartStereoFactor::State> SmartStereoFactor::triangulate(const Values& 
   return state_;
 }
 
-void SmartStereoFactor::degenerateHessian(HessianFactor* out) const {
-  if (params_.degeneracy == SmartStereoParams::Degeneracy::kZeroFactor) {
-    out->reset(keys(), dims_);
-  } else {
-    out->reset(kNoKeys, kNoDims);
-  }
-  out->augmentedInformation().setZero();
-}
-
 void SmartStereoFactor::degenerateJacobian(JacobianFactor* out) const {
   if (params_.degeneracy == SmartStereoParams::Degeneracy::kZeroFactor) {
     out->reset(keys(), dims_, 0);
@@ -247,14 +254,22 @@ void SmartStereoFactor::degenerateJacobian(JacobianFactor* out) const {
   }
 }
 
-Status SmartStereoFactor::linearizeHessian(const Values& values, HessianFactor* out) const {
+void SmartStereoFactor::degenerateSchur(SchurFactor* out) const {
+  if (params_.degeneracy == SmartStereoParams::Degeneracy::kZeroFactor) {
+    out->reset(keys(), dims_);
+  } else {
+    out->reset(kNoKeys, kNoDims);
+  }
+  out->setZero();
+}
+
+Status SmartStereoFactor::linearizeSchur(const Values& values, SchurFactor* out) const {
   double e = 0.0;
   CANOPY_RETURN_IF_ERROR(evaluate(values, true, &e));
   if (state_ != State::kValid) {
-    degenerateHessian(out);
+    degenerateSchur(out);
     return Status::ok();
   }
-  const int m = numViews();
   Eigen::Matrix3d EtE = Eigen::Matrix3d::Zero();
   Eigen::Vector3d Etb = Eigen::Vector3d::Zero();
   double btb = 0.0;
@@ -263,43 +278,33 @@ Status SmartStereoFactor::linearizeHessian(const Values& values, HessianFactor* 
     Etb.noalias() += blk.E.transpose() * blk.b;
     btb += blk.b.squaredNorm();
   }
-  // P = (EᵀE)⁻¹: the landmark's information must be positive definite (a valid
+  // EᵀE = L·Lᵀ: the landmark's information must be positive definite (a valid
   // triangulation guarantees it up to round-off; a zero robust weight can still remove it).
-  const Eigen::LDLT<Eigen::Matrix3d> ldlt(EtE);
-  const Eigen::Vector3d D = ldlt.vectorD();
-  if (ldlt.info() != Eigen::Success || !(D.minCoeff() > 1e-12 * D.maxCoeff())) {
+  const Eigen::LLT<Eigen::Matrix3d> llt(EtE);
+  const Eigen::Vector3d pivots = llt.matrixL().toDenseMatrix().diagonal().cwiseAbs2();
+  if (llt.info() != Eigen::Success || !(pivots.minCoeff() > 1e-12 * pivots.maxCoeff())) {
     state_ = State::kDegenerate;
-    degenerateHessian(out);
+    degenerateSchur(out);
     return Status::ok();
   }
-  const Eigen::Matrix3d P = ldlt.solve(Eigen::Matrix3d::Identity());
-  const Eigen::Vector3d PEtb = P * Etb;
-  for (ViewBlock& blk : blocks_) {
-    blk.FtE.noalias() = blk.F.transpose() * blk.E;
-    blk.FtEP.noalias() = blk.FtE * P;
-  }
+  // L⁻¹ (lower triangular), so that U_i = F_iᵀE_i·L⁻ᵀ and u_b = L⁻¹·Eᵀb (schur_factor.h).
+  const Eigen::Matrix3d L_inv = llt.matrixL().solve(Eigen::Matrix3d::Identity());
   out->reset(keys(), dims_);
-  Eigen::MatrixXd& info = out->augmentedInformation();
-  const int n = 6 * m;
-  for (int i = 0; i < m; ++i) {
-    const ViewBlock& bi = blocks_[i];
-    Eigen::Matrix<double, 6, 6> Gii;
-    Gii.noalias() = bi.F.transpose() * bi.F;
-    Gii.noalias() -= bi.FtEP * bi.FtE.transpose();
-    info.block<6, 6>(6 * i, 6 * i) = Gii;
-    for (int j = i + 1; j < m; ++j) {
-      Eigen::Matrix<double, 6, 6> Gij;
-      Gij.noalias() = -bi.FtEP * blocks_[j].FtE.transpose();
-      info.block<6, 6>(6 * i, 6 * j) = Gij;
-      info.block<6, 6>(6 * j, 6 * i) = Gij.transpose();
-    }
-    Eigen::Matrix<double, 6, 1> gi;
-    gi.noalias() = bi.F.transpose() * bi.b;
-    gi.noalias() -= bi.FtE * PEtb;
-    info.block<6, 1>(6 * i, n) = gi;
-    info.block<1, 6>(n, 6 * i) = gi.transpose();
+  for (int i = 0; i < numViews(); ++i) {
+    const ViewBlock& blk = blocks_[i];
+    out->D(i).noalias() = blk.F.transpose() * blk.F;
+    out->d(i).noalias() = blk.F.transpose() * blk.b;
+    const Eigen::Matrix<double, 6, 3> FtE = blk.F.transpose() * blk.E;
+    out->U(i).noalias() = FtE * L_inv.transpose();
   }
-  info(n, n) = btb - Etb.dot(PEtb);
+  out->ub().noalias() = (L_inv * Etb).transpose();
+  out->c() = btb;
+  return Status::ok();
+}
+
+Status SmartStereoFactor::linearizeHessian(const Values& values, HessianFactor* out) const {
+  CANOPY_RETURN_IF_ERROR(linearizeSchur(values, &schur_));
+  schur_.toHessian(out);
   return Status::ok();
 }
 

@@ -22,7 +22,9 @@
 // smoother's remove/add).
 //
 // The triangulated point is cached: it is recomputed only when some camera pose moved by
-// more than triangulation.retriangulation_threshold since the last triangulation. The cache
+// more than triangulation.retriangulation_threshold since the last triangulation, and then
+// by Gauss-Newton from the cached point (also from the point of the factor that
+// withObservation() extended), the linear solution only when that fails. The cache
 // and the per-view blocks are mutable, so evaluating one factor from two threads at once is
 // not supported (solvers linearize a factor from one thread). After the first
 // linearization nothing allocates when the factor is linearized again into the same
@@ -94,8 +96,11 @@ class SmartStereoFactor final : public NonlinearFactor {
   // (2 per mono view).
   Status linearize(const Values& values, JacobianFactor* out) const override;
   LinearForm linearForm() const override;
-  // Schur-complement HessianFactor on the pose keys.
+  // Schur-complement HessianFactor on the pose keys (formed from linearizeSchur()).
   Status linearizeHessian(const Values& values, HessianFactor* out) const override;
+  // The same Schur complement in factored form: O(m) storage, never the (6m+1)² matrix.
+  bool hasSchurForm() const override;
+  Status linearizeSchur(const Values& values, SchurFactor* out) const override;
 
   // The factor's linearization at `values` (in its linearForm()), as a linear factor on its
   // pose keys that remembers `values` as its linearization point: used in place of this
@@ -120,8 +125,6 @@ class SmartStereoFactor final : public NonlinearFactor {
     Eigen::Matrix<double, 3, 6> F;
     Eigen::Matrix3d E;
     Eigen::Vector3d b;
-    Eigen::Matrix<double, 6, 3> FtE;
-    Eigen::Matrix<double, 6, 3> FtEP;
   };
 
   SmartStereoFactor(const std::vector<StereoObservation>& observations, const StereoCamera& camera,
@@ -130,7 +133,7 @@ class SmartStereoFactor final : public NonlinearFactor {
   // (and blocks F, E, b when `jacobians`); *error gets the factor's error.
   Status evaluate(const Values& values, bool jacobians, double* error) const;
   Status updateTriangulation(const Values& values) const;
-  void degenerateHessian(HessianFactor* out) const;
+  void degenerateSchur(SchurFactor* out) const;
   void degenerateJacobian(JacobianFactor* out) const;
 
   std::vector<StereoObservation> observations_;
@@ -144,11 +147,15 @@ class SmartStereoFactor final : public NonlinearFactor {
   mutable State state_ = State::kUntriangulated;
   mutable State triangulation_state_ = State::kUntriangulated;
   mutable Eigen::Vector3d point_ = Eigen::Vector3d::Zero();
+  // point_ is the valid landmark of the factor this one extends (withObservation): the
+  // first triangulation starts from it.
+  mutable bool has_seed_ = false;
   mutable std::vector<Pose3> T_w_b_;               // body poses at the current values
   mutable std::vector<Pose3> T_w_c_;               // camera poses at the current values
   mutable std::vector<Pose3> T_w_c_triangulated_;  // ... at the last triangulation
   mutable std::vector<ViewBlock> blocks_;
   mutable Eigen::MatrixXd workspace_;  // [E F b] for the null-space projection
+  mutable SchurFactor schur_;          // linearizeHessian() forms the matrix from it
 };
 
 const char* toString(SmartStereoFactor::State state);

@@ -65,8 +65,9 @@ void addPlane(const Pose3& T_w_c, const Eigen::Vector3d& n_c, double d_c, Eigen:
 }
 
 // Gauss-Newton on Σ‖π(p) - z‖² from p (modified in place); stops at a step that would put
-// the point behind a camera, keeping the last point in front.
-void refine(const StereoCalibration& K, const Pose3* T_w_c, const StereoMeasurement* z, int n,
+// the point behind a camera, keeping the last point in front. True when it converged (a
+// step below the tolerance).
+bool refine(const StereoCalibration& K, const Pose3* T_w_c, const StereoMeasurement* z, int n,
             const TriangulationParams& params, Eigen::Vector3d* p) {
   for (int it = 0; it < params.max_iterations; ++it) {
     Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
@@ -76,7 +77,7 @@ void refine(const StereoCalibration& K, const Pose3* T_w_c, const StereoMeasurem
       const Eigen::Vector3d p_c = T_w_c[i].transformTo(*p, nullptr, &d_pc_d_pw);
       StereoMeasurement zhat;
       Eigen::Matrix3d d_z_d_pc;
-      if (!StereoCamera::projectCamera(K, p_c, &zhat, &d_z_d_pc)) return;
+      if (!StereoCamera::projectCamera(K, p_c, &zhat, &d_z_d_pc)) return false;
       Eigen::Matrix3d J = d_z_d_pc * d_pc_d_pw;
       Eigen::Vector3d r = zhat - z[i];
       if (!usesRight(z[i], params)) {
@@ -87,16 +88,44 @@ void refine(const StereoCalibration& K, const Pose3* T_w_c, const StereoMeasurem
       g.noalias() += J.transpose() * r;
     }
     const Eigen::LDLT<Eigen::Matrix3d> ldlt(H);
-    if (ldlt.info() != Eigen::Success) return;
+    if (ldlt.info() != Eigen::Success) return false;
     const Eigen::Vector3d step = -ldlt.solve(g);
-    if (!step.allFinite()) return;
+    if (!step.allFinite()) return false;
     const Eigen::Vector3d next = *p + step;
     for (int i = 0; i < n; ++i) {
-      if (!(T_w_c[i].transformTo(next, nullptr, nullptr).z() > 0.0)) return;
+      if (!(T_w_c[i].transformTo(next, nullptr, nullptr).z() > 0.0)) return false;
     }
     *p = next;
-    if (step.norm() <= params.step_tolerance * (1.0 + p->norm())) return;
+    if (step.norm() <= params.step_tolerance * (1.0 + p->norm())) return true;
   }
+  return false;
+}
+
+// The normal equations of the planes of the pixel coordinates in the left camera frame
+// (stereo_calibration.h):
+//   u_left:  fx·x + skew·y + (cx - u_left)·z = 0
+//   u_right: fx·x + skew·y + (cx - u_right)·z - fx·b = 0
+//   v:       fy·y + (cy - v)·z = 0
+void planeSystem(const StereoCalibration& K, const Pose3* T_w_c, const StereoMeasurement* z, int n,
+                 const TriangulationParams& params, Eigen::Matrix3d* NtN, Eigen::Vector3d* Ntd) {
+  NtN->setZero();
+  Ntd->setZero();
+  for (int i = 0; i < n; ++i) {
+    addPlane(T_w_c[i], Eigen::Vector3d(K.fx, K.skew, K.cx - z[i][0]), 0.0, NtN, Ntd);
+    addPlane(T_w_c[i], Eigen::Vector3d(0.0, K.fy, K.cy - z[i][2]), 0.0, NtN, Ntd);
+    if (usesRight(z[i], params)) {
+      addPlane(T_w_c[i], Eigen::Vector3d(K.fx, K.skew, K.cx - z[i][1]), -K.fxb(), NtN, Ntd);
+    }
+  }
+}
+
+// The rank test: singular values of the plane system are the square roots of NᵀN's
+// eigenvalues, and σ_min / σ_max must reach rank_tolerance.
+bool wellConditioned(const Eigen::Matrix3d& NtN, const TriangulationParams& params) {
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
+  eig.computeDirect(NtN, Eigen::EigenvaluesOnly);
+  const Eigen::Vector3d& lambda = eig.eigenvalues();  // ascending
+  return lambda[2] > 0.0 && std::sqrt(std::max(lambda[0], 0.0) / lambda[2]) >= params.rank_tolerance;
 }
 
 }  // namespace
@@ -136,27 +165,10 @@ TriangulationResult triangulate(const StereoCalibration& K, const std::vector<Po
   if (n == 0) return TriangulationResult{};
   if (n == 1) return triangulateStereo(K, T_w_c[0], z[0], params);
 
-  // Planes of the pixel coordinates in the left camera frame (stereo_calibration.h):
-  //   u_left:  fx·x + skew·y + (cx - u_left)·z = 0
-  //   u_right: fx·x + skew·y + (cx - u_right)·z - fx·b = 0
-  //   v:       fy·y + (cy - v)·z = 0
-  Eigen::Matrix3d NtN = Eigen::Matrix3d::Zero();
-  Eigen::Vector3d Ntd = Eigen::Vector3d::Zero();
-  for (int i = 0; i < n; ++i) {
-    addPlane(T_w_c[i], Eigen::Vector3d(K.fx, K.skew, K.cx - z[i][0]), 0.0, &NtN, &Ntd);
-    addPlane(T_w_c[i], Eigen::Vector3d(0.0, K.fy, K.cy - z[i][2]), 0.0, &NtN, &Ntd);
-    if (usesRight(z[i], params)) {
-      addPlane(T_w_c[i], Eigen::Vector3d(K.fx, K.skew, K.cx - z[i][1]), -K.fxb(), &NtN, &Ntd);
-    }
-  }
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
-  eig.computeDirect(NtN, Eigen::EigenvaluesOnly);
-  const Eigen::Vector3d& lambda = eig.eigenvalues();  // ascending
-  // Singular values of the plane system are the square roots of NᵀN's eigenvalues.
-  if (!(lambda[2] > 0.0) ||
-      !(std::sqrt(std::max(lambda[0], 0.0) / lambda[2]) >= params.rank_tolerance)) {
-    return TriangulationResult{};  // kDegenerate
-  }
+  Eigen::Matrix3d NtN;
+  Eigen::Vector3d Ntd;
+  planeSystem(K, T_w_c.data(), z.data(), n, params, &NtN, &Ntd);
+  if (!wellConditioned(NtN, params)) return TriangulationResult{};  // kDegenerate
   Eigen::Vector3d p = NtN.ldlt().solve(-Ntd);
   if (!p.allFinite()) return TriangulationResult{};
   for (int i = 0; i < n; ++i) {
@@ -168,6 +180,30 @@ TriangulationResult triangulate(const StereoCalibration& K, const std::vector<Po
     }
   }
   refine(K, T_w_c.data(), z.data(), n, params, &p);
+  return check(K, T_w_c.data(), z.data(), n, p, params);
+}
+
+TriangulationResult triangulateFrom(const StereoCalibration& K, const std::vector<Pose3>& T_w_c,
+                                    const std::vector<StereoMeasurement>& z,
+                                    const Eigen::Vector3d& p_initial,
+                                    const TriangulationParams& params) {
+  CANOPY_CHECK(T_w_c.size() == z.size())
+      << "triangulateFrom: " << T_w_c.size() << " poses but " << z.size() << " measurements";
+  const int n = static_cast<int>(z.size());
+  if (n < 2) return triangulate(K, T_w_c, z, params);
+  Eigen::Matrix3d NtN;
+  Eigen::Vector3d Ntd;
+  planeSystem(K, T_w_c.data(), z.data(), n, params, &NtN, &Ntd);
+  if (!wellConditioned(NtN, params)) return TriangulationResult{};  // kDegenerate
+  Eigen::Vector3d p = p_initial;
+  bool in_front = p.allFinite();
+  for (int i = 0; i < n && in_front; ++i) {
+    in_front = T_w_c[i].transformTo(p, nullptr, nullptr).z() > 0.0;
+  }
+  if (!in_front || params.max_iterations == 0 ||
+      !refine(K, T_w_c.data(), z.data(), n, params, &p)) {
+    return triangulate(K, T_w_c, z, params);
+  }
   return check(K, T_w_c.data(), z.data(), n, p, params);
 }
 

@@ -73,6 +73,16 @@ TriangulationResult triangulate(const StereoCalibration& K, const std::vector<Po
                                 const std::vector<StereoMeasurement>& z,
                                 const TriangulationParams& params);
 
+// The same point as triangulate(), found by Gauss-Newton from `p_initial` (e.g. the point
+// of the previous linearization, with one more view or slightly moved poses): the linear
+// step is skipped. Falls back to triangulate() when the start is behind a camera or
+// Gauss-Newton does not converge within params.max_iterations (so with max_iterations 0,
+// the linear solution, as triangulate() gives it).
+TriangulationResult triangulateFrom(const StereoCalibration& K, const std::vector<Pose3>& T_w_c,
+                                    const std::vector<StereoMeasurement>& z,
+                                    const Eigen::Vector3d& p_initial,
+                                    const TriangulationParams& params);
+
 // The checks that follow triangulation, for a given point (cheirality, distance, outliers).
 TriangulationResult checkTriangulation(const StereoCalibration& K, const std::vector<Pose3>& T_w_c,
                                        const std::vector<StereoMeasurement>& z,

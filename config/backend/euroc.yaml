@@ -42,6 +42,7 @@ smoother:
   relinearize_skip: 1
   wildfire_threshold: 0.001
   fix_marginal_linearization: true   # first-estimate Jacobians on the marginal's keys
+  threads: 1                   # linearization and elimination threads (same results for any)
 
 initialization:
   # Prior standard deviations on the first state (a given state, e.g. ground truth).

@@ -83,13 +83,96 @@ void scatterAugmented(const std::vector<Run>& runs, int factor_cols, const Eigen
   (*W)(n, n) += I(factor_cols, factor_cols);
 }
 
-// Reused between calls (per thread): key positions, runs, and a Jacobian factor's
-// information.
+// Reused between calls (per thread): key positions, runs, a Jacobian factor's
+// information, and the stacked low-rank parts of the SchurFactors.
 struct ScatterWorkspace {
   std::vector<int> pos;
   std::vector<Run> runs;
   Eigen::MatrixXd work;
+  std::vector<const SchurFactor*> schurs;
+  std::vector<int> compact;  // by clique key: its row offset in U_all, or -1
+  Eigen::MatrixXd U_all;     // the U of every SchurFactor, side by side, compact rows
+  Eigen::MatrixXd UUt;       // -U_all·U_allᵀ (lower triangle)
 };
+
+// The block-diagonal part [D d; dᵀ c] of a SchurFactor, into the lower triangle of W.
+template <class M>
+void addSchurDiagonal(const CliqueLayout& layout, const SchurFactor& sf,
+                      const std::vector<int>& pos, M* W) {
+  const int n = static_cast<int>(W->rows()) - 1;
+  for (int i = 0; i < sf.numKeys(); ++i) {
+    const int ci = layout.offsets[pos[i]];
+    const int di = sf.dim(i);
+    // Whole block: its strict upper half is never read (as for the rest of W).
+    W->block(ci, ci, di, di) += sf.D(i);
+    W->block(n, ci, 1, di) += sf.d(i).transpose();
+  }
+  (*W)(n, n) += sf.c();
+}
+
+// The low-rank parts of all the clique's SchurFactors at once: -Σ_f U_f·U_fᵀ = -U·Uᵀ with U
+// their U_f side by side, on the compact rows of the clique keys that some SchurFactor
+// touches (plus the gradient row). One symmetric rank-3m update (Eigen's blocked kernel)
+// instead of a small 6x3·3x6 product per pair of keys per factor; then its blocks are
+// added to W by runs of keys consecutive both in U and in the clique.
+template <class M>
+void addSchurLowRank(const CliqueLayout& layout, ScatterWorkspace* ws, M* W) {
+  const int n = static_cast<int>(W->rows()) - 1;
+  const int num_keys = static_cast<int>(layout.keys.size());
+  std::vector<int>& compact = ws->compact;
+  compact.assign(num_keys, -1);
+  for (const SchurFactor* sf : ws->schurs) {
+    positionsOf(layout, sf->keys(), &ws->pos);
+    for (int p : ws->pos) compact[p] = 0;
+  }
+  int rows = 0;
+  for (int k = 0; k < num_keys; ++k) {
+    if (compact[k] < 0) continue;
+    compact[k] = rows;
+    rows += layout.offsets[k + 1] - layout.offsets[k];
+  }
+  const int cols = SchurFactor::kRank * static_cast<int>(ws->schurs.size());
+  ws->U_all.setZero(rows + 1, cols);
+  for (std::size_t f = 0; f < ws->schurs.size(); ++f) {
+    const SchurFactor& sf = *ws->schurs[f];
+    positionsOf(layout, sf.keys(), &ws->pos);
+    const int c = SchurFactor::kRank * static_cast<int>(f);
+    for (int i = 0; i < sf.numKeys(); ++i) {
+      ws->U_all.block(compact[ws->pos[i]], c, sf.dim(i), SchurFactor::kRank) = sf.U(i);
+    }
+    ws->U_all.block(rows, c, 1, SchurFactor::kRank) = sf.ub();
+  }
+  ws->UUt.setZero(rows + 1, rows + 1);
+  ws->UUt.selfadjointView<Eigen::Lower>().rankUpdate(ws->U_all, -1.0);
+  // Runs of touched keys that are consecutive in the clique: compact and clique offsets
+  // then advance together.
+  ws->runs.clear();
+  for (int k = 0; k < num_keys; ++k) {
+    if (compact[k] < 0) continue;
+    const int dim = layout.offsets[k + 1] - layout.offsets[k];
+    if (k > 0 && compact[k - 1] >= 0) {
+      ws->runs.back().dim += dim;
+    } else {
+      ws->runs.push_back({compact[k], layout.offsets[k], dim});
+    }
+  }
+  for (const Run& a : ws->runs) {
+    for (const Run& b : ws->runs) {
+      if (b.clique_offset > a.clique_offset) break;
+      if (&a != &b) {
+        W->block(a.clique_offset, b.clique_offset, a.dim, b.dim) +=
+            ws->UUt.block(a.factor_offset, b.factor_offset, a.dim, b.dim);
+        continue;
+      }
+      for (int c = 0; c < a.dim; ++c) {
+        W->col(a.clique_offset + c).segment(a.clique_offset + c, a.dim - c) +=
+            ws->UUt.col(a.factor_offset + c).segment(a.factor_offset + c, a.dim - c);
+      }
+    }
+    W->block(n, a.clique_offset, 1, a.dim) += ws->UUt.block(rows, a.factor_offset, 1, a.dim);
+  }
+  (*W)(n, n) += ws->UUt(rows, rows);
+}
 
 // Adds a gathered factor's augmented information to the lower triangle of W. A Jacobian
 // factor's [A b]ᵀ[A b] is formed at the factor's own size and then scattered (never at
@@ -98,6 +181,11 @@ template <class M>
 void addToAugmented(const CliqueLayout& layout, const GatheredFactor& factor, M* W,
                     ScatterWorkspace* ws) {
   positionsOf(layout, factor.keys(), &ws->pos);
+  if (const SchurFactor* sf = factor.schur) {
+    addSchurDiagonal(layout, *sf, ws->pos, W);
+    ws->schurs.push_back(sf);
+    return;
+  }
   if (const JacobianFactor* jf = factor.jacobian) {
     if (jf->rows() == 0) return;
     const int m = jf->cols() + 1;
@@ -110,6 +198,15 @@ void addToAugmented(const CliqueLayout& layout, const GatheredFactor& factor, M*
   }
   runsOf(layout, *factor.hessian, ws->pos, &ws->runs);
   scatterAugmented(ws->runs, factor.hessian->cols(), factor.hessian->augmentedInformation(), W);
+}
+
+// All the gathered factors' augmented information, into the lower triangle of W.
+template <class M>
+void addAllToAugmented(const CliqueLayout& layout, const std::vector<GatheredFactor>& factors,
+                       M* W, ScatterWorkspace* ws) {
+  ws->schurs.clear();
+  for (const GatheredFactor& f : factors) addToAugmented(layout, f, W, ws);
+  if (!ws->schurs.empty()) addSchurLowRank(layout, ws, W);
 }
 
 // First pivot index at which an unblocked Cholesky of the lower-triangular symmetric M
@@ -141,6 +238,11 @@ void separatorOf(const CliqueLayout& layout, std::vector<Key>* keys, std::vector
   }
 }
 
+Status nonFinite(const CliqueLayout& layout) {
+  return Status(StatusCode::kNonFinite,
+                "non-finite information gathered on key " + layout.keys.front().toString());
+}
+
 Status notPositiveDefinite(const CliqueLayout& layout, int scalar) {
   int k = 0;
   while (k + 1 < static_cast<int>(layout.keys.size()) && layout.offsets[k + 1] <= scalar) ++k;
@@ -160,13 +262,12 @@ Status eliminateCholesky(const CliqueLayout& layout, const std::vector<GatheredF
   thread_local std::vector<double> buffer;
   if (buffer.size() < static_cast<std::size_t>((n + 1) * (n + 1))) buffer.resize((n + 1) * (n + 1));
   Eigen::Map<Eigen::MatrixXd> W(buffer.data(), n + 1, n + 1);
-  W.setZero();
+  // Only W's lower triangle is ever read (its strict upper part keeps whatever the buffer
+  // held, and the scatter may add to it harmlessly).
+  for (int j = 0; j <= n; ++j) W.col(j).tail(n + 1 - j).setZero();
   thread_local ScatterWorkspace ws;
-  for (const GatheredFactor& f : factors) addToAugmented(layout, f, &W, &ws);
-  if (!W.allFinite()) {
-    return Status(StatusCode::kNonFinite,
-                  "non-finite information gathered on key " + layout.keys.front().toString());
-  }
+  addAllToAugmented(layout, factors, &W, &ws);
+  if (!W.diagonal().allFinite()) return nonFinite(layout);
   // Partial Cholesky: W_FF = L·Lᵀ, then [R_FS d] = L⁻¹·[W_SF; W_bF]ᵀ and the Schur
   // complement on (S, b) is W_(S,b)(S,b) - [R_FS d]ᵀ[R_FS d].
   thread_local Eigen::VectorXd H_diag;
@@ -175,16 +276,23 @@ Status eliminateCholesky(const CliqueLayout& layout, const std::vector<GatheredF
   Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>, Eigen::Lower> llt(W_FF);
   if (llt.info() != Eigen::Success) {
     Eigen::MatrixXd fresh = Eigen::MatrixXd::Zero(n + 1, n + 1);
-    for (const GatheredFactor& f : factors) addToAugmented(layout, f, &fresh, &ws);
+    addAllToAugmented(layout, factors, &fresh, &ws);
     return notPositiveDefinite(layout, failingPivot(fresh, nf));
   }
   for (int j = 0; j < nf; ++j) {
+    if (!std::isfinite(W(j, j))) return nonFinite(layout);
     if (!(W(j, j) * W(j, j) >= kPivotTolerance * H_diag[j])) return notPositiveDefinite(layout, j);
   }
   const auto L = W.topLeftCorner(nf, nf).triangularView<Eigen::Lower>();
   // B = W_(S,b),F (ns+1 x nf); solve B·L⁻ᵀ, i.e. (L⁻¹·Bᵀ)ᵀ.
   auto B = W.bottomLeftCorner(ns + 1, nf);
   L.transpose().solveInPlace<Eigen::OnTheRight>(B);  // B ← B·L⁻ᵀ
+  // A non-finite entry gathered on a frontal shows in the conditional, the lower part of
+  // W's first nf columns; one only on the separator reaches the parent's conditional
+  // through the marginal. O(nf·n), where a check of all of W cost O(n²) every clique.
+  for (int j = 0; j < nf; ++j) {
+    if (!W.col(j).tail(n + 1 - j).allFinite()) return nonFinite(layout);
+  }
   conditional->resize(nf, n + 1);
   conditional->leftCols(nf) = W.topLeftCorner(nf, nf).transpose().triangularView<Eigen::Upper>();
   conditional->rightCols(ns + 1) = B.transpose();
@@ -207,13 +315,20 @@ Status eliminateQr(const CliqueLayout& layout, const std::vector<GatheredFactor>
   const int ns = n - nf;
   int total_rows = 0;
   std::vector<JacobianFactor> converted(factors.size());
+  std::vector<HessianFactor> from_schur(factors.size());
+  std::vector<const HessianFactor*> hessian(factors.size(), nullptr);
   for (std::size_t i = 0; i < factors.size(); ++i) {
     if (const JacobianFactor* jf = factors[i].jacobian) {
       total_rows += jf->rows();
-    } else {
-      factors[i].hessian->toJacobian(&converted[i]);
-      total_rows += converted[i].rows();
+      continue;
     }
+    hessian[i] = factors[i].hessian;
+    if (factors[i].schur != nullptr) {
+      factors[i].schur->toHessian(&from_schur[i]);
+      hessian[i] = &from_schur[i];
+    }
+    hessian[i]->toJacobian(&converted[i]);
+    total_rows += converted[i].rows();
   }
   Eigen::MatrixXd Ab = Eigen::MatrixXd::Zero(std::max(total_rows, n + 1), n + 1);
   std::vector<int> pos;
@@ -227,7 +342,7 @@ Status eliminateQr(const CliqueLayout& layout, const std::vector<GatheredFactor>
       Ab.block(row, n, jf->rows(), 1) = jf->b();
       row += jf->rows();
     } else {
-      const HessianFactor& hf = *factors[i].hessian;
+      const HessianFactor& hf = *hessian[i];
       const Eigen::MatrixXd& R = converted[i].matrix();
       for (int k = 0; k < hf.numKeys(); ++k) {
         Ab.block(row, layout.offsets[pos[k]], R.rows(), hf.dim(k)) =

@@ -7,7 +7,8 @@
 //     stored as the F x (F + S + 1) matrix [R_FF R_FS | d], and
 //   - the marginal factor on S that is passed to the parent.
 // Cholesky forms the augmented Hessian [H h; hᵀ c] of the gathered factors and factors its
-// frontal block in place (partial Cholesky); the marginal is the Schur complement, a
+// frontal block in place (partial Cholesky); SchurFactors are added in their factored form
+// (their block diagonals, then one symmetric rank update with all their low-rank parts); the marginal is the Schur complement, a
 // HessianFactor. QR stacks the whitened Jacobians [A | b] and triangularizes them with
 // Householder reflections; the marginal is the remaining rows, a JacobianFactor. Both give
 // the same conditional up to the signs of R's rows.
@@ -21,15 +22,18 @@
 #include "core/graph/key.h"
 #include "core/linear/hessian_factor.h"
 #include "core/linear/jacobian_factor.h"
+#include "core/linear/schur_factor.h"
 
 namespace canopy {
 
-// A factor gathered into a clique: exactly one of the two pointers is set.
+// A factor gathered into a clique: exactly one of the three pointers is set.
 struct GatheredFactor {
   const JacobianFactor* jacobian = nullptr;
   const HessianFactor* hessian = nullptr;
+  const SchurFactor* schur = nullptr;
   const std::vector<Key>& keys() const {
-    return jacobian != nullptr ? jacobian->keys() : hessian->keys();
+    if (jacobian != nullptr) return jacobian->keys();
+    return hessian != nullptr ? hessian->keys() : schur->keys();
   }
 };
 

@@ -78,9 +78,9 @@ void eliminateSymbolic(int n, const std::vector<std::vector<int>>& factors,
   std::vector<int>& merge_child = ws->merge_child;  // the child merged into p's clique
   merge_child.assign(n, -1);
   for (int j = 0; j + 1 < n; ++j) {
-    const int p = parent[j];
-    const bool same_group = merge_groups == nullptr || (*merge_groups)[j] == (*merge_groups)[p];
-    if (p == j + 1 && S[j].size() == S[p].size() + 1 && same_group) merge_child[p] = j;
+    const int p = parent[j];  // -1 for a root: test p first, it indexes merge_groups
+    if (p != j + 1 || S[j].size() != S[p].size() + 1) continue;
+    if (merge_groups == nullptr || (*merge_groups)[j] == (*merge_groups)[p]) merge_child[p] = j;
   }
   // A clique is identified by its last (highest) variable: a variable that is not merged
   // into its parent. Walk down the merge chain to collect the frontals.

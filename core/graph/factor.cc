@@ -9,4 +9,9 @@ Status NonlinearFactor::linearizeHessian(const Values& values, HessianFactor* ou
   return Status::ok();
 }
 
+Status NonlinearFactor::linearizeSchur(const Values& /*values*/, SchurFactor* /*out*/) const {
+  return Status(StatusCode::kFailedPrecondition,
+                "this factor has no Schur form (hasSchurForm() is false)");
+}
+
 }  // namespace canopy

@@ -22,6 +22,7 @@
 #include "core/graph/values.h"
 #include "core/linear/hessian_factor.h"
 #include "core/linear/jacobian_factor.h"
+#include "core/linear/schur_factor.h"
 
 namespace canopy {
 
@@ -50,6 +51,12 @@ class NonlinearFactor {
   // The same quadratic model in information form ½(δᵀGδ - 2gᵀδ + f), into *out (storage
   // reused when the shape is unchanged). The default forms it from linearize().
   virtual Status linearizeHessian(const Values& values, HessianFactor* out) const;
+  // Hessian-form factors whose information is the Schur complement of an eliminated point
+  // (block diagonal minus rank 3, core/linear/schur_factor.h) can give it in that factored
+  // form, which Isam2's Cholesky cliques consume without forming the dense matrix. Only
+  // called when hasSchurForm(); the default refuses (kFailedPrecondition).
+  virtual bool hasSchurForm() const { return false; }
+  virtual Status linearizeSchur(const Values& values, SchurFactor* out) const;
 
  private:
   std::vector<Key> keys_;

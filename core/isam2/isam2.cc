@@ -2,22 +2,25 @@
 
 #include <algorithm>
 #include <chrono>
+#include <condition_variable>
+#include <functional>
+#include <limits>
 #include <memory>
+#include <mutex>
 #include <sstream>
 #include <string>
+#include <tuple>
 #include <unordered_set>
 
 #include "core/bayes_tree/symbolic_elimination.h"
-#include "core/graph/linearized_factor.h"
+#include "core/common/timing.h"
 #include "core/inference/ordering.h"
+#include "core/isam2/linearize_for.h"
 
 namespace canopy {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double secondsSince(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
+using Clock = SteadyClock;
 
 const std::vector<FactorSlot> kNoSlots;
 
@@ -38,16 +41,6 @@ void groupBy(const std::vector<int>& group_of, int num_groups, std::vector<int>*
   }
   for (int g = num_groups; g > 0; --g) b[g] = b[g - 1];
   b[0] = 0;
-}
-
-// Linearizes `factor` at `theta` into the form the eliminator wants: Hessian-form factors
-// (smart factors, Hessian marginals) stay in information form under Cholesky.
-Status linearizeFor(const NonlinearFactor& factor, const Values& theta, Factorization factorization,
-                    CachedLinearization* out) {
-  out->is_hessian = factorization == Factorization::kCholesky &&
-                    factor.linearForm() == NonlinearFactor::LinearForm::kHessian;
-  return out->is_hessian ? factor.linearizeHessian(theta, &out->hessian)
-                         : factor.linearize(theta, &out->jacobian);
 }
 
 }  // namespace
@@ -89,6 +82,7 @@ struct Isam2::Staged {
 Isam2::Isam2(const Isam2Options& options)
     : options_(options), dogleg_delta_(options.dogleg.initial_delta) {
   graph_.setReuseSlots(options_.find_unused_factor_slots);
+  if (options_.threads > 1) pool_ = std::make_unique<ThreadPool>(options_.threads);
 }
 
 const std::vector<FactorSlot>& Isam2::factorsOf(Key key) const {
@@ -96,11 +90,8 @@ const std::vector<FactorSlot>& Isam2::factorsOf(Key key) const {
   return it == variable_index_.end() ? kNoSlots : it->second;
 }
 
-Status Isam2::thresholdFor(Key key, int dim, Eigen::VectorXd* threshold) const {
-  if (options_.relinearize_thresholds.empty()) {
-    threshold->setConstant(dim, options_.relinearize_threshold);
-    return Status::ok();
-  }
+Status Isam2::checkThreshold(Key key, int dim) const {
+  if (options_.relinearize_thresholds.empty()) return Status::ok();
   auto it = options_.relinearize_thresholds.find(key.chr());
   if (it == options_.relinearize_thresholds.end()) {
     return Status(StatusCode::kInvalidArgument,
@@ -113,8 +104,16 @@ Status Isam2::thresholdFor(Key key, int dim, Eigen::VectorXd* threshold) const {
                       std::to_string(it->second.size()) + " entries, key " + key.toString() +
                       " has dimension " + std::to_string(dim));
   }
-  *threshold = it->second;
   return Status::ok();
+}
+
+bool Isam2::aboveThreshold(Key key, const Eigen::VectorXd& d) const {
+  if (options_.relinearize_thresholds.empty()) {
+    return d.size() > 0 && d.cwiseAbs().maxCoeff() > options_.relinearize_threshold;
+  }
+  // Every key's character and dimension were checked when its value was new.
+  const Eigen::VectorXd& thr = options_.relinearize_thresholds.find(key.chr())->second;
+  return (d.cwiseAbs().array() > thr.array()).any();
 }
 
 Status Isam2::validate(const FactorGraph& new_factors, const Values& new_values,
@@ -171,12 +170,9 @@ Status Isam2::validate(const FactorGraph& new_factors, const Values& new_values,
           "constrained key " + key.toString() + " has negative group " + std::to_string(group));
     }
   }
-  if (!options_.relinearize_thresholds.empty()) {
-    Eigen::VectorXd thr;
-    for (const Values* v : {&theta_, &new_values}) {
-      for (const auto& [key, value] : *v)
-        CANOPY_RETURN_IF_ERROR(thresholdFor(key, tangentDim(value), &thr));
-    }
+  // The thresholds are fixed options: the keys already in θ passed this check when new.
+  for (const auto& [key, value] : new_values) {
+    CANOPY_RETURN_IF_ERROR(checkThreshold(key, tangentDim(value)));
   }
   return Status::ok();
 }
@@ -210,11 +206,8 @@ Isam2Result Isam2::update(FactorGraph&& new_factors, const Values& new_values,
   if (check_relin) {
     const std::unordered_set<Key> no_relin(params.no_relin_keys.begin(),
                                            params.no_relin_keys.end());
-    Eigen::VectorXd thr;
     for (const auto& [key, d] : delta_) {
-      if (no_relin.count(key) != 0) continue;
-      if (!thresholdFor(key, static_cast<int>(d.size()), &thr).isOk()) continue;  // validated above
-      if ((d.cwiseAbs().array() > thr.array()).any()) staged.relin.insert(key);
+      if (no_relin.count(key) == 0 && aboveThreshold(key, d)) staged.relin.insert(key);
     }
   }
   result.seconds_relinearize += secondsSince(t_relin);
@@ -306,6 +299,10 @@ Status Isam2::stageAndEliminate(Staged* st) {
         if (top.count(child.get()) == 0) st->orphans.push_back(child.get());
       }
     }
+    // In key order, not in the set's pointer order: where the cliques were allocated must
+    // not change the ordering's input or the order in which marginals are summed.
+    std::sort(st->orphans.begin(), st->orphans.end(),
+              [](const Clique* a, const Clique* b) { return a->frontal(0) < b->frontal(0); });
   }
 
   // Factors of the top: those whose variables are all affected (the others' information is
@@ -322,30 +319,105 @@ Status Isam2::stageAndEliminate(Staged* st) {
   std::sort(st->top_slots.begin(), st->top_slots.end());  // deterministic order
   st->top_slot_linear.resize(st->top_slots.size());
   st->top_slot_fresh.assign(st->top_slots.size(), 0);
+  // The factors to linearize: stale top slots (their variables moved, or no cache), then the
+  // new factors (at θ, which now holds the new values). Independent of each other, so they
+  // may run on several threads; the first failure in this order is reported.
+  std::vector<int>& work = ws.linearize;
+  work.clear();
   for (std::size_t i = 0; i < st->top_slots.size(); ++i) {
     const FactorSlot s = st->top_slots[i];
-    const NonlinearFactor* f = graph_.at(s);
     bool stale =
         !options_.cache_linearized_factors || s >= linear_valid_.size() || !linear_valid_[s];
-    for (Key k : f->keys()) stale = stale || st->relin.count(k) != 0;
+    for (Key k : graph_.at(s)->keys()) stale = stale || st->relin.count(k) != 0;
     if (!stale) continue;
     st->top_slot_fresh[i] = 1;
-    const Status ls = linearizeFor(*f, theta_, options_.factorization, &st->top_slot_linear[i]);
-    if (!ls.isOk())
-      return Status(ls.code(), "factor slot " + std::to_string(s) + ": " + ls.message());
-    ++st->factors_recalculated;
+    work.push_back(static_cast<int>(i));
   }
-  // New factors, linearized at θ (which now holds the new values).
+  const int num_stale = static_cast<int>(work.size());
   st->new_linear.resize(st->new_factors.size());
-  for (std::size_t i = 0; i < st->new_factors.size(); ++i) {
-    const Status ls =
-        linearizeFor(*st->new_factors[i], theta_, options_.factorization, &st->new_linear[i]);
-    if (!ls.isOk())
-      return Status(ls.code(), "new factor " + std::to_string(i) + ": " + ls.message());
-    ++st->factors_recalculated;
+  for (std::size_t i = 0; i < st->new_factors.size(); ++i) work.push_back(static_cast<int>(i));
+  ws.linearize_status.assign(work.size(), Status::ok());
+  auto linearizeOne = [&](int w) {
+    const int i = work[w];
+    const bool existing = w < num_stale;
+    const NonlinearFactor& f = existing ? *graph_.at(st->top_slots[i]) : *st->new_factors[i];
+    CachedLinearization* out = existing ? &st->top_slot_linear[i] : &st->new_linear[i];
+    ws.linearize_status[w] = detail::linearizeFor(f, theta_, options_.factorization, out);
+  };
+  if (pool_ != nullptr) {
+    pool_->parallelFor(static_cast<int>(work.size()), linearizeOne);
+  } else {
+    for (int w = 0; w < static_cast<int>(work.size()); ++w) linearizeOne(w);
   }
+  for (std::size_t w = 0; w < work.size(); ++w) {
+    const Status& ls = ws.linearize_status[w];
+    if (ls.isOk()) continue;
+    return Status(ls.code(), (static_cast<int>(w) < num_stale
+                                  ? "factor slot " + std::to_string(st->top_slots[work[w]])
+                                  : "new factor " + std::to_string(work[w])) +
+                                 ": " + ls.message());
+  }
+  st->factors_recalculated = static_cast<int>(work.size());
   st->seconds_relinearize = secondsSince(t_relin);
   return eliminateTop(st);
+}
+
+Status Isam2::eliminateInParallel(int num_cliques,
+                                  const std::function<Status(int)>& eliminate_one) {
+  // Cliques are numbered children first, and the pool hands indices out in increasing
+  // order: a clique waits for its children, which are already taken by running threads, so
+  // independent subtrees proceed side by side and nothing deadlocks. The reported failure
+  // is the lowest failing clique, as the sequential loop would report; a clique whose child
+  // failed is skipped.
+  TopWorkspace& ws = top_ws_;
+  ws.clique_state.assign(num_cliques, 0);  // 0 pending, 1 done, 2 failed or skipped
+  ws.clique_status.assign(num_cliques, Status::ok());
+  std::mutex mutex;
+  std::condition_variable finished;
+  pool_->parallelFor(num_cliques, [&](int c) {
+    bool children_ok = true;
+    {
+      std::unique_lock<std::mutex> lock(mutex);
+      for (int i = ws.children_begin[c]; i < ws.children_begin[c + 1]; ++i) {
+        const int child = ws.children[i];
+        finished.wait(lock, [&] { return ws.clique_state[child] != 0; });
+        children_ok = children_ok && ws.clique_state[child] == 1;
+      }
+    }
+    Status st = children_ok ? eliminate_one(c) : Status::ok();
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      ws.clique_state[c] = children_ok && st.isOk() ? 1 : 2;
+      ws.clique_status[c] = std::move(st);
+    }
+    finished.notify_all();
+  });
+  for (int c = 0; c < num_cliques; ++c) {
+    if (!ws.clique_status[c].isOk()) return ws.clique_status[c];
+  }
+  return Status::ok();
+}
+
+void Isam2::timeGroups(const std::unordered_map<Key, std::int64_t>& times,
+                       const std::vector<int>& user_groups, std::vector<int>* groups) {
+  // Rank of (user group, time) among the top's variables; no time sorts after every time.
+  TopWorkspace& ws = top_ws_;
+  const int n = static_cast<int>(ws.vars.size());
+  ws.time_rank.resize(n);
+  for (int v = 0; v < n; ++v) {
+    const auto it = times.find(ws.vars[v]);
+    const std::int64_t t =
+        it == times.end() ? std::numeric_limits<std::int64_t>::max() : it->second;
+    ws.time_rank[v] = {user_groups[v], t, v};
+  }
+  std::sort(ws.time_rank.begin(), ws.time_rank.end());
+  int rank = -1;
+  for (int i = 0; i < n; ++i) {
+    const auto& [g, t, v] = ws.time_rank[i];
+    if (i == 0 || g != std::get<0>(ws.time_rank[i - 1]) || t != std::get<1>(ws.time_rank[i - 1]))
+      ++rank;
+    (*groups)[v] = rank;
+  }
 }
 
 Status Isam2::eliminateTop(Staged* st) {
@@ -392,16 +464,24 @@ Status Isam2::eliminateTop(Staged* st) {
   std::sort(st->unused_keys.begin(), st->unused_keys.end());
   const int n = static_cast<int>(vars.size());
 
-  // Constrained ordering: user groups first, and inside each group the variables touched
-  // by new factors last, so that they end up near the root where the next update will
-  // touch them again (Kaess et al. 2012, §4.1).
+  // Constrained ordering: user groups first, and inside each group either the variables'
+  // times (params.order_by_time; also what cliques may not mix) or the variables touched by
+  // new factors last, so that they end up near the root where the next update will touch
+  // them again (Kaess et al. 2012, §4.1).
   std::vector<int> groups(n, 0);
   std::vector<int> user_groups(n, 0);
   for (int v = 0; v < n; ++v) {
     auto it = st->params->constrained_keys.find(vars[v]);
     user_groups[v] =
         it == st->params->constrained_keys.end() ? st->params->unconstrained_group : it->second;
-    groups[v] = 2 * user_groups[v] + (ws.observed.contains(vars[v]) ? 1 : 0);
+  }
+  if (st->params->order_by_time != nullptr) {
+    timeGroups(*st->params->order_by_time, user_groups, &groups);
+    user_groups = groups;
+  } else {
+    for (int v = 0; v < n; ++v) {
+      groups[v] = 2 * user_groups[v] + (ws.observed.contains(vars[v]) ? 1 : 0);
+    }
   }
   // CCOLAMD wants groups in [0, n): compress them, keeping their order.
   std::vector<int> distinct = groups;
@@ -437,10 +517,10 @@ Status Isam2::eliminateTop(Staged* st) {
   groupBy(ws.parents, num_cliques, &ws.children_begin, &ws.children);
   st->cliques.resize(num_cliques);
   st->clique_parent.resize(num_cliques);
-  std::vector<GatheredFactor>& gathered_factors = ws.gathered;
-  for (int c = 0; c < num_cliques; ++c) {
+  // One clique: its layout, its gathered factors (the linear factors that start there, the
+  // orphans' cached marginals, its children's marginals), and its elimination.
+  auto eliminateOne = [&](int c) {
     const SymbolicClique& sc = symbolic.cliques[c];
-    st->clique_parent[c] = sc.parent;
     auto clique = std::make_unique<Clique>();
     CliqueLayout& L = clique->layout;
     L.num_frontals = static_cast<int>(sc.frontals.size());
@@ -453,6 +533,7 @@ Status Isam2::eliminateTop(Staged* st) {
     };
     for (int p : sc.frontals) addKey(p);
     for (int p : sc.separator) addKey(p);
+    thread_local std::vector<GatheredFactor> gathered_factors;
     gathered_factors.clear();
     for (int i = ws.factors_begin[c]; i < ws.factors_begin[c + 1]; ++i) {
       const int f = ws.factors[i];
@@ -472,8 +553,14 @@ Status Isam2::eliminateTop(Staged* st) {
     }
     const Status es = eliminateClique(L, gathered_factors, options_.factorization,
                                       &clique->conditional, &clique->marginal);
-    if (!es.isOk()) return es;
-    st->cliques[c] = std::move(clique);
+    if (es.isOk()) st->cliques[c] = std::move(clique);
+    return es;
+  };
+  for (int c = 0; c < num_cliques; ++c) st->clique_parent[c] = symbolic.cliques[c].parent;
+  if (pool_ == nullptr || num_cliques < 2) {
+    for (int c = 0; c < num_cliques; ++c) CANOPY_RETURN_IF_ERROR(eliminateOne(c));
+  } else {
+    CANOPY_RETURN_IF_ERROR(eliminateInParallel(num_cliques, eliminateOne));
   }
   st->orphan_parent.resize(st->orphans.size());
   for (std::size_t o = 0; o < st->orphans.size(); ++o) {
@@ -483,20 +570,37 @@ Status Isam2::eliminateTop(Staged* st) {
   return Status::ok();
 }
 
+void Isam2::removeFromVariableIndex(const std::unordered_set<FactorSlot>& slots,
+                                    std::vector<Key>* keys) {
+  // One pass over each key's slot list, however many of its factors go (a smart factor
+  // swapped for its extension leaves every pose of its track each keyframe).
+  std::vector<char>& gone = top_ws_.slot_removed;
+  if (gone.size() < graph_.numSlots()) gone.resize(graph_.numSlots(), 0);
+  KeyTable& seen = top_ws_.removed_keys;
+  seen.clear(2 * theta_.size());
+  keys->clear();
+  for (FactorSlot s : slots) {
+    gone[s] = 1;
+    for (Key k : graph_.at(s)->keys()) {
+      if (seen.insert(k, 0).second) keys->push_back(k);
+    }
+  }
+  for (Key k : *keys) {
+    std::vector<FactorSlot>& list = variable_index_[k];
+    list.erase(std::remove_if(list.begin(), list.end(), [&](FactorSlot s) { return gone[s] != 0; }),
+               list.end());
+  }
+  for (FactorSlot s : slots) gone[s] = 0;
+  std::sort(keys->begin(), keys->end());
+}
+
 void Isam2::commit(Staged* st, Isam2Result* result) {
   // Factors: removals, then additions (which may reuse the freed slots).
-  std::unordered_set<Key> removed_keys;
+  removeFromVariableIndex(st->removed, &result->keys_with_removed_factors);
   for (FactorSlot s : st->removed) {
-    for (Key k : graph_.at(s)->keys()) {
-      removed_keys.insert(k);
-      auto& slots = variable_index_[k];
-      slots.erase(std::remove(slots.begin(), slots.end(), s), slots.end());
-    }
     linear_valid_[s] = 0;
     (void)graph_.remove(s);
   }
-  result->keys_with_removed_factors.assign(removed_keys.begin(), removed_keys.end());
-  std::sort(result->keys_with_removed_factors.begin(), result->keys_with_removed_factors.end());
   for (std::size_t i = 0; i < st->top_slots.size(); ++i) {
     if (st->top_slot_fresh[i]) linear_cache_[st->top_slots[i]] = std::move(st->top_slot_linear[i]);
     linear_valid_[st->top_slots[i]] = 1;
@@ -581,251 +685,6 @@ void Isam2::commit(Staged* st, Isam2Result* result) {
     for (Key k : st->order) result->detail[k].reeliminated = true;
     for (Key k : st->observed) result->detail[k].observed = true;
   }
-}
-
-namespace {
-
-double squaredNorm(const BayesTree::DeltaMap& v) {
-  double s = 0.0;
-  for (const auto& [key, d] : v) s += d.squaredNorm();
-  return s;
-}
-
-// a·x + b·y, key by key (x and y have the same keys).
-BayesTree::DeltaMap combine(double a, const BayesTree::DeltaMap& x, double b,
-                            const BayesTree::DeltaMap& y) {
-  BayesTree::DeltaMap out;
-  out.reserve(x.size());
-  for (const auto& [key, d] : x) out.emplace(key, a * d + b * y.at(key));
-  return out;
-}
-
-}  // namespace
-
-void Isam2::doglegStep(Isam2Result* result) {
-  // The linear model is M(δ) = ½ Σ_cliques ‖[R_FF R_FS]·δ_c - d_c‖². Its gradient at 0 is
-  // -g with g = Σ Rᵀd, and the Cauchy point along g is α·g, α = ‖g‖²/‖R·g‖².
-  const std::vector<const Clique*> cliques = tree_.cliquesTopDown();
-  BayesTree::DeltaMap g;
-  for (const auto& [key, d] : newton_) g[key] = Eigen::VectorXd::Zero(d.size());
-  auto stacked = [](const Clique& c, const BayesTree::DeltaMap& v) {
-    Eigen::VectorXd x(c.layout.dim());
-    for (std::size_t k = 0; k < c.layout.keys.size(); ++k) {
-      x.segment(c.layout.offsets[k], c.layout.offsets[k + 1] - c.layout.offsets[k]) =
-          v.at(c.layout.keys[k]);
-    }
-    return x;
-  };
-  double m0 = 0.0;
-  for (const Clique* c : cliques) {
-    const int n = c->layout.dim();
-    const Eigen::VectorXd Rtd = c->conditional.leftCols(n).transpose() * c->conditional.col(n);
-    for (std::size_t k = 0; k < c->layout.keys.size(); ++k) {
-      g[c->layout.keys[k]] +=
-          Rtd.segment(c->layout.offsets[k], c->layout.offsets[k + 1] - c->layout.offsets[k]);
-    }
-    m0 += 0.5 * c->conditional.col(n).squaredNorm();
-  }
-  double Rg2 = 0.0;
-  for (const Clique* c : cliques) {
-    Rg2 += (c->conditional.leftCols(c->layout.dim()) * stacked(*c, g)).squaredNorm();
-  }
-  const double g2 = squaredNorm(g);
-  const BayesTree::DeltaMap sd = combine(Rg2 > 0.0 ? g2 / Rg2 : 0.0, g, 0.0, g);
-  const double sd_norm = std::sqrt(squaredNorm(sd));
-  const double gn_norm = std::sqrt(squaredNorm(newton_));
-  auto model = [&](const BayesTree::DeltaMap& step) {
-    double m = 0.0;
-    for (const Clique* c : cliques) {
-      const int n = c->layout.dim();
-      m += 0.5 *
-           (c->conditional.leftCols(n) * stacked(*c, step) - c->conditional.col(n)).squaredNorm();
-    }
-    return m;
-  };
-  double error0 = 0.0;
-  const bool have_error = graph_.error(theta_, &error0).isOk();
-  BayesTree::DeltaMap step;
-  bool accepted = !have_error;  // without an error to compare, the first step is taken
-  int trials = 0;
-  for (; trials < options_.dogleg.max_trials; ++trials) {
-    const double radius = dogleg_delta_;
-    double step_norm;
-    if (gn_norm <= radius) {
-      step = newton_;
-      step_norm = gn_norm;
-    } else if (sd_norm >= radius) {
-      step = combine(radius / sd_norm, sd, 0.0, sd);
-      step_norm = radius;
-    } else {
-      // δ = sd + τ(gn - sd) with ‖δ‖ = radius, τ ∈ [0, 1].
-      const BayesTree::DeltaMap diff = combine(1.0, newton_, -1.0, sd);
-      double a = squaredNorm(diff), b = 0.0;
-      for (const auto& [key, d] : sd) b += d.dot(diff.at(key));
-      const double c = sd_norm * sd_norm - radius * radius;
-      const double tau = (-b + std::sqrt(std::max(0.0, b * b - a * c))) / a;
-      step = combine(1.0, sd, tau, diff);
-      step_norm = radius;
-    }
-    if (!have_error) break;
-    Values moved = theta_;
-    for (const auto& [key, d] : step) moved.boxplusInPlace(key, d.data());
-    double error1 = 0.0;
-    const bool ok = graph_.error(moved, &error1).isOk();
-    const double predicted = m0 - model(step);
-    const double rho = ok && predicted > 0.0 ? (error0 - error1) / predicted : -1.0;
-    if (rho > 0.75) {
-      dogleg_delta_ = std::max(dogleg_delta_, 3.0 * step_norm);
-    } else if (rho < 0.25) {
-      dogleg_delta_ = 0.5 * dogleg_delta_;
-    }
-    if (ok && error1 <= error0) {
-      accepted = true;
-      break;
-    }
-    if (dogleg_delta_ < 1e-12) break;
-  }
-  if (!accepted) step = combine(0.0, newton_, 0.0, newton_);  // stay at θ
-  delta_ = std::move(step);
-  result->dogleg_delta = dogleg_delta_;
-  result->dogleg_trials = trials + 1;
-}
-
-bool Isam2::findLeafSubtrees(const std::unordered_set<Key>& keys, std::vector<Clique*>* roots,
-                             std::vector<Key>* subtree_keys) const {
-  // Every clique in the subtree of a marginalized key's clique must hold only marginalized
-  // frontals. Each subtree is walked once.
-  std::unordered_set<const Clique*> seen;
-  bool leaves = true;
-  for (Key k : keys) {
-    Clique* top = tree_.cliqueOf(k);
-    if (seen.count(top) != 0) continue;
-    std::vector<Clique*> stack = {top};
-    while (!stack.empty()) {
-      Clique* c = stack.back();
-      stack.pop_back();
-      if (c != top && seen.count(c) != 0) continue;  // walked with its subtree already
-      seen.insert(c);
-      for (int i = 0; i < c->numFrontals(); ++i) {
-        subtree_keys->push_back(c->frontal(i));
-        leaves = leaves && keys.count(c->frontal(i)) != 0;
-      }
-      for (const auto& child : c->children) stack.push_back(child.get());
-    }
-  }
-  if (!leaves) return false;
-  for (const Clique* c : seen) {
-    if (c->parent == nullptr || seen.count(c->parent) == 0)
-      roots->push_back(const_cast<Clique*>(c));
-  }
-  // Deterministic order: by the first frontal key.
-  std::sort(roots->begin(), roots->end(),
-            [](const Clique* a, const Clique* b) { return a->frontal(0) < b->frontal(0); });
-  return true;
-}
-
-bool Isam2::leafSubtreeKeys(const std::vector<Key>& keys, std::vector<Key>* subtree_keys) const {
-  std::unordered_set<Key> set;
-  for (Key k : keys) {
-    if (theta_.exists(k)) set.insert(k);
-  }
-  std::vector<Clique*> roots;
-  return findLeafSubtrees(set, &roots, subtree_keys);
-}
-
-Status Isam2::marginalizeLeaves(const std::vector<Key>& keys,
-                                std::vector<FactorSlot>* marginal_factor_slots,
-                                std::vector<FactorSlot>* deleted_factor_slots) {
-  std::unordered_set<Key> marg;
-  for (Key k : keys) {
-    if (!theta_.exists(k)) {
-      return Status(StatusCode::kNotFound,
-                    "cannot marginalize " + k.toString() + ": it is not in the solver");
-    }
-    if (!marg.insert(k).second) {
-      return Status(StatusCode::kInvalidArgument,
-                    "cannot marginalize " + k.toString() + " twice in one call");
-    }
-  }
-  if (marg.empty()) return Status::ok();
-
-  std::vector<Clique*> roots;
-  std::vector<Key> subtree_keys;
-  if (!findLeafSubtrees(marg, &roots, &subtree_keys)) {
-    // Make them leaves: re-eliminate their subtrees and the paths above with the keys in
-    // group 0, everything else after (seed §C.11; the case GTSAM #1101/#1638 got wrong).
-    Isam2UpdateParams params;
-    params.extra_reelim_keys = subtree_keys;
-    for (Key k : marg) params.constrained_keys[k] = 0;
-    params.unconstrained_group = 1;
-    params.skip_relinearization = true;
-    const Isam2Result r = update(FactorGraph(), Values(), params);
-    if (!r.status.isOk()) return r.status;
-    roots.clear();
-    subtree_keys.clear();
-    CANOPY_CHECK(findLeafSubtrees(marg, &roots, &subtree_keys))
-        << "re-elimination with the marginalized keys first did not make them leaves";
-  }
-
-  // The marginal on each pruned subtree's separator, as the subtree passed it to its
-  // parent. Built before anything changes, so that a failure leaves the solver intact.
-  std::vector<std::unique_ptr<NonlinearFactor>> marginals;
-  for (const Clique* r : roots) {
-    if (r->parent == nullptr) continue;  // a whole tree of marginalized keys: no separator
-    Expected<std::unique_ptr<LinearizedFactor>> f =
-        std::holds_alternative<HessianFactor>(r->marginal)
-            ? LinearizedFactor::fromHessian(std::get<HessianFactor>(r->marginal), theta_)
-            : LinearizedFactor::fromJacobian(std::get<JacobianFactor>(r->marginal), theta_);
-    if (!f.isOk()) {
-      return Status(f.status().code(), "marginal of the subtree of " + r->frontal(0).toString() +
-                                           ": " + f.status().message());
-    }
-    marginals.push_back(std::move(f).value());
-  }
-
-  // Delete every factor on a marginalized key (their information is in the marginals).
-  std::vector<FactorSlot> dead;
-  for (Key k : marg) {
-    for (FactorSlot s : factorsOf(k)) dead.push_back(s);
-  }
-  std::sort(dead.begin(), dead.end());
-  dead.erase(std::unique(dead.begin(), dead.end()), dead.end());
-  for (FactorSlot s : dead) {
-    for (Key k : graph_.at(s)->keys()) {
-      if (marg.count(k) != 0) continue;
-      auto& slots = variable_index_[k];
-      slots.erase(std::remove(slots.begin(), slots.end(), s), slots.end());
-    }
-    linear_valid_[s] = 0;
-    (void)graph_.remove(s);
-  }
-  for (Clique* r : roots) tree_.detach(r);
-  for (Key k : marg) {
-    theta_.erase(k);
-    delta_.erase(k);
-    newton_.erase(k);
-    variable_index_.erase(k);
-  }
-
-  // The marginals join the graph, their linearization cached: the tree already holds their
-  // information (each parent eliminated its child's marginal).
-  std::vector<FactorSlot> added;
-  for (auto& f : marginals) {
-    const FactorSlot s = graph_.add(std::move(f));
-    for (Key k : graph_.at(s)->keys()) variable_index_[k].push_back(s);
-    if (linear_cache_.size() <= s) {
-      linear_cache_.resize(s + 1);
-      linear_valid_.resize(s + 1, 0);
-    }
-    CANOPY_CHECK(
-        linearizeFor(*graph_.at(s), theta_, options_.factorization, &linear_cache_[s]).isOk())
-        << "a marginal factor does not linearize at its own linearization point";
-    linear_valid_[s] = 1;
-    added.push_back(s);
-  }
-  if (marginal_factor_slots != nullptr) *marginal_factor_slots = std::move(added);
-  if (deleted_factor_slots != nullptr) *deleted_factor_slots = std::move(dead);
-  return Status::ok();
 }
 
 std::string Isam2::checkInvariants() const {

@@ -14,11 +14,15 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <functional>
+#include <memory>
+#include <tuple>
 #include <unordered_map>
 #include <vector>
 
 #include "core/bayes_tree/bayes_tree.h"
 #include "core/bayes_tree/symbolic_elimination.h"
+#include "core/common/thread_pool.h"
 #include "core/graph/factor_graph.h"
 #include "core/graph/key_table.h"
 #include "core/graph/values.h"
@@ -27,17 +31,26 @@
 namespace canopy {
 
 // One factor's linearization, in the form the clique eliminator consumes: a
-// JacobianFactor, or a HessianFactor for factors of LinearForm::kHessian under Cholesky.
+// JacobianFactor; under Cholesky a SchurFactor for factors that have that form (smart
+// factors), else a HessianFactor for factors of LinearForm::kHessian.
 struct CachedLinearization {
-  bool is_hessian = false;
+  enum class Form { kJacobian, kHessian, kSchur };
+  Form form = Form::kJacobian;
   JacobianFactor jacobian;
   HessianFactor hessian;
+  SchurFactor schur;
   GatheredFactor gathered() const {
     GatheredFactor g;
-    if (is_hessian) {
-      g.hessian = &hessian;
-    } else {
-      g.jacobian = &jacobian;
+    switch (form) {
+      case Form::kJacobian:
+        g.jacobian = &jacobian;
+        break;
+      case Form::kHessian:
+        g.hessian = &hessian;
+        break;
+      case Form::kSchur:
+        g.schur = &schur;
+        break;
     }
     return g;
   }
@@ -101,7 +114,10 @@ class Isam2 {
   struct Staged;
   Status validate(const FactorGraph& new_factors, const Values& new_values,
                   const Isam2UpdateParams& params) const;
-  Status thresholdFor(Key key, int dim, Eigen::VectorXd* threshold) const;
+  // kInvalidArgument when relinearize_thresholds has no entry of `dim` for the key's character.
+  Status checkThreshold(Key key, int dim) const;
+  // Whether δ of `key` exceeds its relinearization threshold (the key was checked).
+  bool aboveThreshold(Key key, const Eigen::VectorXd& d) const;
   // True when `keys` are leaves in the sense of marginalizeLeaves; *roots gets the tops of
   // the subtrees to prune. Otherwise *outside gets the frontals of the subtrees below the
   // keys' cliques (what a re-elimination must include).
@@ -109,7 +125,14 @@ class Isam2 {
                         std::vector<Key>* subtree_keys) const;
   Status stageAndEliminate(Staged* staged);
   Status eliminateTop(Staged* staged);
+  // Runs eliminate_one(c) for every new clique on the thread pool, children before parents.
+  Status eliminateInParallel(int num_cliques, const std::function<Status(int)>& eliminate_one);
+  // Ordering groups of the top's variables (top_ws_.vars) by (user group, time).
+  void timeGroups(const std::unordered_map<Key, std::int64_t>& times,
+                  const std::vector<int>& user_groups, std::vector<int>* groups);
   void commit(Staged* staged, Isam2Result* result);
+  // Drops `slots` from the variable index; *keys gets the keys they were on, sorted.
+  void removeFromVariableIndex(const std::unordered_set<FactorSlot>& slots, std::vector<Key>* keys);
   void rollback(Staged* staged);
   // Dogleg step from newton_ into delta_ (§C.12); returns the radius and trials in *result.
   void doglegStep(Isam2Result* result);
@@ -135,11 +158,18 @@ class Isam2 {
     std::vector<std::vector<int>> lists;  // the factors as variable numbers
     std::vector<std::vector<int>> spare_lists;
     std::vector<int> parents, factors_begin, factors, children_begin, children;  // per clique
-    std::vector<GatheredFactor> gathered;
     SymbolicWorkspace symbolic_ws;
     SymbolicBayesTree symbolic;
+    std::vector<std::tuple<int, std::int64_t, int>> time_rank;  // (group, time, variable)
+    std::vector<char> clique_state;        // eliminateInParallel's progress, by clique
+    std::vector<Status> clique_status;
+    std::vector<int> linearize;            // the factors an update linearizes
+    std::vector<Status> linearize_status;  // parallel to linearize
+    std::vector<char> slot_removed;  // by slot, all 0 between uses
+    KeyTable removed_keys;           // keys of the removed factors
   };
   TopWorkspace top_ws_;
+  std::unique_ptr<ThreadPool> pool_;  // with options_.threads > 1
 };
 
 }  // namespace canopy

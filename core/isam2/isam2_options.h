@@ -3,6 +3,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <map>
 #include <optional>
 #include <unordered_map>
@@ -55,6 +56,11 @@ struct Isam2Options {
   // Re-eliminate the whole tree when the affected top holds more than this fraction of the
   // variables (1.0: only when it holds them all anyway).
   double full_reelimination_fraction = 1.0;
+  // Threads for linearizing the top's factors and eliminating independent subtrees (seed
+  // §C.18); 1 runs everything on the caller's thread. Results are bit-identical for any
+  // count: each factor and clique is computed by the same arithmetic whichever thread runs
+  // it, and results are combined in a fixed order.
+  int threads = 1;
 };
 
 struct Isam2UpdateParams {
@@ -74,6 +80,13 @@ struct Isam2UpdateParams {
   bool force_relinearize = false;
   // No relinearization at all in this update (re-elimination only).
   bool skip_relinearization = false;
+  // When set (a key -> time map that outlives the update, e.g. a fixed-lag smoother's key
+  // timestamps): inside each group, variables are eliminated in the order of their times,
+  // oldest first, keys without a time last, and cliques never mix variables of different
+  // times. Old keys then always sit in leaf cliques of their own, so marginalizing them
+  // needs no re-elimination; and new factors near the newest keys re-eliminate only the
+  // path from their oldest key to the root.
+  const std::unordered_map<Key, std::int64_t>* order_by_time = nullptr;
 };
 
 struct Isam2KeyDetail {

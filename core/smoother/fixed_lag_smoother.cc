@@ -3,15 +3,16 @@
 #include <algorithm>
 #include <chrono>
 #include <limits>
+#include <optional>
 #include <string>
+#include <utility>
+
+#include "core/common/timing.h"
 
 namespace canopy {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double secondsSince(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
+using Clock = SteadyClock;
 
 Isam2Options withSlotReuse(Isam2Options options) {
   options.find_unused_factor_slots = true;  // memory bounded by the window
@@ -40,11 +41,19 @@ Status FixedLagSmoother::validate(const Values& new_values, const KeyTimestamps&
   return Status::ok();
 }
 
-std::vector<Key> FixedLagSmoother::keysBefore(std::int64_t cutoff, const Values& new_values) const {
+std::vector<Key> FixedLagSmoother::keysLeaving(const KeyTimestamps& new_timestamps) const {
+  std::int64_t latest = latest_;
+  for (const auto& [key, t] : new_timestamps) latest = std::max(latest, t);
   std::vector<Key> keys;
+  if (latest == std::numeric_limits<std::int64_t>::min()) return keys;
+  const std::int64_t cutoff = latest - options_.lag_ns;
+  // A new timestamp overrides the recorded one of the same key.
   for (const auto& [key, t] : timestamps_) {
-    if (t < cutoff && (isam_.linearizationPoint().exists(key) || new_values.exists(key)))
-      keys.push_back(key);
+    const auto it = new_timestamps.find(key);
+    if ((it != new_timestamps.end() ? it->second : t) < cutoff) keys.push_back(key);
+  }
+  for (const auto& [key, t] : new_timestamps) {
+    if (t < cutoff && timestamps_.count(key) == 0) keys.push_back(key);
   }
   std::sort(keys.begin(), keys.end());
   return keys;
@@ -70,25 +79,32 @@ FixedLagResult FixedLagSmoother::update(FactorGraph&& new_factors, const Values&
   if (!result.status.isOk()) return result;
 
   // The window after this update, and the keys that fall out of it. The staged timestamps
-  // are committed only if the update succeeds.
+  // are committed only if the update succeeds (undo holds what they replaced).
   std::int64_t latest = latest_;
   for (const auto& [key, t] : timestamps) latest = std::max(latest, t);
-  const KeyTimestamps saved_timestamps = timestamps_;
-  for (const auto& [key, t] : timestamps) timestamps_[key] = t;
-  const std::int64_t cutoff =
-      latest == std::numeric_limits<std::int64_t>::min() ? latest : latest - options_.lag_ns;
-  const std::vector<Key> leaving = keysBefore(cutoff, new_values);
+  const std::vector<Key> leaving = keysLeaving(timestamps);
+  std::vector<std::pair<Key, std::optional<std::int64_t>>> undo;
+  undo.reserve(timestamps.size());
+  for (const auto& [key, t] : timestamps) {
+    auto [it, inserted] = timestamps_.try_emplace(key, t);
+    undo.emplace_back(key, inserted ? std::nullopt : std::optional<std::int64_t>(it->second));
+    it->second = t;
+  }
 
-  // Constrained ordering (seed §C.11): the leaving keys first, in cliques of their own, and
-  // forced into the re-eliminated top together with everything below them, whatever the new
-  // factors touch (GTSAM #1638), so that marginalizeLeaves finds them as leaves.
+  // Keys are eliminated in time order and cliques never mix times (order_by_time), so the
+  // leaving keys are normally leaves already and marginalizeLeaves prunes them without any
+  // re-elimination. When they are not (a lag change, a re-stamped key), they are put in
+  // constrained group 0 and forced into the re-eliminated top with everything below them,
+  // whatever the new factors touch (GTSAM #1638), so that they end up in leaf cliques.
   Isam2UpdateParams params;
   params.remove_factor_slots = remove_slots;
-  if (!leaving.empty()) {
+  params.order_by_time = &timestamps_;
+  std::vector<Key> below;
+  if (!leaving.empty() && !isam_.leafSubtreeKeys(leaving, &below)) {
+    result.forced_leaves = true;
     for (Key k : leaving) params.constrained_keys[k] = 0;
     params.unconstrained_group = 1;
-    std::vector<Key> below;
-    if (!isam_.leafSubtreeKeys(leaving, &below)) params.extra_reelim_keys = below;
+    params.extra_reelim_keys = below;
     for (Key k : leaving) {
       if (isam_.linearizationPoint().exists(k)) params.extra_reelim_keys.push_back(k);
     }
@@ -99,7 +115,13 @@ FixedLagResult FixedLagSmoother::update(FactorGraph&& new_factors, const Values&
   result.isam2 = isam_.update(std::move(new_factors), new_values, params);
   result.seconds_update = secondsSince(t_update);
   if (!result.isam2.status.isOk()) {
-    timestamps_ = saved_timestamps;
+    for (const auto& [key, t] : undo) {
+      if (t) {
+        timestamps_[key] = *t;
+      } else {
+        timestamps_.erase(key);
+      }
+    }
     result.status = result.isam2.status;
     return result;
   }

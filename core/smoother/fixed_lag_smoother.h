@@ -1,11 +1,14 @@
 // FixedLagSmoother: incremental fixed-lag smoothing on Isam2 (seed §C.11).
 //
 // Every key may carry a timestamp (int64 nanoseconds). After each update the keys whose
-// timestamp is older than (newest timestamp - lag) are marginalized out exactly: in the
-// same Isam2 update they are put in constrained ordering group 0 and forced into the
-// re-eliminated top (so they end up in leaf cliques whatever the new factors touch), then
-// Isam2::marginalizeLeaves removes them and leaves linear marginal factors on the keys they
-// were connected to. Keys without a timestamp are never marginalized.
+// timestamp is older than (newest timestamp - lag) are marginalized out exactly by
+// Isam2::marginalizeLeaves, which leaves linear marginal factors on the keys they were
+// connected to. Isam2 eliminates the keys in the order of their timestamps, and its
+// cliques never mix timestamps, so the leaving keys are already leaf cliques and each
+// update re-eliminates only the path from what changed to the root, not the window (when
+// they are not leaves, after a lag change or a re-stamp, the same update first makes them
+// leaves: constrained group 0, forced into the re-eliminated top). Keys without a
+// timestamp are never marginalized and are eliminated last.
 //
 // Memory is bounded by the window: factor slots are reused, and nothing of a marginalized
 // key is kept. Failures are statuses and leave the smoother as it was.
@@ -44,6 +47,9 @@ struct FixedLagResult {
   std::vector<FactorSlot> marginal_factor_slots;  // linear marginal factors added
   std::vector<FactorSlot> removed_factor_slots;   // removed by marginalization
   int factors_removed_by_user = 0;
+  // The leaving keys were not leaves before the update (after a lag change or a re-stamp)
+  // and had to be forced into its re-eliminated top.
+  bool forced_leaves = false;
   int cliques = 0;
   double seconds_update = 0.0;
   double seconds_marginalize = 0.0;
@@ -60,6 +66,12 @@ class FixedLagSmoother {
   FixedLagResult update(FactorGraph&& new_factors, const Values& new_values,
                         const KeyTimestamps& timestamps,
                         const std::vector<FactorSlot>& remove_slots = {});
+
+  // The keys that an update with `new_timestamps` (new keys, or re-stamps of existing
+  // ones) will marginalize: those older than (newest - lag), the newest over the recorded
+  // and the new timestamps; sorted. The smoother's one window rule, for callers that
+  // prepare for it (e.g. a back end that stops extending factors on leaving keys).
+  std::vector<Key> keysLeaving(const KeyTimestamps& new_timestamps) const;
 
   std::int64_t lag() const { return options_.lag_ns; }
   void setLag(std::int64_t lag_ns) { options_.lag_ns = lag_ns; }
@@ -85,8 +97,6 @@ class FixedLagSmoother {
 
  private:
   Status validate(const Values& new_values, const KeyTimestamps& timestamps) const;
-  // Keys with a timestamp before `cutoff` that are (or will be) in the solver.
-  std::vector<Key> keysBefore(std::int64_t cutoff, const Values& new_values) const;
   // Keys of the live marginal factors.
   std::vector<Key> marginalKeys() const;
 

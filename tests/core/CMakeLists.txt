@@ -3,6 +3,7 @@
 # Each file runs in well under a second natively, so that the suite stays quick under qemu.
 
 canopy_add_test(canopy_test_check         SOURCES check_test.cc         LABELS core unit)
+canopy_add_test(canopy_test_thread_pool   SOURCES thread_pool_test.cc   LABELS core unit)
 canopy_add_test(canopy_test_test_support  SOURCES test_support_test.cc  LABELS core unit)
 canopy_add_test(canopy_test_rot3          SOURCES rot3_test.cc          LABELS core unit)
 canopy_add_test(canopy_test_pose3         SOURCES pose3_test.cc         LABELS core unit)

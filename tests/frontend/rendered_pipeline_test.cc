@@ -14,6 +14,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "core/common/timing.h"
 #include "datasets/evaluation/trajectory_metrics.h"
 #include "datasets/simulator/room_renderer.h"
 #include "smart_factors/stereo_camera.h"
@@ -29,10 +30,6 @@ double median(std::vector<double> v) {
   if (v.empty()) return std::nan("");
   std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
   return v[v.size() / 2];
-}
-
-double secondsSince(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
 struct RenderedRun {

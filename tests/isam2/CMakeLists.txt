@@ -13,3 +13,5 @@ canopy_add_test(canopy_test_isam2_behaviour SOURCES isam2_behaviour_test.cc LABE
                 LIBS canopy::datasets)
 canopy_add_test(canopy_test_isam2_dogleg SOURCES isam2_dogleg_test.cc LABELS isam2 unit
                 LIBS canopy::datasets)
+canopy_add_test(canopy_test_isam2_threads SOURCES isam2_threads_test.cc LABELS isam2 unit
+                LIBS canopy::datasets)

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "core/bayes_tree/clique_elimination.h"
+#include "core/linear/schur_factor.h"
 #include "tests/support/random.h"
 
 namespace canopy {
@@ -38,10 +39,12 @@ int dimOf(const CliqueLayout& L, Key k) {
 struct Gathered {
   std::vector<JacobianFactor> jacobians;
   std::vector<HessianFactor> hessians;
+  std::vector<SchurFactor> schurs;
   std::vector<GatheredFactor> list() const {
     std::vector<GatheredFactor> out;
-    for (const auto& j : jacobians) out.push_back(GatheredFactor{&j, nullptr});
-    for (const auto& h : hessians) out.push_back(GatheredFactor{nullptr, &h});
+    for (const auto& j : jacobians) out.push_back(GatheredFactor{&j, nullptr, nullptr});
+    for (const auto& h : hessians) out.push_back(GatheredFactor{nullptr, &h, nullptr});
+    for (const auto& s : schurs) out.push_back(GatheredFactor{nullptr, nullptr, &s});
     return out;
   }
 };
@@ -70,6 +73,75 @@ HessianFactor randomHessian(std::mt19937& rng, const CliqueLayout& L, const std:
   const Eigen::MatrixXd J = test::randomMatrix(rng, rows, cols + 1);
   const Eigen::MatrixXd I = J.transpose() * J;
   return HessianFactor(keys, dims, I.topLeftCorner(cols, cols), I.col(cols).head(cols), I(cols, cols));
+}
+
+// The Schur complement of a random 3-dim point seen through random whitened blocks
+// [F_i E_i | b_i] (rows_i rows each) on `keys`, in SchurFactor's factored form
+// (core/linear/schur_factor.h). *dense gets the same complement computed directly:
+// the explicit system's information with the point eliminated densely.
+SchurFactor randomSchur(std::mt19937& rng, const CliqueLayout& L, const std::vector<Key>& keys,
+                        Eigen::MatrixXd* dense = nullptr) {
+  std::vector<int> dims;
+  std::vector<int> offsets = {0};
+  for (Key k : keys) {
+    dims.push_back(dimOf(L, k));
+    offsets.push_back(offsets.back() + dims.back());
+  }
+  const int n = offsets.back();
+  std::vector<Eigen::MatrixXd> F, E;
+  std::vector<Eigen::VectorXd> b;
+  int total_rows = 0;
+  for (std::size_t i = 0; i < keys.size(); ++i) {
+    const int rows = 3 + static_cast<int>(rng() % 2);  // ≥ 3: EᵀE is positive definite
+    total_rows += rows;
+    F.push_back(test::randomMatrix(rng, rows, dims[i]));
+    // Well conditioned EᵀE, as a valid triangulation gives (the factored form subtracts
+    // U·Uᵀ from D, which loses digits as EᵀE nears singularity, like the dense form does).
+    E.push_back(test::randomMatrix(rng, rows, 3));
+    E.back().topRows(3) += 2.0 * Eigen::Matrix3d::Identity();
+    b.push_back(test::randomVectorX(rng, rows));
+  }
+  Eigen::Matrix3d EtE = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d Etb = Eigen::Vector3d::Zero();
+  for (std::size_t i = 0; i < keys.size(); ++i) {
+    EtE += E[i].transpose() * E[i];
+    Etb += E[i].transpose() * b[i];
+  }
+  const Eigen::Matrix3d L_inv = Eigen::LLT<Eigen::Matrix3d>(EtE).matrixL().solve(Eigen::Matrix3d::Identity());
+  SchurFactor sf;
+  sf.reset(keys, dims);
+  sf.c() = 0.0;
+  for (std::size_t i = 0; i < keys.size(); ++i) {
+    const int k = static_cast<int>(i);
+    sf.D(k) = F[i].transpose() * F[i];
+    sf.d(k) = F[i].transpose() * b[i];
+    sf.U(k) = F[i].transpose() * E[i] * L_inv.transpose();
+    sf.c() += b[i].squaredNorm();
+  }
+  sf.ub() = (L_inv * Etb).transpose();
+  if (dense != nullptr) {
+    // [F E | b] stacked, its information, and the point eliminated.
+    Eigen::MatrixXd A = Eigen::MatrixXd::Zero(total_rows, n + 4);
+    int row = 0;
+    for (std::size_t i = 0; i < keys.size(); ++i) {
+      const int r = static_cast<int>(F[i].rows());
+      A.block(row, offsets[i], r, dims[i]) = F[i];
+      A.block(row, n, r, 3) = E[i];
+      A.block(row, n + 3, r, 1) = b[i];
+      row += r;
+    }
+    const Eigen::MatrixXd I = A.transpose() * A;
+    std::vector<int> keep;
+    for (int c = 0; c < n; ++c) keep.push_back(c);
+    keep.push_back(n + 3);
+    Eigen::MatrixXd Ixx(n + 1, n + 1), Ixp(n + 1, 3);
+    for (int a = 0; a <= n; ++a) {
+      for (int c = 0; c <= n; ++c) Ixx(a, c) = I(keep[a], keep[c]);
+      Ixp.row(a) = I.block(keep[a], n, 1, 3);
+    }
+    *dense = Ixx - Ixp * I.block(n, n, 3, 3).inverse() * Ixp.transpose();
+  }
+  return sf;
 }
 
 // A random non-empty subset of the layout's keys, in random order.
@@ -105,6 +177,17 @@ Eigen::MatrixXd jointAugmented(const CliqueLayout& L, const Gathered& g) {
   Eigen::MatrixXd W = Eigen::MatrixXd::Zero(L.dim() + 1, L.dim() + 1);
   for (const auto& j : g.jacobians) scatterAugmented(L, j.keys(), j.matrix().transpose() * j.matrix(), &W);
   for (const auto& h : g.hessians) scatterAugmented(L, h.keys(), h.augmentedInformation(), &W);
+  for (const auto& sf : g.schurs) {
+    // [D d; dᵀ c] - U·Uᵀ from the factor's own blocks.
+    Eigen::MatrixXd I = -sf.U() * sf.U().transpose();
+    for (int i = 0; i < sf.numKeys(); ++i) {
+      I.block(sf.offset(i), sf.offset(i), sf.dim(i), sf.dim(i)) += sf.D(i);
+      I.block(sf.offset(i), sf.cols(), sf.dim(i), 1) += sf.d(i);
+      I.block(sf.cols(), sf.offset(i), 1, sf.dim(i)) += sf.d(i).transpose();
+    }
+    I(sf.cols(), sf.cols()) += sf.c();
+    scatterAugmented(L, sf.keys(), I, &W);
+  }
   return W;
 }
 
@@ -161,8 +244,11 @@ RandomClique randomClique(std::mt19937& rng, int trial) {
   for (int f = 0; f < extra; ++f) {
     const std::vector<Key> fk = randomKeys(rng, L);
     const int rows = 1 + static_cast<int>(rng() % 8);
-    if (rng() % 3 == 0) {
+    const int kind = static_cast<int>(rng() % 4);
+    if (kind == 0) {
       rc.factors.hessians.push_back(randomHessian(rng, L, fk, rows));
+    } else if (kind == 1) {
+      rc.factors.schurs.push_back(randomSchur(rng, L, fk));
     } else {
       rc.factors.jacobians.push_back(randomJacobian(rng, L, fk, rows));
     }
@@ -229,6 +315,11 @@ TEST(CliqueElimination, ConditionalAndMarginalReproduceTheJointQuadratic) {
         double sum = 0.0;
         for (const auto& j : rc.factors.jacobians) sum += j.error(delta);
         for (const auto& h : rc.factors.hessians) sum += h.error(delta);
+        for (const auto& sf : rc.factors.schurs) {
+          HessianFactor h;
+          sf.toHessian(&h);
+          sum += h.error(delta);
+        }
         double model = 0.5 * (C * stacked).squaredNorm();
         if (const auto* j = std::get_if<JacobianFactor>(&marginal)) model += j->error(delta);
         if (const auto* h = std::get_if<HessianFactor>(&marginal)) model += h->error(delta);
@@ -256,6 +347,65 @@ TEST(CliqueElimination, CholeskyAndQrGiveTheSameConditional) {
     Eigen::MatrixXd d = marginalAugmented(rc.layout, m_chol) - marginalAugmented(rc.layout, m_qr);
     d(rc.layout.dim(), rc.layout.dim()) = 0.0;
     EXPECT_LT(maxAbs(d), 1e-10 * scale) << "trial " << trial;
+  }
+}
+
+TEST(SchurFactor, FactoredFormIsTheSchurComplementOfThePoint) {
+  // Pose-like (6) and other key dimensions, in the layout's order or shuffled.
+  std::mt19937 rng(11);
+  for (int trial = 0; trial < 50; ++trial) {
+    std::vector<Key> keys;
+    std::vector<int> dims;
+    const int m = 1 + static_cast<int>(rng() % 8);
+    for (int k = 0; k < m; ++k) {
+      keys.push_back(Key('x', k));
+      dims.push_back(trial % 2 == 0 ? 6 : 1 + static_cast<int>(rng() % 6));
+    }
+    const CliqueLayout L = makeLayout(keys, dims, m);
+    std::vector<Key> fk = keys;
+    std::shuffle(fk.begin(), fk.end(), rng);
+    Eigen::MatrixXd dense;
+    const SchurFactor sf = randomSchur(rng, L, fk, &dense);
+    HessianFactor h;
+    sf.toHessian(&h);
+    ASSERT_EQ(h.keys(), fk);
+    EXPECT_LT(maxAbs(h.augmentedInformation() - dense), 1e-9 * std::max(1.0, maxAbs(dense)))
+        << "trial " << trial;
+  }
+}
+
+TEST(CliqueElimination, SchurFactorEliminatesLikeItsDenseHessian) {
+  // The factored scatter (6x6 fast path, mixed dimensions, keys in any clique order) must
+  // give the conditional and marginal of the same factors gathered as dense Hessians.
+  std::mt19937 rng(5);
+  for (int trial = 0; trial < 200; ++trial) {
+    const int num_keys = 2 + static_cast<int>(rng() % 6);
+    std::vector<Key> keys;
+    std::vector<int> dims;
+    for (int k = 0; k < num_keys; ++k) {
+      keys.push_back(Key('p', k));
+      dims.push_back(rng() % 3 == 0 ? 1 + static_cast<int>(rng() % 6) : 6);
+    }
+    const CliqueLayout L = makeLayout(keys, dims, 1 + static_cast<int>(rng() % num_keys));
+    Gathered schur, dense;
+    for (int k = 0; k < num_keys; ++k) {  // every key determined
+      dense.jacobians.push_back(randomJacobian(rng, L, {keys[k]}, dims[k] + 1));
+    }
+    schur.jacobians = dense.jacobians;
+    for (int f = 0; f < 4; ++f) {
+      schur.schurs.push_back(randomSchur(rng, L, randomKeys(rng, L)));
+      HessianFactor h;
+      schur.schurs.back().toHessian(&h);
+      dense.hessians.push_back(h);
+    }
+    Eigen::MatrixXd C_schur, C_dense;
+    CliqueMarginal m_schur, m_dense;
+    ASSERT_TRUE(eliminateClique(L, schur.list(), Factorization::kCholesky, &C_schur, &m_schur).isOk());
+    ASSERT_TRUE(eliminateClique(L, dense.list(), Factorization::kCholesky, &C_dense, &m_dense).isOk());
+    const double scale = std::max(1.0, maxAbs(C_dense));
+    EXPECT_LT(maxAbs(C_schur - C_dense), 1e-9 * scale) << "trial " << trial;
+    EXPECT_LT(maxAbs(marginalAugmented(L, m_schur) - marginalAugmented(L, m_dense)), 1e-9 * scale * scale)
+        << "trial " << trial;
   }
 }
 

@@ -61,6 +61,27 @@ TEST(SmartStereoFactorAllocation, JacobianRelinearizationDoesNotAllocate) {
   checkNoAllocation(SmartStereoParams::Linearization::kJacobian);
 }
 
+TEST(SmartStereoFactorAllocation, SchurRelinearizationDoesNotAllocate) {
+  // The factored form Isam2 asks for under Cholesky: the same SchurFactor relinearized in
+  // place at alternating points, re-triangulating each time.
+  std::mt19937 rng(37);
+  const test::Scene s = test::makeScene(rng, 12, 0.5, {2});
+  SmartStereoParams params;
+  params.triangulation.retriangulation_threshold = 0.0;
+  const auto factor = SmartStereoFactor::create(test::observationsOf(s), s.camera, params).value();
+  ASSERT_TRUE(factor->hasSchurForm());
+  const Values a = test::poseValues(rng, s, 0.01);
+  const Values b = test::poseValues(rng, s, 0.01);
+  SchurFactor sf;
+  ASSERT_TRUE(factor->linearizeSchur(a, &sf).isOk());
+  const long before = g_allocations.load();
+  for (int it = 0; it < 10; ++it) {
+    if (!factor->linearizeSchur(it % 2 == 0 ? b : a, &sf).isOk()) break;
+  }
+  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_EQ(factor->state(), SmartStereoFactor::State::kValid);
+}
+
 // The counter itself works (so the tests above can fail).
 TEST(SmartStereoFactorAllocation, CounterSeesAllocations) {
   const long before = g_allocations.load();

@@ -1,5 +1,6 @@
-// Smart factors in the fixed-lag smoother (needs core/smoother): freezing before
-// marginalization, and the GTSAM #595 class of degenerate smart factors.
+// Smart factors in the fixed-lag smoother (needs core/smoother): smart factors on leaving
+// poses taken into the prior by the marginalization, and the GTSAM #595 class of
+// degenerate smart factors.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -14,7 +15,6 @@
 #include "core/graph/between_factor.h"
 #include "core/graph/prior_factor.h"
 #include "core/smoother/fixed_lag_smoother.h"
-#include "smart_factors/freeze.h"
 #include "smart_factors/smart_stereo_factor.h"
 #include "smart_factors/stereo_projection_factor.h"
 #include "tests/smart_factors/scene.h"
@@ -42,10 +42,11 @@ constexpr std::int64_t kSecond = 1000000000;
 }
 
 // A landmark seen by every keyframe while the window (4 keyframes) slides over 12: its smart
-// factor grows by one observation per keyframe and is frozen whenever one of its poses is
-// about to leave, then a new one starts. The result must stay close to the batch solution
-// with the landmark as an explicit variable.
-TEST(SmartFactorsSmoother, FreezingAndMarginalizationTogether) {
+// factor grows by one observation per keyframe; when one of its poses is about to leave it
+// is not extended (the marginalization takes it whole into the prior) and a new one starts.
+// The result must stay close to the batch solution with the landmark as an explicit
+// variable.
+TEST(SmartFactorsSmoother, SmartFactorsLeaveWithTheWindow) {
   for (auto mode :
        {SmartStereoParams::Linearization::kHessian, SmartStereoParams::Linearization::kJacobian}) {
     SCOPED_TRACE(mode == SmartStereoParams::Linearization::kHessian ? "hessian" : "jacobian");
@@ -75,19 +76,16 @@ TEST(SmartFactorsSmoother, FreezingAndMarginalizationTogether) {
       const KeyTimestamps stamp = {{X(k), k * kSecond}};
       FactorGraph new_factors;
       std::vector<FactorSlot> remove;
-      const std::vector<Key> leaving =
-          keysLeavingWindow(smoother.timestamps(), stamp, smoother.lag());
-      FreezeSummary summary;
-      ASSERT_TRUE(freezeBeforeMarginalization(smoother.factors(), leaving,
-                                              smoother.isam2().linearizationPoint(), &new_factors,
-                                              &remove, &summary)
-                      .isOk());
-      frozen += static_cast<int>(summary.frozen_slots.size());
-      const bool live_frozen =
-          has_live && std::find(remove.begin(), remove.end(), live) != remove.end();
-      const StereoObservation obs{X(k), scene.measured[k]};
+      const std::vector<Key> leaving = smoother.keysLeaving(stamp);
+      bool live_leaves = false;
+      if (has_live) {
+        for (Key key : smoother.factors().at(live)->keys()) {
+          live_leaves = live_leaves || std::count(leaving.begin(), leaving.end(), key) > 0;
+        }
+      }
+    const StereoObservation obs{X(k), scene.measured[k]};
       std::unique_ptr<SmartStereoFactor> smart;
-      if (has_live && !live_frozen) {
+      if (has_live && !live_leaves) {
         const auto* f = static_cast<const SmartStereoFactor*>(smoother.factors().at(live));
         smart = f->withObservation(obs).value();
         remove.push_back(live);
@@ -114,6 +112,12 @@ TEST(SmartFactorsSmoother, FreezingAndMarginalizationTogether) {
       ASSERT_TRUE(new_values.insert(X(k), predicted).isOk());
       const FixedLagResult r = smoother.update(std::move(new_factors), new_values, stamp, remove);
       ASSERT_TRUE(r.status.isOk()) << "keyframe " << k << ": " << r.status.toString();
+      if (live_leaves) {
+        // The factor that was not extended went with its pose.
+        EXPECT_EQ(std::count(r.removed_factor_slots.begin(), r.removed_factor_slots.end(), live), 1)
+            << "keyframe " << k;
+        ++frozen;
+      }
       live = r.new_factor_slots[smart_index];
       has_live = true;
       for (Key key : r.marginalized_keys) gone.insert(key);
@@ -124,8 +128,8 @@ TEST(SmartFactorsSmoother, FreezingAndMarginalizationTogether) {
     EXPECT_GE(frozen, 2);
 
     // Batch references: (a) one explicit landmark, as the issue asks; (b) one explicit
-    // landmark per smart factor segment, the problem the smoother actually solves (a frozen
-    // track that is seen again continues as a new, independent smart factor).
+    // landmark per smart factor segment, the problem the smoother actually solves (a track
+    // whose factor left with the window continues as a new, independent smart factor).
     const Values estimate = smoother.calculateEstimate();
     for (const bool split : {false, true}) {
       FactorGraph batch;
@@ -161,7 +165,7 @@ TEST(SmartFactorsSmoother, FreezingAndMarginalizationTogether) {
           mode == SmartStereoParams::Linearization::kHessian ? "hessian" : "jacobian",
           split ? "landmark per segment" : "one landmark", frozen, max_dt, max_dR, truth_dt);
       if (split) {
-        // Only the fixed linearization points of the frozen and marginal factors differ.
+        // Only the fixed linearization points of the marginal factors differ.
         EXPECT_LT(max_dt, 5e-4);
         EXPECT_LT(max_dR, 2e-4);
       } else {

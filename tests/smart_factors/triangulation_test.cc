@@ -91,6 +91,36 @@ TEST(Triangulation, GaussNewtonReachesAStationaryPoint) {
   }
 }
 
+TEST(Triangulation, FromAPreviousPointEqualsFromScratch) {
+  // Warm starts near the answer (the previous linearization's point) and far from it, and
+  // starts behind the cameras, which fall back to the linear solution: the same point and
+  // status as triangulate().
+  std::mt19937 rng(13);
+  for (int n = 2; n <= 12; ++n) {
+    const test::Scene s = test::makeScene(rng, n, 1.0, {0});
+    const std::vector<Pose3> T = cameraPoses(s);
+    const TriangulationParams params;
+    const TriangulationResult ref = triangulate(s.camera.calibration(), T, s.measured, params);
+    ASSERT_TRUE(ref.valid());
+    const Eigen::Vector3d behind = 2.0 * T[0].translation() - ref.point;
+    for (const Eigen::Vector3d& start :
+         {Eigen::Vector3d(ref.point + test::randomVector<3>(rng, 0.01)),
+          Eigen::Vector3d(ref.point + test::randomVector<3>(rng, 0.5)), behind}) {
+      const TriangulationResult r =
+          triangulateFrom(s.camera.calibration(), T, s.measured, start, params);
+      ASSERT_EQ(r.status, ref.status) << "n " << n;
+      EXPECT_LT((r.point - ref.point).norm(), 1e-9 * (1.0 + ref.point.norm())) << "n " << n;
+    }
+  }
+  // The rank test still applies: parallel mono rays from one place are degenerate.
+  const test::Scene one = test::makeScene(rng, 1, 0.0, {0});
+  const Pose3 T0 = one.camera.cameraPose(one.T_w_b[0]);
+  const std::vector<StereoMeasurement> z(2, one.measured[0]);
+  EXPECT_EQ(triangulateFrom(one.camera.calibration(), {T0, T0}, z, one.landmark, TriangulationParams())
+                .status,
+            TriangulationStatus::kDegenerate);
+}
+
 TEST(Triangulation, OneMonoViewIsDegenerate) {
   std::mt19937 rng(10);
   const test::Scene s = test::makeScene(rng, 1, 0.0, {0});

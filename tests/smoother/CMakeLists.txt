@@ -11,3 +11,5 @@ canopy_add_test(canopy_test_fixed_lag_nonlinear SOURCES fixed_lag_nonlinear_test
                 LABELS smoother unit LIBS canopy::datasets)
 canopy_add_test(canopy_test_fixed_lag_memory SOURCES fixed_lag_memory_test.cc LABELS smoother
                 LIBS canopy::datasets TIMEOUT 900)
+canopy_add_test(canopy_test_fixed_lag_locality SOURCES fixed_lag_locality_test.cc
+                LABELS smoother unit)

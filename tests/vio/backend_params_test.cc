@@ -52,6 +52,7 @@ TEST(BackendParams, DefaultsFileEqualsBuiltInDefaults) {
   CANOPY_SAME(relinearize_skip);
   CANOPY_SAME(wildfire_threshold);
   CANOPY_SAME(fix_marginal_linearization);
+  CANOPY_SAME(threads);
   CANOPY_SAME(init_rotation_sigma);
   CANOPY_SAME(init_position_sigma);
   CANOPY_SAME(init_velocity_sigma);

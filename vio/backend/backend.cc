@@ -6,22 +6,17 @@
 #include <cmath>
 #include <cstdio>
 #include <string>
-#include <unordered_set>
 #include <utility>
 
+#include "core/common/timing.h"
 #include "core/graph/between_factor.h"
 #include "core/graph/prior_factor.h"
-#include "smart_factors/freeze.h"
 #include "vio/imu/combined_imu_factor.h"
 
 namespace canopy::vio {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-double secondsSince(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
+using Clock = SteadyClock;
 
 std::string ns(std::int64_t t) { return std::to_string(t) + " ns"; }
 
@@ -83,6 +78,7 @@ Backend::Backend(const BackendParams& params, const ImuParams& imu, const Stereo
   options.fix_marginal_linearization = params.fix_marginal_linearization;
   options.isam2.relinearize_skip = params.relinearize_skip;
   options.isam2.wildfire_threshold = params.wildfire_threshold;
+  options.isam2.threads = params.threads;
   Eigen::VectorXd tx(6), tv(3), tb(6);
   tx << Eigen::Vector3d::Constant(params.relin_rotation),
       Eigen::Vector3d::Constant(params.relin_translation);
@@ -348,23 +344,13 @@ Status Backend::plan(const StereoFrame& frame, const Values& current, bool recov
   const std::int64_t stamp = keyStamp(k, frame.t_ns);
   p->timestamps = {{X(k), stamp}, {V(k), stamp}, {B(k), stamp}};
 
-  // Freeze the smart factors on poses about to leave the window.
-  const std::vector<Key> leaving =
-      keysLeavingWindow(smoother_->timestamps(), p->timestamps, smoother_->lag());
-  const std::unordered_set<Key> leaving_set(leaving.begin(), leaving.end());
-  if (!leaving.empty()) {
-    FreezeSummary summary;
-    CANOPY_RETURN_IF_ERROR(freezeBeforeMarginalization(smoother_->factors(), leaving,
-                                                       smoother_->isam2().linearizationPoint(),
-                                                       &p->graph, &p->remove, &summary));
-    for (const std::vector<FactorSlot>* slots : {&summary.frozen_slots, &summary.dropped_slots}) {
-      for (FactorSlot s : *slots) {
-        auto it = slot_track_.find(s);
-        if (it != slot_track_.end()) p->frozen.push_back(it->second);
-      }
-    }
-  }
-  const std::unordered_set<std::int64_t> frozen(p->frozen.begin(), p->frozen.end());
+  // Smart factors on a pose about to leave the window are not extended: the marginalization
+  // takes each of them whole into the prior on the remaining window (Isam2::marginalizeLeaves
+  // deletes every factor on a marginalized key and keeps its information, linearized at the
+  // current estimate, in the marginal), and its track continues as a new factor. The
+  // smoother's own rule says which keys leave; a factor's oldest pose is its first key.
+  const std::vector<Key> leaving = smoother_->keysLeaving(p->timestamps);
+  auto leaves = [&](Key key) { return std::binary_search(leaving.begin(), leaving.end(), key); };
 
   const Pose3& T_pred = current.at<Pose3>(X(k));
   for (const TrackObservation& o : frame.observations) {
@@ -372,9 +358,16 @@ Status Backend::plan(const StereoFrame& frame, const Values& current, bool recov
     const Track* track = it == tracks_.end() ? nullptr : &it->second;
     if (track != nullptr && track->rejected) continue;
     const StereoObservation obs{X(k), StereoMeasurement(o.u_left, o.u_right, o.v_left)};
-    if (track != nullptr && track->slot && frozen.count(o.track_id) == 0) {
-      const auto* f = dynamic_cast<const SmartStereoFactor*>(smoother_->factors().at(*track->slot));
+    const SmartStereoFactor* f = nullptr;
+    if (track != nullptr && track->slot) {
+      f = dynamic_cast<const SmartStereoFactor*>(smoother_->factors().at(*track->slot));
       CANOPY_CHECK(f != nullptr) << "slot " << *track->slot << " of track " << o.track_id;
+      if (std::any_of(f->keys().begin(), f->keys().end(), leaves)) {
+        p->frozen.push_back(o.track_id);
+        f = nullptr;
+      }
+    }
+    if (f != nullptr) {
       if (f->state() == SmartStereoFactor::State::kValid) {
         StereoMeasurement z;
         bool ok = camera_.project(T_pred, f->point(), &z);
@@ -395,9 +388,9 @@ Status Backend::plan(const StereoFrame& frame, const Values& current, bool recov
       continue;
     }
     std::vector<StereoObservation> pending;
-    if (track != nullptr && frozen.count(o.track_id) == 0) {
+    if (track != nullptr && !track->slot) {
       for (const StereoObservation& q : track->pending) {
-        if (leaving_set.count(q.pose) == 0 && current.exists(q.pose)) pending.push_back(q);
+        if (!leaves(q.pose) && current.exists(q.pose)) pending.push_back(q);
       }
     }
     pending.push_back(obs);
@@ -515,7 +508,8 @@ KeyframeOutput Backend::processKeyframe(const StereoFrame& frame) {
   // Commit the bookkeeping.
   const Clock::time_point t_output = Clock::now();
   for (FactorSlot s : p.remove) slot_track_.erase(s);
-  for (FactorSlot s : result.removed_factor_slots) slot_track_.erase(s);
+  int frozen_tracks = 0;  // smart factors the marginalization took into the prior
+  for (FactorSlot s : result.removed_factor_slots) frozen_tracks += slot_track_.erase(s) != 0;
   for (std::int64_t id : p.frozen) {
     auto it = tracks_.find(id);
     if (it != tracks_.end()) it->second.slot.reset();
@@ -576,7 +570,7 @@ KeyframeOutput Backend::processKeyframe(const StereoFrame& frame) {
   out.T_w_b = T;
   out.v_w = v;
   out.bias = b;
-  out.stats.frozen_tracks = static_cast<int>(p.frozen.size());
+  out.stats.frozen_tracks = frozen_tracks;
   out.stats.rejected_tracks = static_cast<int>(p.rejected.size());
   out.stats.gated_observations = p.gated;
   out.stats.factors = static_cast<int>(smoother_->factors().size());

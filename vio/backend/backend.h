@@ -17,8 +17,9 @@
 //      state, add CombinedImuFactor(k-1, k);
 //   2. no-motion check (IMU still and tracks not moving): zero-velocity prior on V(k) and an
 //      identity BetweenFactor X(k-1) → X(k);
-//   3. freeze every smart factor that uses a pose about to leave the window
-//      (smart_factors/freeze.h); its track continues as a new factor;
+//   3. a smart factor on a pose about to leave the window (FixedLagSmoother::keysLeaving) is
+//      not extended: the marginalization takes it whole into the prior on the remaining
+//      window, and its track continues as a new factor;
 //   4. tracks: an observation extends its track's smart factor (the old slot is removed and
 //      the extended factor added in the same update), after a gate against the landmark
 //      projected at the predicted pose; a track becomes a factor once it has
@@ -85,6 +86,7 @@ struct BackendStats {
   int factors = 0;        // live factors in the smoother (incl. frozen and marginal)
   int smart_factors = 0;  // live smart factors
   int landmarks = 0;      // live smart factors with a valid triangulation
+  // frozen_tracks: smart factors that left with the window (marginalized into the prior).
   int new_tracks = 0, extended_tracks = 0, frozen_tracks = 0, rejected_tracks = 0;
   int gated_observations = 0;
   int cliques = 0;
@@ -94,7 +96,7 @@ struct BackendStats {
   // Wall time per phase [s].
   double seconds_total = 0.0;
   double seconds_preintegrate = 0.0;
-  double seconds_tracks = 0.0;  // freeze + smart factor creation / extension + gating
+  double seconds_tracks = 0.0;  // smart factor creation / extension + gating
   double seconds_update = 0.0;  // FixedLagSmoother::update
   double seconds_isam2_relinearize = 0.0, seconds_isam2_ordering = 0.0;
   double seconds_isam2_eliminate = 0.0, seconds_isam2_backsubstitute = 0.0;
@@ -198,7 +200,7 @@ class Backend {
     std::vector<FactorSlot> remove;
     std::vector<Added> added;
     std::vector<std::pair<std::int64_t, std::vector<StereoObservation>>> pending;
-    std::vector<std::int64_t> frozen;    // tracks whose factor is frozen in this update
+    std::vector<std::int64_t> frozen;    // observed tracks whose factor leaves with the window
     std::vector<std::int64_t> rejected;  // tracks rejected in this update
     int gated = 0;
     bool zero_motion = false;

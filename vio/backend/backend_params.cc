@@ -82,6 +82,7 @@ std::vector<Entry> entries() {
       number("smoother", "relinearize_bias", &P::relin_bias),
       integer("smoother", "relinearize_skip", &P::relinearize_skip),
       number("smoother", "wildfire_threshold", &P::wildfire_threshold),
+      integer("smoother", "threads", &P::threads),
       boolean("smoother", "fix_marginal_linearization", &P::fix_marginal_linearization),
       number("initialization", "rotation_sigma", &P::init_rotation_sigma),
       number("initialization", "position_sigma", &P::init_position_sigma),
@@ -162,6 +163,7 @@ Status BackendParams::validate() const {
   CANOPY_RETURN_IF_ERROR(positive("smoother.relinearize_velocity", relin_velocity));
   CANOPY_RETURN_IF_ERROR(positive("smoother.relinearize_bias", relin_bias));
   if (relinearize_skip < 1) return invalid("smoother.relinearize_skip", "must be >= 1");
+  if (threads < 1 || threads > 256) return invalid("smoother.threads", "must be in [1, 256]");
   CANOPY_RETURN_IF_ERROR(nonNegative("smoother.wildfire_threshold", wildfire_threshold));
   CANOPY_RETURN_IF_ERROR(positive("initialization.rotation_sigma", init_rotation_sigma));
   CANOPY_RETURN_IF_ERROR(positive("initialization.position_sigma", init_position_sigma));

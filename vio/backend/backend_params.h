@@ -58,6 +58,9 @@ struct BackendParams {
   int relinearize_skip = 1;
   double wildfire_threshold = 0.001;
   bool fix_marginal_linearization = true;
+  // Threads for the smoother's linearization and elimination (Isam2Options::threads;
+  // results are identical for any count).
+  int threads = 1;
 
   // --- initialization: prior standard deviations on X(0), V(0), B(0). A static start uses
   // zero_velocity_sigma for V(0) and at least init_accel_bias_sigma / g for the rotation (the

@@ -1,0 +1,16 @@
+// How Isam2 linearizes a factor for its cliques (isam2.cc, isam2_marginalize.cc): under
+// Cholesky, smart factors in their factored Schur form and other Hessian-form factors
+// (Hessian marginals) in information form; else a JacobianFactor.
+#pragma once
+
+#include "core/bayes_tree/clique_elimination.h"
+#include "core/graph/factor.h"
+#include "core/graph/values.h"
+#include "core/isam2/isam2.h"
+
+namespace canopy::detail {
+
+Status linearizeFor(const NonlinearFactor& factor, const Values& theta, Factorization factorization,
+                    CachedLinearization* out);
+
+}  // namespace canopy::detail

@@ -1,0 +1,45 @@
+#include "core/linear/schur_factor.h"
+
+#include <algorithm>
+
+#include "core/common/check.h"
+
+namespace canopy {
+
+void SchurFactor::reset(const std::vector<Key>& keys, const std::vector<int>& dims) {
+  CANOPY_CHECK(keys.size() == dims.size()) << keys.size() << " keys but " << dims.size() << " dims";
+  keys_ = keys;
+  dims_ = dims;
+  offsets_.resize(keys.size() + 1);
+  offsets_[0] = 0;
+  int max_dim = 0;
+  for (std::size_t i = 0; i < dims.size(); ++i) {
+    offsets_[i + 1] = offsets_[i] + dims[i];
+    max_dim = std::max(max_dim, dims[i]);
+  }
+  D_.resize(cols(), max_dim);
+  d_.resize(cols());
+  U_.resize(cols() + 1, kRank);
+}
+
+void SchurFactor::setZero() {
+  D_.setZero();
+  d_.setZero();
+  c_ = 0.0;
+  U_.setZero();
+}
+
+void SchurFactor::toHessian(HessianFactor* out) const {
+  out->reset(keys_, dims_);
+  Eigen::MatrixXd& info = out->augmentedInformation();
+  const int n = cols();
+  info.noalias() = -U_ * U_.transpose();
+  for (int i = 0; i < numKeys(); ++i) {
+    info.block(offsets_[i], offsets_[i], dim(i), dim(i)) += D(i);
+    info.block(offsets_[i], n, dim(i), 1) += d(i);
+    info.block(n, offsets_[i], 1, dim(i)) += d(i).transpose();
+  }
+  info(n, n) += c_;
+}
+
+}  // namespace canopy
