@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <initializer_list>
 #include <type_traits>
 #include <variant>
 #include <vector>
@@ -81,15 +82,22 @@ std::vector<Values> latticeRun(int threads) {
   return estimates;
 }
 
-TEST(Isam2Threads, PoseGraphIsBitIdenticalForAnyThreadCount) {
-  const std::vector<Values> one = latticeRun(1);
-  for (int threads : {1, 2, 4}) {
-    const std::vector<Values> many = latticeRun(threads);
+// Every estimate of run(threads) equals that of run(1), bit for bit (a second single-thread
+// run included: the result must not depend on where memory was allocated either).
+template <class Run>
+void expectBitIdentical(Run run, std::initializer_list<int> thread_counts) {
+  const std::vector<Values> one = run(1);
+  for (int threads : thread_counts) {
+    const std::vector<Values> many = run(threads);
     ASSERT_EQ(many.size(), one.size());
     for (std::size_t u = 0; u < one.size(); ++u) {
       ASSERT_EQ(differingKeys(one[u], many[u]), 0) << threads << " threads, update " << u;
     }
   }
+}
+
+TEST(Isam2Threads, PoseGraphIsBitIdenticalForAnyThreadCount) {
+  expectBitIdentical(latticeRun, {1, 2, 4});
 }
 
 std::vector<Values> vioRun(int threads) {
@@ -116,14 +124,7 @@ std::vector<Values> vioRun(int threads) {
 }
 
 TEST(Isam2Threads, FixedLagStreamIsBitIdenticalForAnyThreadCount) {
-  const std::vector<Values> one = vioRun(1);
-  for (int threads : {1, 2, 3}) {
-    const std::vector<Values> many = vioRun(threads);
-    ASSERT_EQ(many.size(), one.size());
-    for (std::size_t u = 0; u < one.size(); ++u) {
-      ASSERT_EQ(differingKeys(one[u], many[u]), 0) << threads << " threads, keyframe " << u;
-    }
-  }
+  expectBitIdentical(vioRun, {1, 2, 3});
 }
 
 }  // namespace
