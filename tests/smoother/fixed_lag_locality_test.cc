@@ -91,7 +91,7 @@ TEST(FixedLagLocality, ReeliminatedVariablesDoNotGrowWithTheLag) {
   const Locality long_lag = run(100, 150);
   // A new pose and a loop factor to three poses back: the path from there to the root, and
   // the neighbours of a relinearized pose (forcing the leaving pose into the top, as the
-  // smoother did before, re-eliminated the whole window: 10 and 100).
+  // smoother did before, re-eliminates the path from the oldest pose, i.e. the whole window).
   EXPECT_LE(short_lag.max_reeliminated, 8);
   EXPECT_EQ(long_lag.max_reeliminated, short_lag.max_reeliminated);
   EXPECT_EQ(short_lag.forced, 0);
