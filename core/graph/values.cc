@@ -2,6 +2,29 @@
 
 namespace canopy {
 
+namespace {
+
+bool sameBits(const Pose3& a, const Pose3& b) {
+  return a.rotation().matrix() == b.rotation().matrix() && a.translation() == b.translation();
+}
+bool sameBits(const Rot3& a, const Rot3& b) { return a.matrix() == b.matrix(); }
+bool sameBits(const ImuBias& a, const ImuBias& b) { return a.acc == b.acc && a.gyro == b.gyro; }
+bool sameBits(const NavState& a, const NavState& b) {
+  return sameBits(a.pose(), b.pose()) && a.velocity() == b.velocity();
+}
+template <class V>
+bool sameBits(const V& a, const V& b) {
+  return a.size() == b.size() && a == b;
+}
+
+}  // namespace
+
+bool identical(const Value& a, const Value& b) {
+  return a.index() == b.index() &&
+         std::visit([&](const auto& x) { return sameBits(x, std::get<std::decay_t<decltype(x)>>(b)); },
+                    a);
+}
+
 int tangentDim(const Value& value) {
   return std::visit(
       [](const auto& v) -> int {

@@ -32,6 +32,9 @@ void boxplusInPlace(Value* value, const double* delta);
 // y ⊟ x into out[0, tangentDim) when both hold the same type (and, for vectors, size);
 // false otherwise.
 bool boxminus(const Value& y, const Value& x, double* out);
+// Whether a and b hold the same type with exactly the same bits (a ⊟ b is no test of that:
+// it is not exactly zero for a == b, since Rᵀ·R rounds).
+bool identical(const Value& a, const Value& b);
 
 class Values {
  public:

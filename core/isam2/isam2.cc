@@ -204,10 +204,11 @@ Isam2Result Isam2::update(FactorGraph&& new_factors, const Values& new_values,
                            (params.force_relinearize || options_.relinearize_skip <= 1 ||
                             update_count_ % options_.relinearize_skip == 0);
   if (check_relin) {
-    const std::unordered_set<Key> no_relin(params.no_relin_keys.begin(),
-                                           params.no_relin_keys.end());
+    const std::unordered_set<Key>* frozen = params.no_relin_keys;
     for (const auto& [key, d] : delta_) {
-      if (no_relin.count(key) == 0 && aboveThreshold(key, d)) staged.relin.insert(key);
+      if ((frozen == nullptr || frozen->count(key) == 0) && aboveThreshold(key, d)) {
+        staged.relin.insert(key);
+      }
     }
   }
   result.seconds_relinearize += secondsSince(t_relin);
@@ -651,6 +652,7 @@ void Isam2::commit(Staged* st, Isam2Result* result) {
   // removed), and must not come back.
   for (Key k : st->unused_keys) {
     theta_.erase(k);
+    estimate_.erase(k);
     delta_.erase(k);
     newton_.erase(k);
     variable_index_.erase(k);
@@ -662,9 +664,19 @@ void Isam2::commit(Staged* st, Isam2Result* result) {
   }
 
   const auto t_back = Clock::now();
-  result->cliques_solved = tree_.backSubstitute(
-      replaced, dogleg ? options_.dogleg.wildfire_threshold : options_.wildfire_threshold, &newton);
-  if (dogleg) doglegStep(result);
+  std::unordered_set<Key> changed;
+  result->cliques_solved =
+      tree_.backSubstitute(replaced,
+                           dogleg ? options_.dogleg.wildfire_threshold : options_.wildfire_threshold,
+                           &newton, dogleg ? nullptr : &changed);
+  // θ ⊞ δ moved where δ was re-solved; that includes every key whose θ moved or is new, since
+  // those are in the re-eliminated top, whose cliques are always solved. The dog-leg step
+  // rewrites all of δ.
+  if (dogleg) {
+    doglegStep(result);
+    for (const auto& [key, d] : delta_) changed.insert(key);
+  }
+  refreshEstimate(changed);
   result->seconds_backsubstitute = secondsSince(t_back);
 
   result->variables_relinearized = static_cast<int>(st->relin.size());
@@ -694,6 +706,16 @@ std::string Isam2::checkInvariants() const {
     err << "tree has " << tree_.numKeys() << " keys, theta " << theta_.size() << "; ";
   if (delta_.size() != theta_.size())
     err << "delta has " << delta_.size() << " keys, theta " << theta_.size() << "; ";
+  if (estimate_.size() != theta_.size())
+    err << "estimate has " << estimate_.size() << " keys, theta " << theta_.size() << "; ";
+  for (const auto& [key, value] : theta_) {
+    const Value* e = estimate_.findValue(key);
+    auto d = delta_.find(key);
+    if (e == nullptr || d == delta_.end() || d->second.size() != tangentDim(value)) continue;
+    Value fresh = value;
+    boxplusInPlace(&fresh, d->second.data());
+    if (!identical(fresh, *e)) err << "estimate of " << key << " is not θ ⊞ δ; ";
+  }
   for (const auto& [key, value] : theta_) {
     auto d = delta_.find(key);
     if (d == delta_.end() || d->second.size() != tangentDim(value))
@@ -728,20 +750,21 @@ std::string Isam2::checkInvariants() const {
   return err.str();
 }
 
-Values Isam2::calculateEstimate() const {
-  Values out = theta_;
-  for (const auto& [key, d] : delta_) out.boxplusInPlace(key, d.data());
-  return out;
-}
-
 Status Isam2::calculateEstimate(Key key, Value* out) const {
-  const Value* v = theta_.findValue(key);
+  const Value* v = estimate_.findValue(key);
   if (v == nullptr)
     return Status(StatusCode::kNotFound, "key " + key.toString() + " is not in the solver");
   *out = *v;
-  auto it = delta_.find(key);
-  if (it != delta_.end()) boxplusInPlace(out, it->second.data());
   return Status::ok();
+}
+
+template <class Keys>
+void Isam2::refreshEstimate(const Keys& keys) {
+  for (Key k : keys) {
+    Value v = *theta_.findValue(k);
+    boxplusInPlace(&v, delta_.at(k).data());
+    estimate_.insertOrAssign(k, v);
+  }
 }
 
 Values Isam2::calculateBestEstimate() const {

@@ -89,9 +89,11 @@ class Isam2 {
   // (for tests). Empty when consistent, else what is wrong.
   std::string checkInvariants() const;
 
-  // θ ⊞ δ for every variable, or for one (kNotFound when absent).
-  Values calculateEstimate() const;
+  // θ ⊞ δ for every variable (a copy of estimate()), or for one (kNotFound when absent).
+  Values calculateEstimate() const { return estimate_; }
   Status calculateEstimate(Key key, Value* out) const;
+  // θ ⊞ δ, kept up to date by each update for the keys whose θ or δ changed (no copy).
+  const Values& estimate() const { return estimate_; }
   // θ ⊞ δ with a full back-substitution (no wildfire), as batch elimination would give.
   Values calculateBestEstimate() const;
   // Marginal covariance of `key` in its tangent space at the linearization point (from the
@@ -134,12 +136,16 @@ class Isam2 {
   // Drops `slots` from the variable index; *keys gets the keys they were on, sorted.
   void removeFromVariableIndex(const std::unordered_set<FactorSlot>& slots, std::vector<Key>* keys);
   void rollback(Staged* staged);
+  // estimate_[k] = θ_k ⊞ δ_k for `keys` (present in θ).
+  template <class Keys>
+  void refreshEstimate(const Keys& keys);
   // Dogleg step from newton_ into delta_ (§C.12); returns the radius and trials in *result.
   void doglegStep(Isam2Result* result);
 
   Isam2Options options_;
   FactorGraph graph_;
   Values theta_;
+  Values estimate_;  // θ ⊞ δ (refreshEstimate)
   BayesTree::DeltaMap delta_;   // the step: Gauss-Newton, or the dogleg step
   BayesTree::DeltaMap newton_;  // dogleg only: the Gauss-Newton step (wildfire keeps it)
   double dogleg_delta_ = 0.0;

@@ -122,6 +122,7 @@ Status Isam2::marginalizeLeaves(const std::vector<Key>& keys,
   for (Clique* r : roots) tree_.detach(r);
   for (Key k : marg) {
     theta_.erase(k);
+    estimate_.erase(k);
     delta_.erase(k);
     newton_.erase(k);
     variable_index_.erase(k);

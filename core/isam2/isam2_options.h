@@ -7,6 +7,7 @@
 #include <map>
 #include <optional>
 #include <unordered_map>
+#include <unordered_set>
 #include <vector>
 
 #include "core/bayes_tree/clique_elimination.h"
@@ -72,8 +73,9 @@ struct Isam2UpdateParams {
   // different groups (given or implied), so a group eliminated first ends up in cliques of
   // its own: what marginalizeLeaves needs.
   int unconstrained_group = 0;
-  // Never relinearized in this update, whatever their δ.
-  std::vector<Key> no_relin_keys;
+  // When set (a set that outlives the update): keys never relinearized in this update,
+  // whatever their δ.
+  const std::unordered_set<Key>* no_relin_keys = nullptr;
   // Re-eliminated even if no new factor touches them.
   std::vector<Key> extra_reelim_keys;
   // Check every variable for relinearization now, ignoring relinearize_skip.

@@ -47,27 +47,53 @@ std::vector<Key> FixedLagSmoother::keysLeaving(const KeyTimestamps& new_timestam
   std::vector<Key> keys;
   if (latest == std::numeric_limits<std::int64_t>::min()) return keys;
   const std::int64_t cutoff = latest - options_.lag_ns;
-  // A new timestamp overrides the recorded one of the same key.
-  for (const auto& [key, t] : timestamps_) {
-    const auto it = new_timestamps.find(key);
-    if ((it != new_timestamps.end() ? it->second : t) < cutoff) keys.push_back(key);
+  // The recorded keys older than the cutoff, oldest first, unless re-stamped; then the new
+  // and re-stamped ones (a new timestamp overrides the recorded one).
+  for (auto it = by_time_.begin(); it != by_time_.end() && it->first < cutoff; ++it) {
+    if (new_timestamps.count(it->second) == 0) keys.push_back(it->second);
   }
   for (const auto& [key, t] : new_timestamps) {
-    if (t < cutoff && timestamps_.count(key) == 0) keys.push_back(key);
+    if (t < cutoff) keys.push_back(key);
   }
   std::sort(keys.begin(), keys.end());
   return keys;
 }
 
-std::vector<Key> FixedLagSmoother::marginalKeys() const {
-  std::vector<Key> keys;
-  for (FactorSlot s : marginal_slots_) {
-    const NonlinearFactor* f = isam_.factors().at(s);
-    keys.insert(keys.end(), f->keys().begin(), f->keys().end());
+void FixedLagSmoother::setTimestamp(Key key, std::int64_t t) {
+  auto [it, inserted] = timestamps_.try_emplace(key, t);
+  if (!inserted) {
+    by_time_.erase({it->second, key});
+    it->second = t;
   }
-  std::sort(keys.begin(), keys.end());
-  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
-  return keys;
+  by_time_.insert({t, key});
+}
+
+void FixedLagSmoother::eraseTimestamp(Key key) {
+  auto it = timestamps_.find(key);
+  if (it == timestamps_.end()) return;
+  by_time_.erase({it->second, key});
+  timestamps_.erase(it);
+}
+
+void FixedLagSmoother::addMarginalSlot(FactorSlot slot) {
+  const std::vector<Key>& keys = isam_.factors().at(slot)->keys();
+  marginal_slots_.emplace(slot, keys);
+  for (Key k : keys) {
+    if (marginal_key_refs_[k]++ == 0) marginal_keys_.insert(k);
+  }
+}
+
+void FixedLagSmoother::eraseMarginalSlot(FactorSlot slot) {
+  auto it = marginal_slots_.find(slot);
+  if (it == marginal_slots_.end()) return;
+  for (Key k : it->second) {
+    auto r = marginal_key_refs_.find(k);
+    if (--r->second == 0) {
+      marginal_key_refs_.erase(r);
+      marginal_keys_.erase(k);
+    }
+  }
+  marginal_slots_.erase(it);
 }
 
 FixedLagResult FixedLagSmoother::update(FactorGraph&& new_factors, const Values& new_values,
@@ -86,9 +112,10 @@ FixedLagResult FixedLagSmoother::update(FactorGraph&& new_factors, const Values&
   std::vector<std::pair<Key, std::optional<std::int64_t>>> undo;
   undo.reserve(timestamps.size());
   for (const auto& [key, t] : timestamps) {
-    auto [it, inserted] = timestamps_.try_emplace(key, t);
-    undo.emplace_back(key, inserted ? std::nullopt : std::optional<std::int64_t>(it->second));
-    it->second = t;
+    const auto it = timestamps_.find(key);
+    undo.emplace_back(key, it == timestamps_.end() ? std::nullopt
+                                                   : std::optional<std::int64_t>(it->second));
+    setTimestamp(key, t);
   }
 
   // Keys are eliminated in time order and cliques never mix times (order_by_time), so the
@@ -109,7 +136,7 @@ FixedLagResult FixedLagSmoother::update(FactorGraph&& new_factors, const Values&
       if (isam_.linearizationPoint().exists(k)) params.extra_reelim_keys.push_back(k);
     }
   }
-  if (options_.fix_marginal_linearization) params.no_relin_keys = marginalKeys();
+  if (options_.fix_marginal_linearization) params.no_relin_keys = &marginal_keys_;
 
   const auto t_update = Clock::now();
   result.isam2 = isam_.update(std::move(new_factors), new_values, params);
@@ -117,9 +144,9 @@ FixedLagResult FixedLagSmoother::update(FactorGraph&& new_factors, const Values&
   if (!result.isam2.status.isOk()) {
     for (const auto& [key, t] : undo) {
       if (t) {
-        timestamps_[key] = *t;
+        setTimestamp(key, *t);
       } else {
-        timestamps_.erase(key);
+        eraseTimestamp(key);
       }
     }
     result.status = result.isam2.status;
@@ -128,8 +155,8 @@ FixedLagResult FixedLagSmoother::update(FactorGraph&& new_factors, const Values&
   latest_ = latest;
   result.new_factor_slots = result.isam2.new_factor_slots;
   result.factors_removed_by_user = static_cast<int>(remove_slots.size());
-  for (FactorSlot s : remove_slots) marginal_slots_.erase(s);
-  for (Key k : result.isam2.unused_keys) timestamps_.erase(k);
+  for (FactorSlot s : remove_slots) eraseMarginalSlot(s);
+  for (Key k : result.isam2.unused_keys) eraseTimestamp(k);
 
   // Marginalize what left the window (keys the update dropped as unused are already gone).
   const auto t_marg = Clock::now();
@@ -140,10 +167,9 @@ FixedLagResult FixedLagSmoother::update(FactorGraph&& new_factors, const Values&
                                           &result.removed_factor_slots);
   result.seconds_marginalize = secondsSince(t_marg);
   if (result.status.isOk()) {
-    for (FactorSlot s : result.removed_factor_slots) marginal_slots_.erase(s);
-    marginal_slots_.insert(result.marginal_factor_slots.begin(),
-                           result.marginal_factor_slots.end());
-    for (Key k : result.marginalized_keys) timestamps_.erase(k);
+    for (FactorSlot s : result.removed_factor_slots) eraseMarginalSlot(s);
+    for (FactorSlot s : result.marginal_factor_slots) addMarginalSlot(s);
+    for (Key k : result.marginalized_keys) eraseTimestamp(k);
   } else {
     result.marginalized_keys.clear();
   }

@@ -16,6 +16,8 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <set>
+#include <utility>
 #include <unordered_map>
 #include <unordered_set>
 #include <vector>
@@ -80,6 +82,8 @@ class FixedLagSmoother {
   std::int64_t latestTimestamp() const { return latest_; }
 
   Values calculateEstimate() const { return isam_.calculateEstimate(); }
+  // θ ⊞ δ of the window, maintained by each update (no copy).
+  const Values& estimate() const { return isam_.estimate(); }
   Status calculateEstimate(Key key, Value* out) const { return isam_.calculateEstimate(key, out); }
   template <class T>
   Status calculateEstimate(Key key, T* out) const;
@@ -97,15 +101,24 @@ class FixedLagSmoother {
 
  private:
   Status validate(const Values& new_values, const KeyTimestamps& timestamps) const;
-  // Keys of the live marginal factors.
-  std::vector<Key> marginalKeys() const;
+  // timestamps_ and by_time_ together.
+  void setTimestamp(Key key, std::int64_t t);
+  void eraseTimestamp(Key key);
+  // marginal_slots_ and marginal_keys_ together.
+  void addMarginalSlot(FactorSlot slot);
+  void eraseMarginalSlot(FactorSlot slot);
 
   FixedLagSmootherOptions options_;
   Isam2 isam_;
   KeyTimestamps timestamps_;
+  std::set<std::pair<std::int64_t, Key>> by_time_;  // timestamps_ ordered by time
   std::int64_t latest_;
   Isam2Result last_isam2_;
-  std::unordered_set<FactorSlot> marginal_slots_;  // slots holding marginal factors
+  // Slots holding marginal factors, with their keys; and each key a marginal factor touches,
+  // with the number of marginal factors on it (the keys fix_marginal_linearization freezes).
+  std::unordered_map<FactorSlot, std::vector<Key>> marginal_slots_;
+  std::unordered_map<Key, int> marginal_key_refs_;
+  std::unordered_set<Key> marginal_keys_;
 };
 
 template <class T>

@@ -833,15 +833,16 @@ TEST(Isam2Behaviour, RelinearizationFlagsSkipAndNoRelinKeys) {
   // θ ← θ ⊞ δ, the listed ones keep θ.
   const Values theta = rig.isam.linearizationPoint();
   const BayesTree::DeltaMap delta = rig.isam.delta();
-  std::vector<Key> frozen(rig.stream.variables().begin(), rig.stream.variables().begin() + 3);
+  const std::unordered_set<Key> frozen(rig.stream.variables().begin(),
+                                       rig.stream.variables().begin() + 3);
   Isam2UpdateParams p;
   p.force_relinearize = true;
-  p.no_relin_keys = frozen;
+  p.no_relin_keys = &frozen;
   const Isam2Result r = rig.isam.update(FactorGraph(), Values(), p);
   ASSERT_TRUE(r.status.isOk()) << r.status.toString();
   int expected_relin = 0;
   for (const auto& [key, d] : delta) {
-    const bool is_frozen = std::find(frozen.begin(), frozen.end(), key) != frozen.end();
+    const bool is_frozen = frozen.count(key) != 0;
     const bool should = !is_frozen && d.cwiseAbs().maxCoeff() > 0.0;
     expected_relin += should ? 1 : 0;
     auto it = r.detail.find(key);

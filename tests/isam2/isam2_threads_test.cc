@@ -20,33 +20,12 @@
 namespace canopy {
 namespace {
 
-// Whether two stored values have exactly the same bits (a ⊟ b is not a test: it is not
-// exactly zero for a == b, since Rᵀ·R rounds).
-bool sameBits(const Pose3& a, const Pose3& b) {
-  return a.rotation().matrix() == b.rotation().matrix() && a.translation() == b.translation();
-}
-bool sameBits(const Rot3& a, const Rot3& b) { return a.matrix() == b.matrix(); }
-bool sameBits(const ImuBias& a, const ImuBias& b) { return a.acc == b.acc && a.gyro == b.gyro; }
-bool sameBits(const NavState& a, const NavState& b) {
-  return sameBits(a.pose(), b.pose()) && a.velocity() == b.velocity();
-}
-template <class V>
-bool sameBits(const V& a, const V& b) {
-  return a.size() == b.size() && a == b;
-}
-
 // The number of keys whose estimates are not bit-identical (missing keys count too).
 int differingKeys(const Values& a, const Values& b) {
   int n = a.size() == b.size() ? 0 : 1;
   for (const auto& [key, value] : a) {
     const Value* other = b.findValue(key);
-    const bool same = other != nullptr && other->index() == value.index() &&
-                      std::visit(
-                          [&](const auto& x) {
-                            return sameBits(x, std::get<std::decay_t<decltype(x)>>(*other));
-                          },
-                          value);
-    n += same ? 0 : 1;
+    n += other != nullptr && identical(value, *other) ? 0 : 1;
   }
   return n;
 }

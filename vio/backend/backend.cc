@@ -338,8 +338,7 @@ void Backend::addZeroMotion(std::uint64_t k, FactorGraph* graph) const {
                                                       {3, params_.zero_motion_translation_sigma}}));
 }
 
-Status Backend::plan(const StereoFrame& frame, const Values& current, bool recovery,
-                     Plan* p) const {
+Status Backend::plan(const StereoFrame& frame, bool recovery, Plan* p) const {
   const std::uint64_t k = next_index_;
   const std::int64_t stamp = keyStamp(k, frame.t_ns);
   p->timestamps = {{X(k), stamp}, {V(k), stamp}, {B(k), stamp}};
@@ -352,7 +351,9 @@ Status Backend::plan(const StereoFrame& frame, const Values& current, bool recov
   const std::vector<Key> leaving = smoother_->keysLeaving(p->timestamps);
   auto leaves = [&](Key key) { return std::binary_search(leaving.begin(), leaving.end(), key); };
 
-  const Pose3& T_pred = current.at<Pose3>(X(k));
+  // The smoother's estimate of the window (not copied), and the prediction of X(k).
+  const Values& estimate = smoother_->estimate();
+  const Pose3& T_pred = current_prediction_.pose();
   for (const TrackObservation& o : frame.observations) {
     auto it = tracks_.find(o.track_id);
     const Track* track = it == tracks_.end() ? nullptr : &it->second;
@@ -390,7 +391,7 @@ Status Backend::plan(const StereoFrame& frame, const Values& current, bool recov
     std::vector<StereoObservation> pending;
     if (track != nullptr && !track->slot) {
       for (const StereoObservation& q : track->pending) {
-        if (!leaves(q.pose) && current.exists(q.pose)) pending.push_back(q);
+        if (!leaves(q.pose) && estimate.exists(q.pose)) pending.push_back(q);
       }
     }
     pending.push_back(obs);
@@ -398,7 +399,17 @@ Status Backend::plan(const StereoFrame& frame, const Values& current, bool recov
       Expected<std::unique_ptr<SmartStereoFactor>> f =
           SmartStereoFactor::create(pending, camera_, smart_params_);
       if (f.isOk()) {
-        Expected<SmartStereoFactor::State> state = (*f)->triangulate(current);
+        // The poses of the observations: the estimate's, and the prediction for X(k).
+        Values poses;
+        poses.reserve(pending.size());
+        for (const StereoObservation& q : pending) {
+          if (q.pose == X(k)) {
+            poses.insertOrAssign(q.pose, T_pred);
+          } else {
+            poses.insertOrAssign(q.pose, *estimate.findValue(q.pose));
+          }
+        }
+        Expected<SmartStereoFactor::State> state = (*f)->triangulate(poses);
         if (state.isOk() && *state == SmartStereoFactor::State::kValid) {
           p->added.push_back({o.track_id, p->graph.add(std::move(f).value()), true, pending});
           continue;
@@ -440,76 +451,98 @@ Status Backend::plan(const StereoFrame& frame, const Values& current, bool recov
 
 KeyframeOutput Backend::processKeyframe(const StereoFrame& frame) {
   const Clock::time_point t_start = Clock::now();
-  const std::uint64_t k = next_index_;
   KeyframeOutput out;
   out.t_ns = frame.t_ns;
-  out.index = k;
+  out.index = next_index_;
   auto fail = [&](const Status& st) {
     out.status = st;
     out.keyframe_status = KeyframeStatus::kFailed;
     out.stats.seconds_total = secondsSince(t_start);
     return out;
   };
+  Status st = predict(frame.t_ns);
+  out.stats.seconds_preintegrate = secondsSince(t_start);
+  if (!st.isOk()) return fail(st);
+  const bool zero_motion = isZeroMotion(frame);
+  Plan p;
+  p.zero_motion = zero_motion;
+  FixedLagResult result;
+  bool recovered = false;
+  st = planAndUpdate(frame, &p, &result, &recovered, &out.stats);
+  if (!st.isOk()) return fail(st);
+  const Clock::time_point t_output = Clock::now();
+  commitTracks(frame, p, result, &out.stats);
+  writeOutput(result, &out);
+  if (recovered) {
+    out.keyframe_status = KeyframeStatus::kRecovered;
+  } else if (zero_motion) {
+    out.keyframe_status = KeyframeStatus::kZeroMotion;
+  } else if (p.added.empty()) {
+    out.keyframe_status = KeyframeStatus::kImuOnly;
+  }
+  if (params_.keep_history) recordHistory(frame, p, out);
+  advance(frame, out);
+  out.stats.seconds_output = secondsSince(t_output);
+  out.stats.seconds_total = secondsSince(t_start);
+  return out;
+}
 
-  // 1. Preintegrate and predict.
-  const NavState& from_state = k == 0 ? init_state_ : last_state_;
-  const ImuBias& from_bias = k == 0 ? init_bias_ : last_bias_;
-  const std::int64_t from_t = k == 0 ? init_t_ns_ : last_kf_t_;
+Status Backend::predict(std::int64_t t_ns) {
+  const bool first = next_index_ == 0;
+  const NavState& from_state = first ? init_state_ : last_state_;
+  const ImuBias& from_bias = first ? init_bias_ : last_bias_;
+  const std::int64_t from_t = first ? init_t_ns_ : last_kf_t_;
   current_prediction_ = from_state;
   current_bias_ = from_bias;
   pim_.reset(from_bias);
-  if (frame.t_ns > from_t) {
-    Status st = pim_.integrateInterval(imu_buffer_, from_t, frame.t_ns, params_.imu_interpolation);
-    if (!st.isOk()) return fail(st);
+  if (t_ns > from_t) {
+    CANOPY_RETURN_IF_ERROR(
+        pim_.integrateInterval(imu_buffer_, from_t, t_ns, params_.imu_interpolation));
     current_prediction_ = pim_.predict(from_state, from_bias);
   }
-  out.stats.seconds_preintegrate = secondsSince(t_start);
+  return Status::ok();
+}
 
-  // 2. No-motion check.
-  bool zero_motion = false;
-  if (k > 0 && params_.zero_motion_enabled) {
-    Eigen::Vector3d acc, gyro;
-    if (imuMeans(last_kf_t_, frame.t_ns, &acc, &gyro)) {
-      const bool still = (gyro - from_bias.gyro).norm() < params_.zero_motion_max_gyro &&
-                         std::abs((acc - from_bias.acc).norm() - imu_.gravity_w.norm()) <
-                             params_.zero_motion_max_acc;
-      const double pixels = medianPixelMotion(frame);
-      zero_motion = still && (std::isnan(pixels) || pixels < params_.zero_motion_max_pixel_motion);
-    }
-  }
+bool Backend::isZeroMotion(const StereoFrame& frame) const {
+  if (next_index_ == 0 || !params_.zero_motion_enabled) return false;
+  Eigen::Vector3d acc, gyro;
+  if (!imuMeans(last_kf_t_, frame.t_ns, &acc, &gyro)) return false;
+  const bool still = (gyro - last_bias_.gyro).norm() < params_.zero_motion_max_gyro &&
+                     std::abs((acc - last_bias_.acc).norm() - imu_.gravity_w.norm()) <
+                         params_.zero_motion_max_acc;
+  const double pixels = medianPixelMotion(frame);
+  return still && (std::isnan(pixels) || pixels < params_.zero_motion_max_pixel_motion);
+}
 
-  // 3.-4. Freeze, tracks and factors; 5. update (once more with recovery priors on failure).
-  Values current = smoother_->calculateEstimate();
-  current.insertOrAssign(X(k), current_prediction_.pose());
-  FixedLagResult result;
-  Plan p;
-  bool recovered = false;
+Status Backend::planAndUpdate(const StereoFrame& frame, Plan* p, FixedLagResult* result,
+                              bool* recovered, BackendStats* stats) {
+  const std::uint64_t k = next_index_;
+  const bool zero_motion = p->zero_motion;
   for (int attempt = 0; attempt < 2; ++attempt) {
-    p = Plan();
-    p.zero_motion = zero_motion;
+    *p = Plan();
+    p->zero_motion = zero_motion;
     const Clock::time_point t_plan = Clock::now();
-    Status st = plan(frame, current, attempt == 1, &p);
-    out.stats.seconds_tracks += secondsSince(t_plan);
-    if (!st.isOk()) return fail(st);
+    Status st = plan(frame, attempt == 1, p);
+    stats->seconds_tracks += secondsSince(t_plan);
+    if (!st.isOk()) return st;
     const Clock::time_point t_update = Clock::now();
-    result = smoother_->update(std::move(p.graph), p.values, p.timestamps, p.remove);
-    out.stats.seconds_update += secondsSince(t_update);
-    if (result.status.isOk()) {
-      recovered = attempt == 1;
-      break;
+    *result = smoother_->update(std::move(p->graph), p->values, p->timestamps, p->remove);
+    stats->seconds_update += secondsSince(t_update);
+    if (result->status.isOk()) {
+      *recovered = attempt == 1;
+      return Status::ok();
     }
-    if (attempt == 1 || k == 0) {
-      return fail(Status(result.status.code(), "keyframe " + std::to_string(k) + " at " +
-                                                   ns(frame.t_ns) + ": " +
-                                                   result.status.message()));
-    }
+    if (attempt == 1 || k == 0) break;
   }
+  return Status(result->status.code(), "keyframe " + std::to_string(k) + " at " +
+                                           ns(frame.t_ns) + ": " + result->status.message());
+}
 
-  // Commit the bookkeeping.
-  const Clock::time_point t_output = Clock::now();
+void Backend::commitTracks(const StereoFrame& frame, const Plan& p, const FixedLagResult& result,
+                           BackendStats* stats) {
+  const std::uint64_t k = next_index_;
   for (FactorSlot s : p.remove) slot_track_.erase(s);
-  int frozen_tracks = 0;  // smart factors the marginalization took into the prior
-  for (FactorSlot s : result.removed_factor_slots) frozen_tracks += slot_track_.erase(s) != 0;
+  for (FactorSlot s : result.removed_factor_slots) stats->frozen_tracks += slot_track_.erase(s);
   for (std::int64_t id : p.frozen) {
     auto it = tracks_.find(id);
     if (it != tracks_.end()) it->second.slot.reset();
@@ -525,11 +558,11 @@ KeyframeOutput Backend::processKeyframe(const StereoFrame& frame) {
       std::vector<StereoObservation>& h = history_tracks_[a.track];
       h.insert(h.end(), a.observations.begin(), a.observations.end());
     }
-    ++(a.created ? out.stats.new_tracks : out.stats.extended_tracks);
+    ++(a.created ? stats->new_tracks : stats->extended_tracks);
   }
-  for (auto& [id, pending] : p.pending) {
+  for (const auto& [id, pending] : p.pending) {
     Track& t = tracks_[id];
-    t.pending = std::move(pending);
+    t.pending = pending;
     t.last_keyframe = k;
   }
   for (std::int64_t id : p.rejected) {
@@ -543,51 +576,44 @@ KeyframeOutput Backend::processKeyframe(const StereoFrame& frame) {
     if (it != tracks_.end()) it->second.last_keyframe = k;
   }
   // Tracks not seen in this keyframe have ended (ids are never reused); a track with a live
-  // factor is kept until the factor is frozen.
+  // factor is kept until the factor leaves with the window. A slot that no longer holds the
+  // track's factor (marginalized): the track restarts with its next observation.
   for (auto it = tracks_.begin(); it != tracks_.end();) {
-    if (it->second.last_keyframe < k && !it->second.slot) {
+    Track& t = it->second;
+    if (t.slot && slot_track_.count(*t.slot) == 0) t.slot.reset();
+    if (t.last_keyframe < k && !t.slot) {
       it = tracks_.erase(it);
     } else {
       ++it;
     }
   }
-  // A slot that no longer holds the track's factor (frozen): the track restarts with its
-  // next observation.
-  for (auto& [id, t] : tracks_) {
-    if (t.slot && slot_track_.count(*t.slot) == 0) t.slot.reset();
-  }
+  stats->rejected_tracks = static_cast<int>(p.rejected.size());
+  stats->gated_observations = p.gated;
+}
 
-  // Output.
-  Pose3 T;
-  Eigen::Vector3d v;
-  ImuBias b;
-  if (!smoother_->calculateEstimate(X(k), &T).isOk() ||
-      !smoother_->calculateEstimate(V(k), &v).isOk() ||
-      !smoother_->calculateEstimate(B(k), &b).isOk()) {
-    // Cannot happen after a successful update (the keys are the newest).
-    CANOPY_CHECK(false) << "keyframe " << k << ": no estimate of the new state";
-  }
-  out.T_w_b = T;
-  out.v_w = v;
-  out.bias = b;
-  out.stats.frozen_tracks = frozen_tracks;
-  out.stats.rejected_tracks = static_cast<int>(p.rejected.size());
-  out.stats.gated_observations = p.gated;
-  out.stats.factors = static_cast<int>(smoother_->factors().size());
-  out.stats.smart_factors = static_cast<int>(slot_track_.size());
+void Backend::writeOutput(const FixedLagResult& result, KeyframeOutput* out) {
+  const std::uint64_t k = next_index_;
+  // The new keys are the newest in the smoother after a successful update.
+  const Values& estimate = smoother_->estimate();
+  out->T_w_b = estimate.at<Pose3>(X(k));
+  out->v_w = estimate.at<Eigen::Vector3d>(V(k));
+  out->bias = estimate.at<ImuBias>(B(k));
+  BackendStats& stats = out->stats;
+  stats.factors = static_cast<int>(smoother_->factors().size());
+  stats.smart_factors = static_cast<int>(slot_track_.size());
   for (const auto& [slot, id] : slot_track_) {
     const auto* f = static_cast<const SmartStereoFactor*>(smoother_->factors().at(slot));
-    if (f != nullptr && f->state() == SmartStereoFactor::State::kValid) ++out.stats.landmarks;
+    if (f != nullptr && f->state() == SmartStereoFactor::State::kValid) ++stats.landmarks;
   }
-  out.stats.cliques = result.cliques;
-  out.stats.relinearized = result.isam2.variables_relinearized;
-  out.stats.reeliminated = result.isam2.variables_reeliminated;
-  out.stats.marginalized = static_cast<int>(result.marginalized_keys.size());
-  out.stats.seconds_isam2_relinearize = result.isam2.seconds_relinearize;
-  out.stats.seconds_isam2_ordering = result.isam2.seconds_ordering;
-  out.stats.seconds_isam2_eliminate = result.isam2.seconds_eliminate;
-  out.stats.seconds_isam2_backsubstitute = result.isam2.seconds_backsubstitute;
-  out.stats.seconds_marginalize = result.seconds_marginalize;
+  stats.cliques = result.cliques;
+  stats.relinearized = result.isam2.variables_relinearized;
+  stats.reeliminated = result.isam2.variables_reeliminated;
+  stats.marginalized = static_cast<int>(result.marginalized_keys.size());
+  stats.seconds_isam2_relinearize = result.isam2.seconds_relinearize;
+  stats.seconds_isam2_ordering = result.isam2.seconds_ordering;
+  stats.seconds_isam2_eliminate = result.isam2.seconds_eliminate;
+  stats.seconds_isam2_backsubstitute = result.isam2.seconds_backsubstitute;
+  stats.seconds_marginalize = result.seconds_marginalize;
   const bool want_cov = covariance_requested_ ||
                         (params_.covariance_every_n_keyframes > 0 &&
                          k % static_cast<std::uint64_t>(params_.covariance_every_n_keyframes) == 0);
@@ -596,45 +622,38 @@ KeyframeOutput Backend::processKeyframe(const StereoFrame& frame) {
     // one path from the root), with the cross terms between pose, velocity and bias.
     Eigen::MatrixXd joint;
     if (smoother_->jointMarginalCovariance({X(k), V(k), B(k)}, &joint).isOk()) {
-      out.covariance = Matrix15d(joint);
+      out->covariance = Matrix15d(joint);
     }
     covariance_requested_ = false;
   }
-  if (recovered) {
-    out.keyframe_status = KeyframeStatus::kRecovered;
-  } else if (zero_motion) {
-    out.keyframe_status = KeyframeStatus::kZeroMotion;
-  } else if (p.added.empty()) {
-    out.keyframe_status = KeyframeStatus::kImuOnly;
-  }
+}
 
-  if (params_.keep_history) {
-    HistoryKeyframe h;
-    h.t_ns = frame.t_ns;
-    if (k > 0) h.pim = pim_;
-    h.zero_motion = zero_motion;
-    h.state = NavState(T, v);
-    h.bias = b;
-    if (k == 0) {
-      history_init_ = {current_prediction_, current_bias_, init_velocity_sigma_,
-                       init_rotation_sigma_};
-    }
-    history_.push_back(std::move(h));
-    for (std::int64_t id : p.rejected) history_tracks_.erase(id);
+void Backend::recordHistory(const StereoFrame& frame, const Plan& p, const KeyframeOutput& out) {
+  const std::uint64_t k = next_index_;
+  HistoryKeyframe h;
+  h.t_ns = frame.t_ns;
+  if (k > 0) h.pim = pim_;
+  h.zero_motion = p.zero_motion;
+  h.state = NavState(out.T_w_b, out.v_w);
+  h.bias = out.bias;
+  if (k == 0) {
+    history_init_ = {current_prediction_, current_bias_, init_velocity_sigma_,
+                     init_rotation_sigma_};
   }
+  history_.push_back(std::move(h));
+  for (std::int64_t id : p.rejected) history_tracks_.erase(id);
+}
 
-  next_index_ = k + 1;
+void Backend::advance(const StereoFrame& frame, const KeyframeOutput& out) {
+  next_index_ += 1;
   last_kf_t_ = frame.t_ns;
-  last_state_ = NavState(T, v);
-  last_bias_ = b;
+  last_state_ = NavState(out.T_w_b, out.v_w);
+  last_bias_ = out.bias;
   last_kf_pixels_.clear();
   for (const TrackObservation& o : frame.observations) {
     last_kf_pixels_[o.track_id] = Eigen::Vector2d(o.u_left, o.v_left);
   }
   trimImu(last_kf_t_);
-  out.stats.seconds_output = secondsSince(t_output);
-  out.stats.seconds_total = secondsSince(t_start);
-  return out;
 }
 
 Status Backend::buildBatchProblem(FactorGraph* graph, Values* initial) const {

@@ -210,8 +210,27 @@ class Backend {
 
   Status validateFrame(const StereoFrame& frame);
   void processReadyFrames();
+  // The steps of one keyframe (see the comment at the top), in order. Until the smoother
+  // accepts the update nothing but the prediction scratch (pim_, current_*) changes.
   KeyframeOutput processKeyframe(const StereoFrame& frame);
-  Status plan(const StereoFrame& frame, const Values& current, bool recovery, Plan* p) const;
+  // 1. Preintegrates from the previous keyframe (or the initialization) to t_ns into pim_
+  // and predicts current_prediction_ / current_bias_.
+  Status predict(std::int64_t t_ns);
+  // 2. IMU still and tracks not moving since the previous keyframe.
+  bool isZeroMotion(const StereoFrame& frame) const;
+  // 3.-4. The factors, values and removals of the keyframe (recovery: with the weak priors).
+  Status plan(const StereoFrame& frame, bool recovery, Plan* p) const;
+  // 5. plan + FixedLagSmoother::update, once more with the recovery priors on failure.
+  Status planAndUpdate(const StereoFrame& frame, Plan* p, FixedLagResult* result,
+                       bool* recovered, BackendStats* stats);
+  // After a successful update: the tracks' slots, pending observations, ended tracks.
+  void commitTracks(const StereoFrame& frame, const Plan& p, const FixedLagResult& result,
+                    BackendStats* stats);
+  // The new state's estimate, statistics and (when due) covariance.
+  void writeOutput(const FixedLagResult& result, KeyframeOutput* out);
+  void recordHistory(const StereoFrame& frame, const Plan& p, const KeyframeOutput& out);
+  // The keyframe becomes the newest: index, time, state, pixels, IMU buffer.
+  void advance(const StereoFrame& frame, const KeyframeOutput& out);
   bool tryStaticInit(std::int64_t t_ns);
   // Means of the IMU samples in [t_begin, t_end); false when fewer than two samples or when
   // a sample deviates from the means by more than the static_* spreads.
