@@ -24,7 +24,8 @@ endif()
 # but no tracks0 is tracked first by running the canopy_track program: the replay does not link
 # OpenCV (its shared libraries alone are about 50 MB of resident memory).
 if(TARGET canopy_datasets)
-  add_library(canopy_vio_replay STATIC tools/replay.cc tools/replay_input.cc tools/subprocess.cc)
+  add_library(canopy_vio_replay STATIC tools/replay.cc tools/replay_input.cc tools/subprocess.cc
+              tools/fault_scenarios.cc)
   target_link_libraries(canopy_vio_replay PUBLIC canopy::vio canopy::datasets
                         PRIVATE canopy_warnings)
   if(CANOPY_BUILD_TOOLS)

@@ -10,6 +10,13 @@ imu:
   bias_random_walk_inflation: 1.0
   # zero_order_hold: a sample holds over [t, t + dt) (the simulators); linear: a real IMU.
   interpolation: zero_order_hold
+  # IMU gaps: an interval between keyframes with two samples more than max_gap_s apart (or a
+  # keyframe more than that from its nearest sample) is not preintegrated; the keyframe goes
+  # on vision with a weak constant-velocity prior (random walks below) and the bias random
+  # walk, and the IMU factors resume after the gap. Each gap is reported (status imu_gap).
+  max_gap_s: 0.05             # 10 sample periods at 200 Hz
+  gap_velocity_sigma: 1.0     # m/s/sqrt(s), velocity random walk across a gap
+  gap_rotation_sigma: 0.5     # rad/sqrt(s), rotation random walk across a gap
 
 keyframes:
   interval_s: 0.2             # a keyframe every 0.2 s (every 4th frame at 20 Hz), as Kimera
@@ -76,3 +83,11 @@ recovery:
   position_sigma: 0.5
   velocity_sigma: 0.5
   bias_sigma: 0.1
+  # After this many consecutive failed keyframes the back end starts a new window from the
+  # last good state propagated to the next keyframe, with priors of the sigmas above
+  # (status reinitialized, with the reason).
+  max_consecutive_failures: 3
+
+queues:
+  max_pending_frames: 20      # frames waiting for the IMU; beyond, the oldest goes on vision
+  max_outputs: 1000           # outputs not popped; beyond, the oldest is dropped (counted)

@@ -11,6 +11,7 @@
 #include "core/common/timing.h"
 #include "core/graph/between_factor.h"
 #include "core/graph/prior_factor.h"
+#include "vio/imu/bias_between_factor.h"
 #include "vio/imu/combined_imu_factor.h"
 
 namespace canopy::vio {
@@ -48,6 +49,10 @@ const char* toString(KeyframeStatus status) {
       return "zero_motion";
     case KeyframeStatus::kRecovered:
       return "recovered";
+    case KeyframeStatus::kImuGap:
+      return "imu_gap";
+    case KeyframeStatus::kReinitialized:
+      return "reinitialized";
     case KeyframeStatus::kFailed:
       return "failed";
   }
@@ -73,7 +78,7 @@ Backend::Backend(const BackendParams& params, const ImuParams& imu, const Stereo
       camera_(camera),
       smart_params_(params.smartParams()),
       pim_(imu, ImuBias(), ImuPreintegrator::Mode::kCombined) {
-  FixedLagSmootherOptions options;
+  FixedLagSmootherOptions& options = smoother_options_;
   options.lag_ns = params.smootherLag();
   options.fix_marginal_linearization = params.fix_marginal_linearization;
   options.isam2.relinearize_skip = params.relinearize_skip;
@@ -100,8 +105,9 @@ Status Backend::initialize(std::int64_t t_ns, const NavState& state, const ImuBi
   init_t_ns_ = t_ns;
   init_state_ = state;
   init_bias_ = bias;
-  init_velocity_sigma_ = params_.init_velocity_sigma;
-  init_rotation_sigma_ = params_.init_rotation_sigma;
+  start_sigmas_ = {params_.init_rotation_sigma, params_.init_position_sigma,
+                   params_.init_velocity_sigma, params_.init_accel_bias_sigma,
+                   params_.init_gyro_bias_sigma};
   processReadyFrames();
   return Status::ok();
 }
@@ -266,10 +272,11 @@ bool Backend::tryStaticInit(std::int64_t t_ns) {
   init_t_ns_ = t_ns;
   init_state_ = NavState(R_w_b, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
   init_bias_ = ImuBias(Eigen::Vector3d::Zero(), gyro);
-  init_velocity_sigma_ = params_.zero_velocity_sigma;
   // The tilt from the accelerometer is off by about the unknown accelerometer bias over g.
-  init_rotation_sigma_ =
-      std::max(params_.init_rotation_sigma, params_.init_accel_bias_sigma / imu_.gravity_w.norm());
+  start_sigmas_ = {
+      std::max(params_.init_rotation_sigma, params_.init_accel_bias_sigma / imu_.gravity_w.norm()),
+      params_.init_position_sigma, params_.zero_velocity_sigma, params_.init_accel_bias_sigma,
+      params_.init_gyro_bias_sigma};
   return true;
 }
 
@@ -287,9 +294,19 @@ double Backend::medianPixelMotion(const StereoFrame& frame) const {
   return *mid;
 }
 
-void Backend::processReadyFrames() {
-  while (!frames_.empty() && !imu_buffer_.empty() &&
-         imu_buffer_.back().t_ns >= frames_.front().t_ns) {
+void Backend::finish() {
+  const std::size_t pending = frames_.size();
+  processReadyFrames(pending);
+}
+
+void Backend::processReadyFrames(std::size_t force) {
+  while (!frames_.empty()) {
+    const bool covered = !imu_buffer_.empty() && imu_buffer_.back().t_ns >= frames_.front().t_ns;
+    // Beyond max_pending_frames (or at finish()) the IMU is not waited for any longer.
+    const bool overflow = frames_.size() > static_cast<std::size_t>(params_.max_pending_frames);
+    if (!covered && !overflow && force == 0) break;
+    if (force > 0) --force;
+    if (!covered) ++faults_.frames_without_imu;
     StereoFrame frame = std::move(frames_.front());
     frames_.pop_front();
     if (!initialized_) {
@@ -302,7 +319,7 @@ void Backend::processReadyFrames() {
       ++frames_before_init_;
       continue;
     }
-    bool keyframe = next_index_ == 0;
+    bool keyframe = startsWindow();
     if (!keyframe) {
       const auto interval = static_cast<std::int64_t>(params_.keyframe_interval_s * 1e9);
       keyframe = frame.t_ns - last_kf_t_ >= interval - 1'000'000;
@@ -315,19 +332,56 @@ void Backend::processReadyFrames() {
       }
     }
     if (!keyframe) continue;
-    outputs_.push_back(processKeyframe(frame));
+    pushOutput(processKeyframe(frame));
   }
 }
 
+void Backend::pushOutput(KeyframeOutput out) {
+  if (outputs_.size() >= static_cast<std::size_t>(params_.max_outputs)) {
+    outputs_.pop_front();
+    ++faults_.outputs_dropped;
+  }
+  outputs_.push_back(std::move(out));
+}
+
+void Backend::reset() { *this = Backend(params_, imu_, camera_); }
+
+void Backend::restartWindow(const StartSigmas& sigmas) {
+  smoother_ = std::make_unique<FixedLagSmoother>(smoother_options_);
+  tracks_.clear();
+  slot_track_.clear();
+  last_kf_pixels_.clear();
+  window_start_ = next_index_;
+  start_sigmas_ = sigmas;
+}
+
 void Backend::addPriors(std::uint64_t k, const NavState& state, const ImuBias& bias,
-                        double rot_sigma, double pos_sigma, double vel_sigma, double acc_bias_sigma,
-                        double gyro_bias_sigma, FactorGraph* graph) const {
+                        const StartSigmas& sigmas, FactorGraph* graph) const {
   graph->emplace<PriorFactor<Pose3>>(X(k), state.pose(),
-                                     diagonalNoise({{3, rot_sigma}, {3, pos_sigma}}));
+                                     diagonalNoise({{3, sigmas.rotation}, {3, sigmas.position}}));
   graph->emplace<PriorFactor<Eigen::Vector3d>>(V(k), state.velocity(),
-                                               diagonalNoise({{3, vel_sigma}}));
-  graph->emplace<PriorFactor<ImuBias>>(B(k), bias,
-                                       diagonalNoise({{3, acc_bias_sigma}, {3, gyro_bias_sigma}}));
+                                               diagonalNoise({{3, sigmas.velocity}}));
+  graph->emplace<PriorFactor<ImuBias>>(
+      B(k), bias, diagonalNoise({{3, sigmas.accel_bias}, {3, sigmas.gyro_bias}}));
+}
+
+Status Backend::addGapFactors(std::uint64_t k, double dt_s, const Pose3& motion,
+                              FactorGraph* graph) const {
+  // A weak constant-velocity model: X(k) = X(k-1)·motion (the relative pose predicted at the
+  // velocity of k-1) and V(k) = V(k-1), each up to a random walk over dt; the biases follow
+  // their random walk.
+  const double sq = std::sqrt(dt_s);
+  const double sv = params_.imu_gap_velocity_sigma * sq;
+  graph->emplace<BetweenFactor<Pose3>>(
+      X(k - 1), X(k), motion,
+      diagonalNoise({{3, params_.imu_gap_rotation_sigma * sq}, {3, sv * dt_s}}));
+  graph->emplace<BetweenFactor<Eigen::Vector3d>>(V(k - 1), V(k), Eigen::Vector3d::Zero(),
+                                                 diagonalNoise({{3, sv}}));
+  Expected<std::unique_ptr<BiasBetweenFactor>> bias =
+      BiasBetweenFactor::create(B(k - 1), B(k), imu_, dt_s);
+  if (!bias.isOk()) return bias.status();
+  graph->add(std::move(bias).value());
+  return Status::ok();
 }
 
 void Backend::addZeroMotion(std::uint64_t k, FactorGraph* graph) const {
@@ -427,21 +481,19 @@ Status Backend::plan(const StereoFrame& frame, bool recovery, Plan* p) const {
   }
 
   // Inertial factors, priors.
-  if (k == 0) {
-    addPriors(0, current_prediction_, current_bias_, init_rotation_sigma_,
-              params_.init_position_sigma, init_velocity_sigma_, params_.init_accel_bias_sigma,
-              params_.init_gyro_bias_sigma, &p->graph);
+  if (startsWindow()) {
+    addPriors(k, current_prediction_, current_bias_, start_sigmas_, &p->graph);
   } else {
-    Expected<std::unique_ptr<CombinedImuFactor>> imu =
-        CombinedImuFactor::create(X(k - 1), V(k - 1), B(k - 1), X(k), V(k), B(k), pim_);
-    if (!imu.isOk()) return imu.status();
-    p->graph.add(std::move(imu).value());
-    if (p->zero_motion) addZeroMotion(k, &p->graph);
-    if (recovery) {
-      addPriors(k, current_prediction_, current_bias_, params_.recovery_rotation_sigma,
-                params_.recovery_position_sigma, params_.recovery_velocity_sigma,
-                params_.recovery_bias_sigma, params_.recovery_bias_sigma, &p->graph);
+    if (interval_.imu_gap) {
+      CANOPY_RETURN_IF_ERROR(addGapFactors(k, interval_.dt_s, interval_.gap_motion, &p->graph));
+    } else {
+      Expected<std::unique_ptr<CombinedImuFactor>> imu =
+          CombinedImuFactor::create(X(k - 1), V(k - 1), B(k - 1), X(k), V(k), B(k), pim_);
+      if (!imu.isOk()) return imu.status();
+      p->graph.add(std::move(imu).value());
     }
+    if (p->zero_motion) addZeroMotion(k, &p->graph);
+    if (recovery) addPriors(k, current_prediction_, current_bias_, recoverySigmas(), &p->graph);
   }
   CANOPY_RETURN_IF_ERROR(p->values.insert(X(k), current_prediction_.pose()));
   CANOPY_RETURN_IF_ERROR(p->values.insert(V(k), current_prediction_.velocity()));
@@ -458,23 +510,41 @@ KeyframeOutput Backend::processKeyframe(const StereoFrame& frame) {
     out.status = st;
     out.keyframe_status = KeyframeStatus::kFailed;
     out.stats.seconds_total = secondsSince(t_start);
+    ++faults_.failed_keyframes;
+    // A failed keyframe changed nothing. After max_consecutive_failures of them the next
+    // keyframe starts a new window from the last good state (a window that keeps failing
+    // would otherwise fail forever).
+    if (++consecutive_failures_ >= params_.max_consecutive_failures && !startsWindow()) {
+      restart_reason_ = std::to_string(consecutive_failures_) +
+                        " consecutive failed keyframes, the last: " + st.message();
+      restartWindow(recoverySigmas());
+    }
     return out;
   };
   Status st = predict(frame.t_ns);
   out.stats.seconds_preintegrate = secondsSince(t_start);
   if (!st.isOk()) return fail(st);
   const bool zero_motion = isZeroMotion(frame);
+  const bool restarted = startsWindow() && next_index_ > 0;
   Plan p;
   p.zero_motion = zero_motion;
   FixedLagResult result;
   bool recovered = false;
   st = planAndUpdate(frame, &p, &result, &recovered, &out.stats);
   if (!st.isOk()) return fail(st);
+  consecutive_failures_ = 0;
   const Clock::time_point t_output = Clock::now();
   commitTracks(frame, p, result, &out.stats);
   writeOutput(result, &out);
-  if (recovered) {
+  if (restarted) {
+    out.keyframe_status = KeyframeStatus::kReinitialized;
+    out.reason = restart_reason_;
+    ++faults_.reinitializations;
+  } else if (recovered) {
     out.keyframe_status = KeyframeStatus::kRecovered;
+  } else if (interval_.imu_gap) {
+    out.keyframe_status = KeyframeStatus::kImuGap;
+    out.reason = interval_.gap_reason;
   } else if (zero_motion) {
     out.keyframe_status = KeyframeStatus::kZeroMotion;
   } else if (p.added.empty()) {
@@ -495,16 +565,58 @@ Status Backend::predict(std::int64_t t_ns) {
   current_prediction_ = from_state;
   current_bias_ = from_bias;
   pim_.reset(from_bias);
-  if (t_ns > from_t) {
-    CANOPY_RETURN_IF_ERROR(
-        pim_.integrateInterval(imu_buffer_, from_t, t_ns, params_.imu_interpolation));
-    current_prediction_ = pim_.predict(from_state, from_bias);
+  interval_ = Interval();
+  interval_.dt_s = static_cast<double>(t_ns - from_t) * 1e-9;
+  if (t_ns <= from_t) return Status::ok();
+  interval_.gap_reason = imuGap(from_t, t_ns);
+  if (interval_.gap_reason.empty()) {
+    const Status st = pim_.integrateInterval(imu_buffer_, from_t, t_ns, params_.imu_interpolation);
+    if (st.isOk()) {
+      current_prediction_ = pim_.predict(from_state, from_bias);
+      return Status::ok();
+    }
+    interval_.gap_reason = "the IMU cannot be preintegrated: " + st.message();
   }
+  // Across the gap: constant velocity, attitude held.
+  interval_.imu_gap = true;
+  ++faults_.imu_gaps;
+  const Pose3& T = from_state.pose();
+  const Eigen::Vector3d p = T.translation() + from_state.velocity() * interval_.dt_s;
+  current_prediction_ = NavState(Pose3(T.rotation(), p), from_state.velocity());
+  interval_.gap_motion = T.inverse() * current_prediction_.pose();
   return Status::ok();
 }
 
+std::string Backend::imuGap(std::int64_t t_begin, std::int64_t t_end) const {
+  const auto max_gap = static_cast<std::int64_t>(params_.imu_max_gap_s * 1e9);
+  // The sample holding at t_begin (the last one at or before it), then every later one up
+  // to t_end, then t_end itself: no two consecutive of these may be more than max_gap apart.
+  auto it = std::upper_bound(imu_buffer_.begin(), imu_buffer_.end(), t_begin,
+                             [](std::int64_t t, const ImuSample& s) { return t < s.t_ns; });
+  std::int64_t prev = t_begin;
+  if (it != imu_buffer_.begin()) {
+    prev = std::prev(it)->t_ns;
+  } else if (it == imu_buffer_.end() || it->t_ns - t_begin > max_gap) {
+    return "no IMU sample within " + std::to_string(params_.imu_max_gap_s) + " s after " +
+           ns(t_begin);
+  }
+  for (; it != imu_buffer_.end() && it->t_ns <= t_end; ++it) {
+    if (it->t_ns - prev > max_gap) {
+      return "IMU gap of " + std::to_string(static_cast<double>(it->t_ns - prev) * 1e-9) +
+             " s from " + ns(prev) + " to " + ns(it->t_ns);
+    }
+    prev = it->t_ns;
+  }
+  if (t_end - prev <= max_gap) return std::string();
+  if (it == imu_buffer_.end()) {
+    return "no IMU after " + ns(prev) + ", before the keyframe at " + ns(t_end);
+  }
+  return "IMU gap of " + std::to_string(static_cast<double>(it->t_ns - prev) * 1e-9) +
+         " s from " + ns(prev) + " to " + ns(it->t_ns);
+}
+
 bool Backend::isZeroMotion(const StereoFrame& frame) const {
-  if (next_index_ == 0 || !params_.zero_motion_enabled) return false;
+  if (startsWindow() || interval_.imu_gap || !params_.zero_motion_enabled) return false;
   Eigen::Vector3d acc, gyro;
   if (!imuMeans(last_kf_t_, frame.t_ns, &acc, &gyro)) return false;
   const bool still = (gyro - last_bias_.gyro).norm() < params_.zero_motion_max_gyro &&
@@ -532,7 +644,7 @@ Status Backend::planAndUpdate(const StereoFrame& frame, Plan* p, FixedLagResult*
       *recovered = attempt == 1;
       return Status::ok();
     }
-    if (attempt == 1 || k == 0) break;
+    if (attempt == 1 || startsWindow()) break;
   }
   return Status(result->status.code(), "keyframe " + std::to_string(k) + " at " +
                                            ns(frame.t_ns) + ": " + result->status.message());
@@ -629,17 +741,19 @@ void Backend::writeOutput(const FixedLagResult& result, KeyframeOutput* out) {
 }
 
 void Backend::recordHistory(const StereoFrame& frame, const Plan& p, const KeyframeOutput& out) {
-  const std::uint64_t k = next_index_;
   HistoryKeyframe h;
   h.t_ns = frame.t_ns;
-  if (k > 0) h.pim = pim_;
+  if (startsWindow()) {
+    h.start = HistoryStart{current_prediction_, current_bias_, start_sigmas_};
+  } else if (interval_.imu_gap) {
+    h.gap_s = interval_.dt_s;
+    h.gap_motion = interval_.gap_motion;
+  } else {
+    h.pim = pim_;
+  }
   h.zero_motion = p.zero_motion;
   h.state = NavState(out.T_w_b, out.v_w);
   h.bias = out.bias;
-  if (k == 0) {
-    history_init_ = {current_prediction_, current_bias_, init_velocity_sigma_,
-                     init_rotation_sigma_};
-  }
   history_.push_back(std::move(h));
   for (std::int64_t id : p.rejected) history_tracks_.erase(id);
 }
@@ -664,19 +778,23 @@ Status Backend::buildBatchProblem(FactorGraph* graph, Values* initial) const {
   if (history_.empty()) {
     return Status(StatusCode::kFailedPrecondition, "Backend::buildBatchProblem: no keyframes");
   }
-  addPriors(0, history_init_.state, history_init_.bias, history_init_.rotation_sigma,
-            params_.init_position_sigma, history_init_.velocity_sigma,
-            params_.init_accel_bias_sigma, params_.init_gyro_bias_sigma, graph);
   for (std::uint64_t k = 0; k < history_.size(); ++k) {
     const HistoryKeyframe& h = history_[k];
     initial->insertOrAssign(X(k), h.state.pose());
     initial->insertOrAssign(V(k), h.state.velocity());
     initial->insertOrAssign(B(k), h.bias);
-    if (k == 0) continue;
-    Expected<std::unique_ptr<CombinedImuFactor>> imu =
-        CombinedImuFactor::create(X(k - 1), V(k - 1), B(k - 1), X(k), V(k), B(k), *h.pim);
-    if (!imu.isOk()) return imu.status();
-    graph->add(std::move(imu).value());
+    if (h.start) {
+      addPriors(k, h.start->state, h.start->bias, h.start->sigmas, graph);
+      continue;
+    }
+    if (h.pim) {
+      Expected<std::unique_ptr<CombinedImuFactor>> imu =
+          CombinedImuFactor::create(X(k - 1), V(k - 1), B(k - 1), X(k), V(k), B(k), *h.pim);
+      if (!imu.isOk()) return imu.status();
+      graph->add(std::move(imu).value());
+    } else {
+      CANOPY_RETURN_IF_ERROR(addGapFactors(k, h.gap_s, h.gap_motion, graph));
+    }
     if (h.zero_motion) addZeroMotion(k, graph);
   }
   // Tracks in id order, so that the graph does not depend on hashing.

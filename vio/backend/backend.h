@@ -42,6 +42,7 @@
 #include <deque>
 #include <memory>
 #include <optional>
+#include <string>
 #include <unordered_map>
 #include <vector>
 
@@ -78,6 +79,9 @@ enum class KeyframeStatus {
   kImuOnly,     // no smart factor on the new pose: the state continues on the IMU
   kZeroMotion,  // the no-motion priors were added
   kRecovered,   // the smoother refused the update; accepted with the recovery priors
+  kImuGap,      // no IMU across the interval (BackendParams::imu_max_gap_s): went on vision
+                // with the constant-velocity prior (see reason)
+  kReinitialized,  // a new window from the last good state (see reason)
   kFailed,      // both attempts failed: keyframe dropped, state unchanged (see status)
 };
 const char* toString(KeyframeStatus status);
@@ -117,6 +121,17 @@ struct KeyframeOutput {
   // marginal of X(k), V(k), B(k), cross terms included.
   std::optional<Matrix15d> covariance;
   BackendStats stats;
+  // Why the keyframe is kImuGap or kReinitialized (empty otherwise).
+  std::string reason;
+};
+
+// Faults the back end met and handled since it was created (or reset), for reports.
+struct BackendFaults {
+  int imu_gaps = 0;            // keyframes whose interval had an IMU gap
+  int frames_without_imu = 0;  // processed before the IMU covered them (queue full, finish())
+  int outputs_dropped = 0;     // the output queue was full
+  int failed_keyframes = 0;
+  int reinitializations = 0;
 };
 
 class Backend {
@@ -147,6 +162,13 @@ class Backend {
   Status addFrame(const StereoFrame& frame);
   // Outputs of processed keyframes, oldest first.
   bool popOutput(KeyframeOutput* out);
+  // End of the streams: processes the frames still waiting for IMU that will not come (each
+  // counted in faults().frames_without_imu).
+  void finish();
+  // Back to the state right after create(): not initialized, no window, no queued input,
+  // counts zero. For a caller that restarts the estimation itself.
+  void reset();
+  const BackendFaults& faults() const { return faults_; }
   // The marginal covariance is computed at the next keyframe.
   void requestCovariance() { covariance_requested_ = true; }
 
@@ -170,18 +192,24 @@ class Backend {
     std::uint64_t last_keyframe = 0;
     bool rejected = false;
   };
+  // Prior standard deviations on the first state of a window.
+  struct StartSigmas {
+    double rotation = 0.0, position = 0.0, velocity = 0.0, accel_bias = 0.0, gyro_bias = 0.0;
+  };
+  struct HistoryStart {
+    NavState state;
+    ImuBias bias;
+    StartSigmas sigmas;
+  };
   struct HistoryKeyframe {
     std::int64_t t_ns = 0;
-    std::optional<ImuPreintegrator> pim;  // from the previous keyframe
+    std::optional<HistoryStart> start;    // the first keyframe of a window: its priors
+    std::optional<ImuPreintegrator> pim;  // from the previous keyframe (no gap)
+    double gap_s = 0.0;                   // > 0: an IMU gap of this interval instead
+    Pose3 gap_motion;                     // the constant-velocity relative pose of the gap
     bool zero_motion = false;
     NavState state;
     ImuBias bias;
-  };
-  struct HistoryInit {
-    NavState state;
-    ImuBias bias;
-    double velocity_sigma = 0.0;
-    double rotation_sigma = 0.0;
   };
   // A smart factor of this keyframe's update: track, index in Plan::graph, created (or
   // extended), and the observations it adds.
@@ -205,17 +233,39 @@ class Backend {
     int gated = 0;
     bool zero_motion = false;
   };
+  // The motion model of the interval to the keyframe being processed.
+  struct Interval {
+    double dt_s = 0.0;
+    bool imu_gap = false;
+    std::string gap_reason;
+    Pose3 gap_motion;  // T_{k-1}⁻¹·T_k predicted at constant velocity (imu_gap)
+  };
 
   Backend(const BackendParams& params, const ImuParams& imu, const StereoCamera& camera);
 
   Status validateFrame(const StereoFrame& frame);
-  void processReadyFrames();
+  // Processes the queued frames the IMU covers (and, beyond max_pending_frames, the oldest
+  // ones without waiting); `force` more frames are processed in any case (finish()).
+  void processReadyFrames(std::size_t force = 0);
+  StartSigmas recoverySigmas() const {
+    return {params_.recovery_rotation_sigma, params_.recovery_position_sigma,
+            params_.recovery_velocity_sigma, params_.recovery_bias_sigma,
+            params_.recovery_bias_sigma};
+  }
   // The steps of one keyframe (see the comment at the top), in order. Until the smoother
   // accepts the update nothing but the prediction scratch (pim_, current_*) changes.
   KeyframeOutput processKeyframe(const StereoFrame& frame);
   // 1. Preintegrates from the previous keyframe (or the initialization) to t_ns into pim_
-  // and predicts current_prediction_ / current_bias_.
+  // and predicts current_prediction_ / current_bias_; across an IMU gap, predicts at
+  // constant velocity instead (interval_).
   Status predict(std::int64_t t_ns);
+  // The reason when the IMU does not cover [t_begin, t_end] without gaps; empty when it does.
+  std::string imuGap(std::int64_t t_begin, std::int64_t t_end) const;
+  // The first keyframe of a window: its priors.
+  bool startsWindow() const { return next_index_ == window_start_; }
+  // A new smoother (empty window) whose first keyframe is the next one.
+  void restartWindow(const StartSigmas& sigmas);
+  void pushOutput(KeyframeOutput out);
   // 2. IMU still and tracks not moving since the previous keyframe.
   bool isZeroMotion(const StereoFrame& frame) const;
   // 3.-4. The factors, values and removals of the keyframe (recovery: with the weak priors).
@@ -229,6 +279,8 @@ class Backend {
   // The new state's estimate, statistics and (when due) covariance.
   void writeOutput(const FixedLagResult& result, KeyframeOutput* out);
   void recordHistory(const StereoFrame& frame, const Plan& p, const KeyframeOutput& out);
+  // The factors standing in for the IMU across a gap of `dt_s` from keyframe k-1 to k.
+  Status addGapFactors(std::uint64_t k, double dt_s, const Pose3& motion, FactorGraph* graph) const;
   // The keyframe becomes the newest: index, time, state, pixels, IMU buffer.
   void advance(const StereoFrame& frame, const KeyframeOutput& out);
   bool tryStaticInit(std::int64_t t_ns);
@@ -240,15 +292,15 @@ class Backend {
   double medianPixelMotion(const StereoFrame& frame) const;
   std::int64_t keyStamp(std::uint64_t k, std::int64_t t_ns) const;
   void trimImu(std::int64_t keep_from_ns);
-  void addPriors(std::uint64_t k, const NavState& state, const ImuBias& bias, double rot_sigma,
-                 double pos_sigma, double vel_sigma, double acc_bias_sigma, double gyro_bias_sigma,
-                 FactorGraph* graph) const;
+  void addPriors(std::uint64_t k, const NavState& state, const ImuBias& bias,
+                 const StartSigmas& sigmas, FactorGraph* graph) const;
   void addZeroMotion(std::uint64_t k, FactorGraph* graph) const;
 
   BackendParams params_;
   ImuParams imu_;  // inflated
   StereoCamera camera_;
   SmartStereoParams smart_params_;
+  FixedLagSmootherOptions smoother_options_;
   std::unique_ptr<FixedLagSmoother> smoother_;
 
   bool initialized_ = false;
@@ -256,8 +308,11 @@ class Backend {
   std::int64_t init_t_ns_ = 0;
   NavState init_state_;
   ImuBias init_bias_;
-  double init_velocity_sigma_ = 0.0;
-  double init_rotation_sigma_ = 0.0;
+  StartSigmas start_sigmas_;  // of the window's first keyframe
+  std::uint64_t window_start_ = 0;
+  int consecutive_failures_ = 0;
+  std::string restart_reason_;  // why the window restarts at the next keyframe
+  BackendFaults faults_;
 
   std::vector<ImuSample> imu_buffer_;
   std::deque<StereoFrame> frames_;
@@ -278,11 +333,11 @@ class Backend {
   ImuPreintegrator pim_;
   NavState current_prediction_;  // of the keyframe being processed
   ImuBias current_bias_;
+  Interval interval_;
 
   // keep_history
   std::vector<HistoryKeyframe> history_;
   std::unordered_map<std::int64_t, std::vector<StereoObservation>> history_tracks_;
-  HistoryInit history_init_;
   // Scratch of validateFrame (the track ids of a frame), kept to avoid an allocation per frame.
   std::vector<std::int64_t> id_scratch_;
 };

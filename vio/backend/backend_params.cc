@@ -64,6 +64,9 @@ std::vector<Entry> entries() {
       number("imu", "accel_noise_inflation", &P::accel_noise_inflation),
       number("imu", "gyro_noise_inflation", &P::gyro_noise_inflation),
       number("imu", "bias_random_walk_inflation", &P::bias_random_walk_inflation),
+      number("imu", "max_gap_s", &P::imu_max_gap_s),
+      number("imu", "gap_velocity_sigma", &P::imu_gap_velocity_sigma),
+      number("imu", "gap_rotation_sigma", &P::imu_gap_rotation_sigma),
       number("keyframes", "interval_s", &P::keyframe_interval_s),
       integer("keyframes", "min_tracked_features", &P::min_tracked_features),
       number("window", "lag_s", &P::lag_s),
@@ -104,6 +107,9 @@ std::vector<Entry> entries() {
       number("recovery", "position_sigma", &P::recovery_position_sigma),
       number("recovery", "velocity_sigma", &P::recovery_velocity_sigma),
       number("recovery", "bias_sigma", &P::recovery_bias_sigma),
+      integer("recovery", "max_consecutive_failures", &P::max_consecutive_failures),
+      integer("queues", "max_pending_frames", &P::max_pending_frames),
+      integer("queues", "max_outputs", &P::max_outputs),
   };
   e.push_back({"imu", "interpolation", [](const YamlDocument& doc, const YamlNode& n, P* p) {
                  Expected<std::string> v = doc.getString(n, "interpolation");
@@ -141,6 +147,9 @@ Status BackendParams::validate() const {
   CANOPY_RETURN_IF_ERROR(positive("imu.accel_noise_inflation", accel_noise_inflation));
   CANOPY_RETURN_IF_ERROR(positive("imu.gyro_noise_inflation", gyro_noise_inflation));
   CANOPY_RETURN_IF_ERROR(positive("imu.bias_random_walk_inflation", bias_random_walk_inflation));
+  CANOPY_RETURN_IF_ERROR(positive("imu.max_gap_s", imu_max_gap_s));
+  CANOPY_RETURN_IF_ERROR(positive("imu.gap_velocity_sigma", imu_gap_velocity_sigma));
+  CANOPY_RETURN_IF_ERROR(positive("imu.gap_rotation_sigma", imu_gap_rotation_sigma));
   CANOPY_RETURN_IF_ERROR(positive("keyframes.interval_s", keyframe_interval_s));
   if (min_tracked_features < 0) return invalid("keyframes.min_tracked_features", "must be >= 0");
   if (lag_keyframes < 0) return invalid("window.lag_keyframes", "must be >= 0");
@@ -186,6 +195,11 @@ Status BackendParams::validate() const {
   CANOPY_RETURN_IF_ERROR(positive("recovery.position_sigma", recovery_position_sigma));
   CANOPY_RETURN_IF_ERROR(positive("recovery.velocity_sigma", recovery_velocity_sigma));
   CANOPY_RETURN_IF_ERROR(positive("recovery.bias_sigma", recovery_bias_sigma));
+  if (max_consecutive_failures < 1) {
+    return invalid("recovery.max_consecutive_failures", "must be >= 1");
+  }
+  if (max_pending_frames < 1) return invalid("queues.max_pending_frames", "must be >= 1");
+  if (max_outputs < 1) return invalid("queues.max_outputs", "must be >= 1");
   return Status::ok();
 }
 

@@ -25,6 +25,14 @@ struct BackendParams {
   double bias_random_walk_inflation = 1.0;  // both random walks
   // kZeroOrderHold for the simulators (a sample holds over [t, t + dt)); kLinear for real IMUs.
   ImuInterpolation imu_interpolation = ImuInterpolation::kZeroOrderHold;
+  // An interval between keyframes in which two consecutive IMU samples (or the keyframe
+  // times and their nearest samples) are more than imu_max_gap_s apart is never
+  // preintegrated: the keyframe continues on vision, with a weak constant-velocity prior
+  // (velocity random walk imu_gap_velocity_sigma [m/s/√s], rotation random walk
+  // imu_gap_rotation_sigma [rad/√s]) and the bias random walk over the gap's duration.
+  double imu_max_gap_s = 0.05;
+  double imu_gap_velocity_sigma = 1.0;
+  double imu_gap_rotation_sigma = 0.5;
 
   // --- keyframes: a frame becomes a keyframe when at least keyframe_interval_s passed since
   // the previous one (1 ms tolerance for camera jitter), or earlier when fewer than
@@ -103,6 +111,17 @@ struct BackendParams {
   double recovery_position_sigma = 0.5;  // m
   double recovery_velocity_sigma = 0.5;  // m/s
   double recovery_bias_sigma = 0.1;
+  // After this many consecutive failed keyframes the back end re-initializes: a new window
+  // starting at the next keyframe, from the last good state propagated to it (on the IMU
+  // when it covers the interval, else at constant velocity), with priors of the recovery
+  // sigmas above (KeyframeStatus::kReinitialized, with the reason).
+  int max_consecutive_failures = 3;
+
+  // --- queues: frames waiting for the IMU to cover them; when more are pending, the oldest
+  // is processed without waiting (as an IMU gap). Outputs not popped: beyond max_outputs the
+  // oldest is dropped. Both are counted (Backend::faults()).
+  int max_pending_frames = 20;
+  int max_outputs = 1000;
 
   // Keep what a batch solution over all keyframes needs (Backend::buildBatchProblem).
   bool keep_history = false;
