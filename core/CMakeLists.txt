@@ -1,5 +1,6 @@
 add_library(canopy_core
   common/check.cc
+  common/parse_number.cc
   common/status.cc
   common/thread_pool.cc
   io/yaml.cc

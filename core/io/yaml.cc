@@ -1,10 +1,11 @@
 #include "core/io/yaml.h"
 
-#include <cerrno>
 #include <cmath>
-#include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
+
+#include "core/common/parse_number.h"
 
 namespace canopy::io {
 
@@ -98,16 +99,6 @@ std::string_view dropTag(std::string_view s) {
     return blank == std::string_view::npos ? std::string_view() : trim(s.substr(blank));
   }
   return s;
-}
-
-bool parseNumber(const std::string& text, double* out) {
-  if (text.empty()) return false;
-  errno = 0;
-  char* end = nullptr;
-  const double v = std::strtod(text.c_str(), &end);
-  if (end != text.c_str() + text.size() || errno == ERANGE) return false;
-  *out = v;
-  return true;
 }
 
 }  // namespace
@@ -367,6 +358,12 @@ Expected<YamlDocument> YamlDocument::parse(std::string_view text, std::string so
 }
 
 Expected<YamlDocument> YamlDocument::load(const std::string& path) {
+  // A folder opens as a stream that reads nothing, which would parse as an empty document:
+  // every setting silently at its default.
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    return Status(StatusCode::kIoError, path + ": is a folder, not a file");
+  }
   std::ifstream in(path, std::ios::binary);
   if (!in) return Status(StatusCode::kIoError, path + ": cannot open file");
   std::ostringstream buffer;
@@ -397,12 +394,12 @@ Expected<const YamlNode*> child(const YamlDocument& doc, const YamlNode& node,
   return found;
 }
 
+// A finite number: "nan", "inf" or an overflowing exponent in a calibration or config file is
+// an error, not a value that silently poisons what is computed from it.
 Expected<double> scalarNumber(const YamlDocument& doc, const YamlNode& node) {
-  double value = 0.0;
-  if (!node.isScalar() || !parseNumber(node.scalar(), &value)) {
-    const std::string shown = node.isScalar() ? "'" + node.scalar() + "'" : "the value";
-    return doc.error(node, shown + " is not a number", StatusCode::kParseError);
-  }
+  if (!node.isScalar()) return doc.error(node, "the value is not a number", StatusCode::kParseError);
+  Expected<double> value = parseDouble(node.scalar(), "");
+  if (!value.isOk()) return doc.error(node, value.status().message(), StatusCode::kParseError);
   return value;
 }
 
@@ -434,19 +431,15 @@ Expected<double> YamlDocument::getDoubleOr(const YamlNode& node, std::string_vie
   return getDouble(node, key);
 }
 
-Expected<long long> YamlDocument::getInt(const YamlNode& node, std::string_view key) const {
+Expected<long long> YamlDocument::getInt(const YamlNode& node, std::string_view key,
+                                         long long lo, long long hi) const {
   Expected<const YamlNode*> c = child(*this, node, key);
   if (!c.isOk()) return c.status();
   const YamlNode& n = **c;
-  if (n.isScalar() && !n.scalar().empty()) {
-    errno = 0;
-    char* end = nullptr;
-    const long long v = std::strtoll(n.scalar().c_str(), &end, 10);
-    if (end == n.scalar().c_str() + n.scalar().size() && errno != ERANGE) return v;
-  }
-  return error(
-      n, (n.isScalar() ? "'" + n.scalar() + "'" : std::string("the value")) + " is not an integer",
-      StatusCode::kParseError);
+  if (!n.isScalar()) return error(n, "the value is not an integer", StatusCode::kParseError);
+  Expected<std::int64_t> v = parseInteger(n.scalar(), "", lo, hi);
+  if (!v.isOk()) return error(n, v.status().message(), StatusCode::kParseError);
+  return static_cast<long long>(*v);
 }
 
 Expected<bool> YamlDocument::getBool(const YamlNode& node, std::string_view key) const {

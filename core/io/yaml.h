@@ -11,6 +11,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <limits>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -60,10 +61,15 @@ class YamlDocument {
   const std::string& sourceName() const { return source_; }
 
   // Typed lookups of `key` in map `node` (the root when omitted). Missing key: kNotFound;
-  // wrong kind or unparsable number: kParseError. Both name file, line and key path.
+  // wrong kind, unparsable or non-finite number ("nan", "inf"): kParseError. Both name file,
+  // line and key path.
   Expected<double> getDouble(std::string_view key) const { return getDouble(root_, key); }
   Expected<double> getDouble(const YamlNode& node, std::string_view key) const;
-  Expected<long long> getInt(const YamlNode& node, std::string_view key) const;
+  // An integer in [lo, hi] (out of it: kParseError, never narrowed; e.g. int limits for an
+  // int setting).
+  Expected<long long> getInt(const YamlNode& node, std::string_view key,
+                             long long lo = std::numeric_limits<long long>::min(),
+                             long long hi = std::numeric_limits<long long>::max()) const;
   Expected<bool> getBool(const YamlNode& node, std::string_view key) const;
   Expected<std::string> getString(const YamlNode& node, std::string_view key) const;
   // A sequence of numbers; `expected_size` ≥ 0 also checks its length.

@@ -20,3 +20,4 @@ canopy_add_test(canopy_test_sparse_normal_equations SOURCES sparse_normal_equati
 canopy_add_test(canopy_test_batch_solver SOURCES batch_solver_test.cc  LABELS core unit
                 LIBS canopy::datasets)
 canopy_add_test(canopy_test_yaml SOURCES yaml_test.cc LABELS core unit realdata)
+canopy_add_test(canopy_test_parse_number SOURCES parse_number_test.cc LABELS core unit)
