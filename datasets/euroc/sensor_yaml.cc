@@ -1,6 +1,9 @@
 #include "datasets/euroc/sensor_yaml.h"
 
+#include <algorithm>
 #include <cmath>
+#include <initializer_list>
+#include <string_view>
 
 #include "datasets/euroc/csv.h"
 
@@ -26,6 +29,18 @@ Status requireNonNegative(const YamlDocument& doc, std::string_view key, double 
   if (value >= 0.0) return Status::ok();
   const io::YamlNode* node = doc.root().find(key);
   return doc.error(node ? *node : doc.root(), "must be >= 0");
+}
+
+// An unknown key is an error naming its line: a misspelt key (e.g. "gyroscope_noise_densty")
+// would otherwise leave the value it was meant to set missing or at another file's value.
+Status requireKnownKeys(const YamlDocument& doc, std::initializer_list<std::string_view> known) {
+  if (!doc.root().isMap()) return doc.error(doc.root(), "a sensor.yaml must be a map of keys");
+  for (const auto& [key, node] : doc.root().entries()) {
+    if (std::find(known.begin(), known.end(), key) == known.end()) {
+      return doc.error(node, "unknown key");
+    }
+  }
+  return Status::ok();
 }
 
 std::string quoteComment(const std::string& comment) {
@@ -82,6 +97,9 @@ Expected<ImuSensorInfo> readImuSensorYaml(const std::string& path) {
   Expected<YamlDocument> loaded = YamlDocument::load(path);
   if (!loaded.isOk()) return loaded.status();
   const YamlDocument& doc = *loaded;
+  CANOPY_RETURN_IF_ERROR(requireKnownKeys(
+      doc, {"sensor_type", "comment", "T_BS", "rate_hz", "gyroscope_noise_density",
+            "gyroscope_random_walk", "accelerometer_noise_density", "accelerometer_random_walk"}));
   ImuSensorInfo info;
   SENSOR_YAML_ASSIGN_OR_RETURN(info.T_b_s, readTbs(doc));
   SENSOR_YAML_ASSIGN_OR_RETURN(info.rate_hz, doc.getDouble("rate_hz"));
@@ -95,9 +113,10 @@ Expected<ImuSensorInfo> readImuSensorYaml(const std::string& path) {
   CANOPY_RETURN_IF_ERROR(requirePositive(doc, "gyroscope_noise_density", info.gyro_noise_density));
   CANOPY_RETURN_IF_ERROR(
       requirePositive(doc, "accelerometer_noise_density", info.acc_noise_density));
-  CANOPY_RETURN_IF_ERROR(requireNonNegative(doc, "gyroscope_random_walk", info.gyro_random_walk));
-  CANOPY_RETURN_IF_ERROR(
-      requireNonNegative(doc, "accelerometer_random_walk", info.acc_random_walk));
+  // A zero random walk would claim a bias that never changes: the bias factor's information
+  // would be infinite.
+  CANOPY_RETURN_IF_ERROR(requirePositive(doc, "gyroscope_random_walk", info.gyro_random_walk));
+  CANOPY_RETURN_IF_ERROR(requirePositive(doc, "accelerometer_random_walk", info.acc_random_walk));
   return info;
 }
 
@@ -124,6 +143,9 @@ Expected<CameraSensorInfo> readCameraSensorYaml(const std::string& path) {
   Expected<YamlDocument> loaded = YamlDocument::load(path);
   if (!loaded.isOk()) return loaded.status();
   const YamlDocument& doc = *loaded;
+  CANOPY_RETURN_IF_ERROR(requireKnownKeys(
+      doc, {"sensor_type", "comment", "T_BS", "rate_hz", "resolution", "camera_model",
+            "intrinsics", "distortion_model", "distortion_coefficients"}));
   CameraSensorInfo info;
   SENSOR_YAML_ASSIGN_OR_RETURN(info.T_b_c, readTbs(doc));
   SENSOR_YAML_ASSIGN_OR_RETURN(info.rate_hz, doc.getDouble("rate_hz"));
@@ -173,6 +195,9 @@ Expected<StereoTracksCalibration> readStereoTracksYaml(const std::string& path) 
   Expected<YamlDocument> loaded = YamlDocument::load(path);
   if (!loaded.isOk()) return loaded.status();
   const YamlDocument& doc = *loaded;
+  CANOPY_RETURN_IF_ERROR(requireKnownKeys(doc, {"sensor_type", "comment", "T_BS", "rate_hz",
+                                                "resolution", "intrinsics", "baseline",
+                                                "pixel_noise_sigma"}));
   std::string sensor_type;
   SENSOR_YAML_ASSIGN_OR_RETURN(sensor_type, doc.getString(doc.root(), "sensor_type"));
   if (sensor_type != "stereo_tracks") {

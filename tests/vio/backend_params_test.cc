@@ -118,6 +118,42 @@ TEST(BackendParams, ErrorsNameTheFileAndKey) {
   EXPECT_EQ(e->smootherLag(), 9);
 }
 
+TEST(BackendParams, NumbersAreStrictAndTheConfigIsAFile) {
+  // An int setting given 2^32 + 1 was narrowed to 1 (a valid lag of one keyframe less).
+  const std::string narrow =
+      writeTemp("canopy_backend_narrow.yaml", "window:\n  lag_keyframes: 4294967297\n");
+  Expected<BackendParams> a = loadBackendParams(narrow);
+  ASSERT_FALSE(a.isOk());
+  EXPECT_NE(a.status().message().find("canopy_backend_narrow.yaml:2: window/lag_keyframes: "
+                                      "'4294967297' is out of range"),
+            std::string::npos)
+      << a.status().message();
+  for (const char* value : {"nan", "inf", "-inf", "1e999"}) {
+    const std::string nan = writeTemp("canopy_backend_nan.yaml",
+                                      std::string("keyframes:\n  interval_s: ") + value + "\n");
+    Expected<BackendParams> b = loadBackendParams(nan);
+    ASSERT_FALSE(b.isOk()) << value;
+    EXPECT_NE(b.status().message().find("canopy_backend_nan.yaml:2: keyframes/interval_s: '" +
+                                        std::string(value) + "' is not a finite number"),
+              std::string::npos)
+        << b.status().message();
+  }
+  const std::string fraction =
+      writeTemp("canopy_backend_fraction.yaml", "smoother:\n  threads: 2.5\n");
+  Expected<BackendParams> c = loadBackendParams(fraction);
+  ASSERT_FALSE(c.isOk());
+  EXPECT_NE(c.status().message().find("smoother/threads: '2.5' is not an integer"),
+            std::string::npos)
+      << c.status().message();
+  // A folder read as an empty file would have given every default, silently.
+  const std::string folder = (std::filesystem::temp_directory_path() / "canopy_backend_dir").string();
+  std::filesystem::create_directories(folder);
+  Expected<BackendParams> d = loadBackendParams(folder);
+  ASSERT_FALSE(d.isOk());
+  EXPECT_NE(d.status().message().find("is a folder, not a file"), std::string::npos)
+      << d.status().message();
+}
+
 TEST(BackendParams, LagInSecondsOrKeyframes) {
   BackendParams p;
   p.lag_s = 2.5;

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <vector>
 
 #include "core/io/yaml.h"
@@ -42,7 +43,8 @@ Entry number(const char* section, const char* key, double BackendParams::*field)
 
 Entry integer(const char* section, const char* key, int BackendParams::*field) {
   return {section, key, [key, field](const YamlDocument& doc, const YamlNode& n, BackendParams* p) {
-            Expected<long long> v = doc.getInt(n, key);
+            Expected<long long> v = doc.getInt(n, key, std::numeric_limits<int>::min(),
+                                               std::numeric_limits<int>::max());
             if (!v.isOk()) return v.status();
             p->*field = static_cast<int>(*v);
             return Status::ok();
