@@ -2,12 +2,14 @@
 // RPE over distance segments) and prints a JSON summary on stdout. See usage() below.
 #include <cstdint>
 #include <cstdio>
-#include <cstdlib>
+#include <filesystem>
 #include <iostream>
+#include <limits>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include "core/common/parse_number.h"
 #include "datasets/evaluation/evaluation_report.h"
 #include "datasets/evaluation/trajectory_io.h"
 #include "datasets/evaluation/trajectory_metrics.h"
@@ -36,11 +38,13 @@ void usage(std::FILE* to) {
       "  --offset-ms MS                added to the estimate timestamps (default 0)\n"
       "  --rpe-lengths L1,L2,...       RPE segment lengths in m (default 10,20,30,40,50 %%\n"
       "                                of the ground-truth path length)\n"
-      "  --drop-duplicates             drop a pose whose timestamp repeats the previous one\n"
-      "                                (default: such a file is an error)\n"
+      "  --strict-timestamps           a pose whose timestamp repeats the previous one is an\n"
+      "                                error (default: it is dropped with a warning, as evo\n"
+      "                                does; the TUM RGB-D ground truth has such rows)\n"
       "  --out DIR                     also write summary.json, errors.csv (per pose),\n"
       "                                trajectory_top.svg, error_over_time.svg and\n"
-      "                                aligned_estimate.txt into DIR\n"
+      "                                aligned_estimate.txt into DIR (refused when one of\n"
+      "                                them is an input file)\n"
       "  --help                        this text\n"
       "\n"
       "exit status: 0 ok, 1 evaluation failed (unreadable file, no overlap), 2 bad usage\n");
@@ -51,10 +55,28 @@ int badUsage(const std::string& what) {
   return 2;
 }
 
-bool parseNumber(const std::string& text, double* value) {
-  char* end = nullptr;
-  *value = std::strtod(text.c_str(), &end);
-  return !text.empty() && end == text.c_str() + text.size();
+// The files writeReport puts into --out DIR.
+constexpr const char* kReportFiles[] = {"summary.json", "errors.csv", "trajectory_top.svg",
+                                        "error_over_time.svg", "aligned_estimate.txt"};
+
+// Whether writing the report into `out_dir` would overwrite `input`.
+bool reportOverwrites(const std::string& out_dir, const std::string& input) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path in = fs::weakly_canonical(fs::absolute(input, ec), ec);
+  for (const char* name : kReportFiles) {
+    if (fs::weakly_canonical(fs::absolute(fs::path(out_dir) / name, ec), ec) == in) return true;
+  }
+  return false;
+}
+
+// Prints the dropped repeated timestamps of a read, if any.
+void warnDuplicates(const char* what, const std::string& path, const eval::ReadInfo& info) {
+  if (info.dropped_duplicates == 0) return;
+  std::fprintf(stderr,
+               "canopy_evaluate: warning: %s %s: %zu repeated timestamps dropped (first at "
+               "line %d)\n",
+               what, path.c_str(), info.dropped_duplicates, info.first_duplicate_line);
 }
 
 }  // namespace
@@ -69,8 +91,8 @@ int main(int argc, char** argv) {
       usage(stdout);
       return 0;
     }
-    if (arg == "--drop-duplicates") {
-      read_options.drop_duplicate_timestamps = true;
+    if (arg == "--strict-timestamps") {
+      read_options.drop_duplicate_timestamps = false;
       continue;
     }
     if (i + 1 >= argc)
@@ -80,7 +102,6 @@ int main(int argc, char** argv) {
                           ? "option " + arg + " needs a value"
                           : "unknown option '" + arg + "'");
     const std::string value = argv[++i];
-    double number = 0.0;
     if (arg == "--groundtruth") {
       gt_path = value;
     } else if (arg == "--estimate") {
@@ -92,29 +113,29 @@ int main(int argc, char** argv) {
         return badUsage("--align must be se3, posyaw, sim3 or none, not '" + value + "'");
       }
     } else if (arg == "--align-frames") {
-      if (!parseNumber(value, &number) || number != static_cast<int>(number) ||
-          (number < 1 && number != -1)) {
-        return badUsage("--align-frames must be -1 or a positive integer, not '" + value + "'");
+      const Expected<std::int64_t> n =
+          canopy::parseInteger(value, arg, -1, std::numeric_limits<int>::max());
+      if (!n.isOk() || *n == 0) {
+        return badUsage(n.isOk() ? "--align-frames: -1 (all) or a positive count, not 0"
+                                 : n.status().message());
       }
-      options.align_frames = static_cast<int>(number);
+      options.align_frames = static_cast<int>(*n);
     } else if (arg == "--max-dt-ms") {
-      if (!parseNumber(value, &number) || !(number >= 0)) {
-        return badUsage("--max-dt-ms must be a non-negative number, not '" + value + "'");
-      }
-      options.association.max_dt_ns = static_cast<std::int64_t>(number * 1e6);
+      // Bounded so that the tolerance in ns fits an int64 with room: 1e9 ms is 11.6 days.
+      const Expected<double> ms = canopy::parseDouble(value, arg, 0.0, 1e9);
+      if (!ms.isOk()) return badUsage(ms.status().message());
+      options.association.max_dt_ns = static_cast<std::int64_t>(*ms * 1e6);
     } else if (arg == "--offset-ms") {
-      if (!parseNumber(value, &number)) {
-        return badUsage("--offset-ms must be a number, not '" + value + "'");
-      }
-      options.association.estimate_offset_ns = static_cast<std::int64_t>(number * 1e6);
+      const Expected<double> ms = canopy::parseDouble(value, arg, -1e9, 1e9);
+      if (!ms.isOk()) return badUsage(ms.status().message());
+      options.association.estimate_offset_ns = static_cast<std::int64_t>(*ms * 1e6);
     } else if (arg == "--rpe-lengths") {
       std::stringstream ss(value);
       std::string item;
       while (std::getline(ss, item, ',')) {
-        if (!parseNumber(item, &number) || !(number > 0)) {
-          return badUsage("--rpe-lengths needs positive lengths in m, not '" + item + "'");
-        }
-        options.rpe.lengths_m.push_back(number);
+        const Expected<double> m = canopy::parseDouble(item, arg, 1e-6);
+        if (!m.isOk()) return badUsage(m.status().message() + " (lengths in m, > 0)");
+        options.rpe.lengths_m.push_back(*m);
       }
     } else {
       return badUsage("unknown option '" + arg + "'");
@@ -124,16 +145,23 @@ int main(int argc, char** argv) {
     return badUsage("both --groundtruth FILE and --estimate FILE are required");
   }
 
-  const Expected<eval::Trajectory> gt = eval::readTrajectory(gt_path, read_options);
+  if (!out_dir.empty() && (reportOverwrites(out_dir, gt_path) || reportOverwrites(out_dir, est_path))) {
+    return badUsage("--out " + out_dir + " would overwrite an input file (" + gt_path + " or " +
+                    est_path + ")");
+  }
+  eval::ReadInfo gt_info, est_info;
+  const Expected<eval::Trajectory> gt = eval::readTrajectory(gt_path, read_options, &gt_info);
   if (!gt.isOk()) {
     std::fprintf(stderr, "canopy_evaluate: ground truth: %s\n", gt.status().toString().c_str());
     return 1;
   }
-  const Expected<eval::Trajectory> est = eval::readTrajectory(est_path, read_options);
+  warnDuplicates("ground truth", gt_path, gt_info);
+  const Expected<eval::Trajectory> est = eval::readTrajectory(est_path, read_options, &est_info);
   if (!est.isOk()) {
     std::fprintf(stderr, "canopy_evaluate: estimate: %s\n", est.status().toString().c_str());
     return 1;
   }
+  warnDuplicates("estimate", est_path, est_info);
   const Expected<eval::EvaluationResult> result =
       eval::evaluateTrajectory(gt.value(), est.value(), options);
   if (!result.isOk()) {

@@ -293,6 +293,7 @@ Expected<Trajectory> parseTrajectory(std::istream& in, const std::string& name,
 
   Trajectory trajectory;
   std::size_t dropped = 0;
+  int first_duplicate_line = 0;
   trajectory.t_ns.reserve(rows.size());
   trajectory.T_w_b.reserve(rows.size());
   for (std::size_t k = 0; k < rows.size(); ++k) {
@@ -304,7 +305,7 @@ Expected<Trajectory> parseTrajectory(std::istream& in, const std::string& name,
           "timestamp " + std::to_string(row.time_value) + " s does not fit in int64 nanoseconds");
     }
     if (!trajectory.empty() && t == trajectory.t_ns.back() && options.drop_duplicate_timestamps) {
-      ++dropped;
+      if (dropped++ == 0) first_duplicate_line = row.line;
       continue;
     }
     if (!trajectory.empty() && t <= trajectory.t_ns.back()) {
@@ -312,14 +313,18 @@ Expected<Trajectory> parseTrajectory(std::istream& in, const std::string& name,
                        "timestamp " + std::to_string(t) + " ns is not after the previous row's " +
                            std::to_string(trajectory.t_ns.back()) + " ns (line " +
                            std::to_string(rows[k - 1].line) + ")" +
-                           (t == trajectory.t_ns.back() ? "; duplicates can be dropped" : ""));
+                           (t == trajectory.t_ns.back() ? " (a repeated timestamp)" : ""));
     }
     trajectory.add(t, row.pose);
+  }
+  if (trajectory.empty()) {
+    return Status(StatusCode::kParseError, name + ": no poses (an empty trajectory file)");
   }
   if (info != nullptr) {
     info->format = format;
     info->time_unit = unit;
     info->dropped_duplicates = dropped;
+    info->first_duplicate_line = first_duplicate_line;
   }
   return trajectory;
 }

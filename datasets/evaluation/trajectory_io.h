@@ -58,10 +58,11 @@ const char* toString(TrajectoryFormat format);
 struct ReadOptions {
   TrajectoryFormat format = TrajectoryFormat::kAuto;  // kAuto: csv when the first row has ','
   TimeUnit time_unit = TimeUnit::kAuto;
-  // Some estimators write a pose twice with the same stamp (evo's V102.txt has one): when
-  // true such a row is dropped (the first is kept); otherwise it is an error. A timestamp
-  // going backwards is always an error.
-  bool drop_duplicate_timestamps = false;
+  // Some estimators write a pose twice with the same stamp (evo's V102.txt has one), and the
+  // TUM RGB-D ground truth repeats stamps: by default such a row is dropped (the first is
+  // kept, as evo does) and counted in ReadInfo, for the caller to warn; false makes it an
+  // error. A timestamp going backwards is always an error.
+  bool drop_duplicate_timestamps = true;
 };
 
 // What a read found, besides the poses (for logs and the evaluation summary).
@@ -69,6 +70,7 @@ struct ReadInfo {
   TrajectoryFormat format = TrajectoryFormat::kAuto;
   TimeUnit time_unit = TimeUnit::kAuto;
   std::size_t dropped_duplicates = 0;
+  int first_duplicate_line = 0;  // the line of the first dropped row (0: none)
 };
 
 Expected<Trajectory> readTrajectory(const std::string& path, const ReadOptions& options = {},

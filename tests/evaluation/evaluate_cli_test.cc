@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
 
 #include "datasets/evaluation/trajectory_io.h"
@@ -86,6 +87,55 @@ TEST_F(EvaluateCli, UsageAndBadArguments) {
   EXPECT_NE(r.out.find("option --groundtruth needs a value"), std::string::npos) << r.out;
   r = run("--groundtruth " + gt_ + " --estimate " + est_ + " --align-frames 0");
   EXPECT_EQ(r.exit_code, 2);
+}
+
+TEST_F(EvaluateCli, NumbersAreStrict) {
+  // strtod took these: NaN and infinity made the offset and tolerance undefined int64 casts.
+  for (const char* bad : {"--offset-ms nan", "--offset-ms inf", "--max-dt-ms 1e300",
+                          "--max-dt-ms -1", "--align-frames 2.5", "--align-frames 1e3",
+                          "--rpe-lengths 10,nan", "--offset-ms 5ms"}) {
+    const ToolRun r = run("--groundtruth " + gt_ + " --estimate " + est_ + " " + bad);
+    EXPECT_EQ(r.exit_code, 2) << bad << ": " << r.out;
+    const std::string flag = std::string(bad).substr(0, std::string(bad).find(' '));
+    EXPECT_NE(r.out.find(flag + ": '"), std::string::npos) << bad << ": " << r.out;
+  }
+}
+
+TEST_F(EvaluateCli, RepeatedTimestampsAreDroppedWithAWarning) {
+  // As evo does (the TUM RGB-D ground truth repeats stamps); --strict-timestamps refuses them.
+  std::ifstream in(est_);
+  std::string header, first, rest;
+  std::getline(in, header);
+  std::getline(in, first);
+  std::getline(in, rest, '\0');
+  const std::string repeated = (dir_ / "repeated.txt").string();
+  std::ofstream(repeated) << header << "\n" << first << "\n" << first << "\n" << rest;
+  ToolRun r = run("--groundtruth " + gt_ + " --estimate " + repeated);
+  EXPECT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("warning: estimate " + repeated +
+                       ": 1 repeated timestamps dropped (first at line 3)"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("\"pairs\": 200"), std::string::npos) << r.out;
+  r = run("--strict-timestamps --groundtruth " + gt_ + " --estimate " + repeated);
+  EXPECT_EQ(r.exit_code, 1) << r.out;
+  EXPECT_NE(r.out.find("repeated.txt:3:"), std::string::npos) << r.out;
+}
+
+TEST_F(EvaluateCli, ReportNeverOverwritesAnInput) {
+  // --out DIR writes DIR/summary.json and DIR/aligned_estimate.txt: refused when those are the
+  // inputs, and the input is left as it was.
+  const std::string est_in_out = (dir_ / "aligned_estimate.txt").string();
+  std::filesystem::copy_file(est_, est_in_out);
+  const ToolRun r =
+      run("--groundtruth " + gt_ + " --estimate " + est_in_out + " --out " + dir_.string());
+  EXPECT_EQ(r.exit_code, 2) << r.out;
+  EXPECT_NE(r.out.find("would overwrite an input file"), std::string::npos) << r.out;
+  std::ifstream a(est_), b(est_in_out);
+  const std::string ta((std::istreambuf_iterator<char>(a)), std::istreambuf_iterator<char>());
+  const std::string tb((std::istreambuf_iterator<char>(b)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(ta, tb);
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "summary.json"));
 }
 
 TEST_F(EvaluateCli, FileErrorsNameTheFile) {

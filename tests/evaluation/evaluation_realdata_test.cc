@@ -120,8 +120,7 @@ const std::vector<Case>& cases() {
 // clang-format on
 
 Expected<EvaluationResult> run(const Case& c, AlignmentType align) {
-  ReadOptions read;
-  read.drop_duplicate_timestamps = true;  // V102.txt repeats one stamp
+  const ReadOptions read;  // drops repeated stamps, by default (V102.txt repeats one)
   Expected<Trajectory> gt = readTrajectory(test::dataPath(c.groundtruth), read);
   if (!gt.isOk()) return gt.status();
   Expected<Trajectory> est = readTrajectory(test::dataPath(c.estimate), read);

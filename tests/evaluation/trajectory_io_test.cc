@@ -18,8 +18,9 @@ Expected<Trajectory> parse(const std::string& text, ReadInfo* info = nullptr,
   return parseTrajectory(in, "traj.txt", options, info);
 }
 
-void expectParseError(const std::string& text, int line, const std::string& fragment) {
-  const Expected<Trajectory> t = parse(text);
+void expectParseError(const std::string& text, int line, const std::string& fragment,
+                      const ReadOptions& options = {}) {
+  const Expected<Trajectory> t = parse(text, nullptr, options);
   ASSERT_FALSE(t.isOk()) << "accepted: " << text;
   EXPECT_EQ(t.status().code(), StatusCode::kParseError);
   const std::string where = "traj.txt:" + std::to_string(line) + ":";
@@ -136,20 +137,25 @@ TEST(TrajectoryIo, MalformedRowsNameFileAndLine) {
   expectParseError("1.0 0 0 0 0 0 0 nan\n", 1, "not a finite number");
   expectParseError("1.0 0 0 0 0 0 0 1\n2.0 0 0 0 0 0 0 0\n", 2, "zero quaternion");
   expectParseError("1.0 0 0 0 0 0 0 1\nx1.0 0 0 0 0 0 0 1\n", 2, "timestamp 'x1.0'");
-  // A timestamp that repeats or goes back names both lines.
-  expectParseError("1.0 0 0 0 0 0 0 1\n# c\n1.0 0 0 0 0 0 0 1\n", 3, "(line 1)");
+  // A timestamp that repeats (where repeats are refused) or goes back names both lines.
+  ReadOptions strict;
+  strict.drop_duplicate_timestamps = false;
+  expectParseError("1.0 0 0 0 0 0 0 1\n# c\n1.0 0 0 0 0 0 0 1\n", 3, "(line 1)", strict);
   expectParseError("2,0,0,0,1,0,0,0\n3,0,0,0,1,0,0,0\n1,0,0,0,1,0,0,0\n", 3, "not after");
 }
 
-TEST(TrajectoryIo, DropsRepeatedTimestampsOnlyOnRequest) {
+TEST(TrajectoryIo, DropsRepeatedTimestampsUnlessStrict) {
+  // As evo does: the TUM RGB-D ground truth repeats stamps.
   const std::string text = "1.0 0 0 0 0 0 0 1\n1.0 5 0 0 0 0 0 1\n2.0 1 0 0 0 0 0 1\n";
-  expectParseError(text, 2, "duplicates can be dropped");
-  ReadOptions drop;
-  drop.drop_duplicate_timestamps = true;
+  ReadOptions strict;
+  strict.drop_duplicate_timestamps = false;
+  expectParseError(text, 2, "(a repeated timestamp)", strict);
+  const ReadOptions drop;
   ReadInfo info;
   const Expected<Trajectory> t = parse(text, &info, drop);
   ASSERT_TRUE(t.isOk()) << t.status().toString();
   EXPECT_EQ(info.dropped_duplicates, 1u);
+  EXPECT_EQ(info.first_duplicate_line, 2);
   ASSERT_EQ(t->size(), 2u);
   EXPECT_EQ(t->T_w_b[0].translation().x(), 0.0);  // the first of the two is kept
   // Going backwards stays an error.
