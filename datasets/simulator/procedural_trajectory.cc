@@ -47,8 +47,13 @@ Expected<Pose3> proceduralPose(const std::string& name, double t) {
 
 Expected<SplineTrajectory> proceduralTrajectory(const std::string& name, double duration_s,
                                                 std::int64_t spacing_ns, std::int64_t start_ns) {
-  if (!(duration_s > 0)) {
-    return Status(StatusCode::kInvalidArgument, "procedural trajectory duration must be > 0");
+  // Bounded like a simulation (Simulator::kMaxDurationS) plus the margin callers add: an
+  // infinite or huge duration would overflow the control point count or exhaust memory.
+  if (!(duration_s > 0 && duration_s <= kMaxProceduralDurationS)) {
+    return Status(StatusCode::kInvalidArgument,
+                  "procedural trajectory duration must be in (0, " +
+                      std::to_string(static_cast<int>(kMaxProceduralDurationS)) + "] s, not " +
+                      std::to_string(duration_s));
   }
   if (spacing_ns <= 0) return Status(StatusCode::kInvalidArgument, "knot spacing must be > 0");
   const double spacing_s = static_cast<double>(spacing_ns) * 1e-9;

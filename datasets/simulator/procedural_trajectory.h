@@ -26,8 +26,12 @@ std::vector<std::string> proceduralTrajectoryNames();
 // name).
 Expected<Pose3> proceduralPose(const std::string& name, double t_s);
 
+// The longest procedural trajectory [s]: an hour of simulation and a margin.
+constexpr double kMaxProceduralDurationS = 3700.0;
+
 // A spline through the named trajectory, sampled at the knot spacing, defined on
-// [start_ns, start_ns + duration_s] (and a little beyond).
+// [start_ns, start_ns + duration_s] (and a little beyond); kInvalidArgument for a duration
+// outside (0, kMaxProceduralDurationS].
 Expected<SplineTrajectory> proceduralTrajectory(const std::string& name, double duration_s,
                                                 std::int64_t spacing_ns,
                                                 std::int64_t start_ns = kProceduralStartNs);

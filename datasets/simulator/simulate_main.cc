@@ -14,6 +14,7 @@
 #include <opencv2/imgcodecs.hpp>
 #endif
 
+#include "core/common/parse_number.h"
 #include "datasets/euroc/csv.h"
 #include "datasets/euroc/sensor_yaml.h"
 #include "datasets/simulator/procedural_trajectory.h"
@@ -27,6 +28,23 @@ namespace {
 using namespace canopy::datasets;  // NOLINT: a tool's main
 
 constexpr double kDefaultProceduralDuration = 60.0;
+constexpr double kMinDuration = 0.001;  // s
+
+// Whether `file` lies in <out_dir>/mav0, which the simulation writes (resolved through
+// symlinks and "..").
+bool insideWrittenFolders(const std::string& file, const std::string& out_dir) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path f = fs::weakly_canonical(fs::absolute(file, ec), ec);
+  const fs::path written = fs::weakly_canonical(fs::absolute(fs::path(out_dir) / "mav0", ec), ec);
+  auto a = f.begin();
+  auto b = written.begin();
+  while (b != written.end() && a != f.end() && *a == *b) {
+    ++a;
+    ++b;
+  }
+  return b == written.end();
+}
 
 void usage(std::FILE* out) {
   std::fprintf(out,
@@ -41,8 +59,11 @@ void usage(std::FILE* out) {
                "  --config FILE      simulator yaml (default: the EuRoC-like values of\n"
                "                     config/simulator/euroc_like.yaml)\n"
                "  --seed N           random seed (default 1)\n"
-               "  --duration S       seconds to simulate (default: the whole trajectory file, "
-               "or %.0f s procedural)\n"
+               "  --duration S       seconds to simulate, in [0.001, 3600] (default: the whole\n"
+               "                     trajectory file, at most 3600 s, or %.0f s procedural)\n"
+               "  limits: at most 3600 s, 2e6 landmarks (density x room surface), a room of 10 km\n"
+               "          along each axis; config values finite and within\n"
+               "          datasets/simulator/simulator_config.h (e.g. IMU rate <= 10 kHz)\n"
                "  --render           also render the textured room: DIR/mav0/cam0 and cam1 (EuRoC\n"
                "                     layout: data.csv, data/<t>.png, sensor.yaml; undistorted\n"
                "                     rectified pinhole pair, the frames of tracks0)%s\n",
@@ -125,6 +146,11 @@ int main(int argc, char** argv) {
       render = true;
       continue;
     }
+    if (arg != "--trajectory" && arg != "--procedural" && arg != "--out" && arg != "--config" &&
+        arg != "--seed" && arg != "--duration") {
+      usage(stderr);
+      return fail("unknown option '" + arg + "'");
+    }
     if (i + 1 >= argc) {
       usage(stderr);
       return fail("missing value after " + arg);
@@ -139,18 +165,14 @@ int main(int argc, char** argv) {
     } else if (arg == "--config") {
       config_file = value;
     } else if (arg == "--seed") {
-      char* end = nullptr;
-      seed = std::strtoull(value.c_str(), &end, 10);
-      if (end == value.c_str() || *end != '\0') return fail("--seed needs an integer: " + value);
-    } else if (arg == "--duration") {
-      char* end = nullptr;
-      duration = std::strtod(value.c_str(), &end);
-      if (end == value.c_str() || *end != '\0' || !(duration > 0)) {
-        return fail("--duration needs a positive number of seconds: " + value);
-      }
+      const canopy::Expected<std::int64_t> n = canopy::parseInteger(value, arg, 0);
+      if (!n.isOk()) return fail(n.status().message());
+      seed = static_cast<std::uint64_t>(*n);
     } else {
-      usage(stderr);
-      return fail("unknown option " + arg);
+      const canopy::Expected<double> d =
+          canopy::parseDouble(value, arg, kMinDuration, Simulator::kMaxDurationS);
+      if (!d.isOk()) return fail(d.status().message());
+      duration = *d;
     }
   }
   if (trajectory_file.empty() == procedural.empty()) {
@@ -183,6 +205,10 @@ int main(int argc, char** argv) {
     // A little beyond the duration: the last IMU interval needs the spline past its start.
     trajectory = proceduralTrajectory(procedural, duration + 1.0, spacing_ns);
   } else {
+    if (insideWrittenFolders(trajectory_file, out_dir)) {
+      return fail("--trajectory " + trajectory_file + " is inside " + out_dir +
+                  "/mav0, which --out overwrites; copy it elsewhere or choose another --out");
+    }
     canopy::Expected<std::vector<StampedPose>> poses = readTrajectoryFile(trajectory_file);
     if (!poses.isOk()) return fail(poses.status().toString());
     trajectory = SplineTrajectory::fit(*poses, spacing_ns,

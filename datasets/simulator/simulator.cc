@@ -38,15 +38,28 @@ Expected<Simulator> Simulator::create(SplineTrajectory trajectory, const Simulat
     return Status(StatusCode::kInvalidArgument, "the trajectory is shorter than one IMU period");
   }
   sim.sample_count_ = usable / sim.period_ns_ + 1;
+  if (!std::isfinite(duration_s)) {
+    return Status(StatusCode::kInvalidArgument, "the duration must be finite");
+  }
+  if (duration_s > kMaxDurationS) {
+    return Status(StatusCode::kInvalidArgument, "a duration of " + std::to_string(duration_s) +
+                                                    " s: at most 3600 s are simulated");
+  }
   if (duration_s > 0) {
     const auto wanted = static_cast<std::int64_t>(std::ceil(duration_s * 1e9 / sim.period_ns_));
     sim.sample_count_ = std::min(sim.sample_count_, wanted);
   }
-  sim.placeLandmarks();
+  const double simulated_s = static_cast<double>(sim.sample_count_ * sim.period_ns_) * 1e-9;
+  if (simulated_s > kMaxDurationS + 1.0) {
+    return Status(StatusCode::kInvalidArgument,
+                  "the trajectory is " + std::to_string(simulated_s) +
+                      " s long: at most 3600 s are simulated (give a duration)");
+  }
+  CANOPY_RETURN_IF_ERROR(sim.placeLandmarks());
   return sim;
 }
 
-void Simulator::placeLandmarks() {
+Status Simulator::placeLandmarks() {
   // The room: the bounding box of the simulated part of the trajectory, grown by the margin.
   room_min_ = Eigen::Vector3d::Constant(1e300);
   room_max_ = Eigen::Vector3d::Constant(-1e300);
@@ -61,8 +74,21 @@ void Simulator::placeLandmarks() {
   room_min_.array() -= config_.room_margin_m;
   room_max_.array() += config_.room_margin_m;
 
-  detail::SimRng rng(seed_, kLandmarks);
   const Eigen::Vector3d size = room_max_ - room_min_;
+  if (!size.allFinite() || size.maxCoeff() > kMaxRoomExtentM) {
+    return Status(StatusCode::kInvalidArgument,
+                  "the trajectory's bounding box is not finite or larger than 10 km along an "
+                  "axis (extent " +
+                      std::to_string(size.maxCoeff()) + " m): not a trajectory to simulate");
+  }
+  const double surface = 2.0 * (size.x() * size.y() + size.y() * size.z() + size.z() * size.x());
+  if (surface * config_.landmark_density_per_m2 > kMaxLandmarks) {
+    return Status(StatusCode::kInvalidArgument,
+                  "landmarks/density_per_m2 " + std::to_string(config_.landmark_density_per_m2) +
+                      " on a room of " + std::to_string(surface) + " m² gives more than " +
+                      std::to_string(static_cast<long long>(kMaxLandmarks)) + " landmarks");
+  }
+  detail::SimRng rng(seed_, kLandmarks);
   // Faces: the two faces normal to each axis (floor and ceiling for z).
   for (int axis = 0; axis < 3; ++axis) {
     const int a = (axis + 1) % 3;
@@ -89,6 +115,7 @@ void Simulator::placeLandmarks() {
   kept_.reserve(static_cast<std::size_t>(config_.max_features_per_frame));
   candidates_.reserve(n);
   stats_.landmarks = static_cast<int>(n);
+  return Status::ok();
 }
 
 bool Simulator::next(SimulationStep* step) {

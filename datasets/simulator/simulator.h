@@ -80,8 +80,17 @@ struct SimulationStats {
 
 class Simulator {
  public:
-  // `duration_s` ≤ 0 simulates the whole trajectory. Fails on an invalid config or a
-  // trajectory shorter than one IMU period.
+  // Bounds that keep a simulation's memory and files finite: at most kMaxDurationS of data
+  // (720 000 IMU rows at 200 Hz), kMaxLandmarks landmarks (about 100 bytes each), a room of
+  // at most kMaxRoomExtentM along each axis.
+  static constexpr double kMaxDurationS = 3600.0;
+  static constexpr double kMaxLandmarks = 2e6;
+  static constexpr double kMaxRoomExtentM = 1e4;
+
+  // `duration_s` ≤ 0 simulates the whole trajectory. kInvalidArgument on an invalid config,
+  // a trajectory shorter than one IMU period, a non-finite duration, more than kMaxDurationS
+  // to simulate, a room (the trajectory's bounding box) that is not finite or larger than
+  // kMaxRoomExtentM, or more than kMaxLandmarks landmarks (density × room surface).
   static Expected<Simulator> create(SplineTrajectory trajectory, const SimulatorConfig& config,
                                     std::uint64_t seed, double duration_s);
 
@@ -111,7 +120,7 @@ class Simulator {
   };
 
   Simulator(SplineTrajectory trajectory, const SimulatorConfig& config, std::uint64_t seed);
-  void placeLandmarks();
+  Status placeLandmarks();
   void makeFrame(std::int64_t frame_index, const Pose3& T_w_b, SimulationStep* step);
   void endTrack(int landmark, std::int64_t frame_index);
 

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <utility>
 #include <vector>
 
@@ -34,7 +35,8 @@ KeyReader number(const char* key, double SimulatorConfig::*field) {
 
 KeyReader integer(const char* key, int SimulatorConfig::*field) {
   return {key, [key, field](const YamlDocument& doc, const YamlNode& section, SimulatorConfig* c) {
-            Expected<long long> v = doc.getInt(section, key);
+            Expected<long long> v = doc.getInt(section, key, std::numeric_limits<int>::min(),
+                                               std::numeric_limits<int>::max());
             if (!v.isOk()) return v.status();
             c->*field = static_cast<int>(*v);
             return Status::ok();
@@ -137,8 +139,12 @@ Status SimulatorConfig::validate() const {
   if (!(knot_spacing_s >= 0.005 && knot_spacing_s <= 2.0)) {
     return invalid("trajectory/knot_spacing_s", "must be in [0.005, 2] s");
   }
-  if (!(max_gap_s > 0)) return invalid("trajectory/max_gap_s", "must be > 0");
-  if (!(imu_rate_hz > 0)) return invalid("imu/rate_hz", "must be > 0");
+  if (!(max_gap_s > 0) || !std::isfinite(max_gap_s)) {
+    return invalid("trajectory/max_gap_s", "must be > 0 and finite");
+  }
+  if (!(imu_rate_hz > 0 && imu_rate_hz <= kMaxImuRateHz)) {
+    return invalid("imu/rate_hz", "must be in (0, 10000] Hz");
+  }
   const double period_ns = 1e9 / imu_rate_hz;
   if (std::abs(period_ns - std::round(period_ns)) > 1e-6 ||
       static_cast<long long>(std::round(period_ns)) % 2 != 0) {
@@ -151,29 +157,42 @@ Status SimulatorConfig::validate() const {
   if (std::abs(ratio - std::round(ratio)) > 1e-9) {
     return invalid("camera/rate_hz", "must divide the IMU rate");
   }
-  if (!(gravity >= 0)) return invalid("imu/gravity", "must be >= 0");
+  if (!(gravity >= 0 && gravity <= 100)) return invalid("imu/gravity", "must be in [0, 100]");
   for (double v : {gyro_noise_density, gyro_random_walk, acc_noise_density, acc_random_walk}) {
-    if (!(v >= 0)) return invalid("imu noise densities and random walks", "must be >= 0");
+    if (!(v >= 0) || !std::isfinite(v)) {
+      return invalid("imu noise densities and random walks", "must be >= 0 and finite");
+    }
   }
   if (!initial_gyro_bias.allFinite() || !initial_acc_bias.allFinite()) {
     return invalid("imu initial biases", "must be finite");
   }
-  if (width <= 0 || height <= 0) return invalid("camera/resolution", "must be positive");
-  if (!(fx > 0) || !(fy > 0) || !std::isfinite(cx) || !std::isfinite(cy)) {
+  if (width <= 0 || height <= 0 || width > kMaxImageSide || height > kMaxImageSide) {
+    return invalid("camera/resolution", "must be in [1, 16384]");
+  }
+  if (!(fx > 0) || !(fy > 0) || !std::isfinite(fx) || !std::isfinite(fy) || !std::isfinite(cx) ||
+      !std::isfinite(cy)) {
     return invalid("camera/intrinsics", "need fx, fy > 0 and finite cx, cy");
   }
-  if (!(baseline > 0)) return invalid("camera/baseline", "must be > 0");
-  if (!(min_depth_m > 0) || !(max_depth_m > min_depth_m)) {
-    return invalid("camera/min_depth_m, max_depth_m", "need 0 < min < max");
+  if (!(baseline > 0) || !std::isfinite(baseline)) {
+    return invalid("camera/baseline", "must be > 0 and finite");
   }
-  if (!(pixel_noise_sigma >= 0)) return invalid("tracks/pixel_noise_sigma", "must be >= 0");
+  if (!(min_depth_m > 0) || !(max_depth_m > min_depth_m) || !std::isfinite(max_depth_m)) {
+    return invalid("camera/min_depth_m, max_depth_m", "need 0 < min < max, finite");
+  }
+  if (!T_b_c.matrix().allFinite()) return invalid("camera/T_BS", "must be finite");
+  if (!(pixel_noise_sigma >= 0) || !std::isfinite(pixel_noise_sigma)) {
+    return invalid("tracks/pixel_noise_sigma", "must be >= 0 and finite");
+  }
   if (!(outlier_fraction >= 0 && outlier_fraction <= 1)) {
     return invalid("tracks/outlier_fraction", "must be in [0, 1]");
   }
-  if (!(outlier_min_px >= 0) || !(outlier_max_px >= outlier_min_px)) {
-    return invalid("tracks/outlier_min_px, outlier_max_px", "need 0 <= min <= max");
+  if (!(outlier_min_px >= 0) || !(outlier_max_px >= outlier_min_px) ||
+      !std::isfinite(outlier_max_px)) {
+    return invalid("tracks/outlier_min_px, outlier_max_px", "need 0 <= min <= max, finite");
   }
-  if (max_features_per_frame < 0) return invalid("tracks/max_features_per_frame", "must be >= 0");
+  if (max_features_per_frame < 0 || max_features_per_frame > kMaxFeaturesPerFrame) {
+    return invalid("tracks/max_features_per_frame", "must be in [0, 100000]");
+  }
   if (max_track_length_frames < 0) {
     return invalid("tracks/max_track_length_frames", "must be >= 0");
   }
@@ -181,8 +200,12 @@ Status SimulatorConfig::validate() const {
     return invalid("tracks/track_loss_probability", "must be in [0, 1)");
   }
   if (detect_every_n_frames < 1) return invalid("tracks/detect_every_n_frames", "must be >= 1");
-  if (!(landmark_density_per_m2 > 0)) return invalid("landmarks/density_per_m2", "must be > 0");
-  if (!(room_margin_m > 0)) return invalid("landmarks/room_margin_m", "must be > 0");
+  if (!(landmark_density_per_m2 > 0) || !std::isfinite(landmark_density_per_m2)) {
+    return invalid("landmarks/density_per_m2", "must be > 0 and finite");
+  }
+  if (!(room_margin_m > 0 && room_margin_m <= kMaxRoomMarginM)) {
+    return invalid("landmarks/room_margin_m", "must be in (0, 1000] m");
+  }
   return Status::ok();
 }
 

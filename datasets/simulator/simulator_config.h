@@ -55,8 +55,17 @@ struct SimulatorConfig {
   double landmark_density_per_m2 = 3.0;
   double room_margin_m = 2.0;
 
+  // Limits that keep a simulation's memory and output bounded (an absurd value is refused,
+  // never an abort or a dataset of 1e300): IMU rate ≤ kMaxImuRateHz, image sides ≤
+  // kMaxImageSide, features per frame ≤ kMaxFeaturesPerFrame, room margin ≤ kMaxRoomMarginM;
+  // every number finite. The landmark count and the duration are bounded by the Simulator.
+  static constexpr double kMaxImuRateHz = 10000.0;
+  static constexpr int kMaxImageSide = 16384;
+  static constexpr int kMaxFeaturesPerFrame = 100000;
+  static constexpr double kMaxRoomMarginM = 1000.0;
+
   // Checks ranges and consistency (integer IMU period in ns, camera rate dividing the IMU
-  // rate, ...); kInvalidArgument naming the offending key.
+  // rate, the limits above, ...); kInvalidArgument naming the offending key.
   Status validate() const;
 };
 
