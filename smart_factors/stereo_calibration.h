@@ -22,6 +22,11 @@ struct StereoCalibration {
   double cx = 0.0;
   double cy = 0.0;
   double baseline = 1.0;  // metres
+  // Image size [px] when known, else 0. Pixel centres are at integer coordinates, so the
+  // image spans [-0.5, width - 0.5] x [-0.5, height - 0.5]; users (the VIO back end) refuse
+  // observations outside it. 0 (the default) disables that check.
+  int width = 0;
+  int height = 0;
 
   // kInvalidArgument unless fx, fy and the baseline are positive and everything is finite.
   static Expected<StereoCalibration> create(double fx, double fy, double skew, double cx, double cy,
@@ -35,11 +40,16 @@ struct StereoCalibration {
                         std::to_string(fx) + ", fy " + std::to_string(fy) + ", baseline " +
                         std::to_string(baseline));
     }
-    return StereoCalibration{fx, fy, skew, cx, cy, baseline};
+    return StereoCalibration{fx, fy, skew, cx, cy, baseline, 0, 0};
   }
 
   // fx·baseline: disparity = fxb() / depth.
   double fxb() const { return fx * baseline; }
+  // Whether (u, v) lies in the image; always true when the size is unknown.
+  bool inImage(double u, double v) const {
+    return (width <= 0 || (u >= -0.5 && u <= width - 0.5)) &&
+           (height <= 0 || (v >= -0.5 && v <= height - 0.5));
+  }
 };
 
 }  // namespace canopy

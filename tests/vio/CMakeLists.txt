@@ -16,3 +16,7 @@ canopy_add_test(vio_replay_test SOURCES replay_tracking_test.cc subprocess_test.
                 LABELS vio e2e LIBS canopy_vio_replay canopy::datasets TIMEOUT 300)
 canopy_add_test(vio_e2e_realdata_test SOURCES e2e_realdata_test.cc LABELS vio e2e realdata
                 LIBS canopy_vio_replay canopy::datasets TIMEOUT 300)
+# Inputs that are wrong but look fine (issue 15, section 3): the back end's observation checks,
+# the tools' command lines and files, and the real clip without ground truth.
+canopy_add_test(vio_bad_inputs_test SOURCES bad_inputs_test.cc LABELS vio faults unit
+                LIBS canopy::vio TIMEOUT 60)

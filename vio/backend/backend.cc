@@ -64,6 +64,16 @@ Expected<std::unique_ptr<Backend>> Backend::create(const BackendParams& params,
   Expected<StereoCalibration> calib =
       StereoCalibration::create(K.fx, K.fy, K.skew, K.cx, K.cy, K.baseline);
   if (!calib.isOk()) return calib.status();
+  if (K.width < 0 || K.height < 0) {
+    return Status(StatusCode::kInvalidArgument,
+                  "Backend::create: image size " + std::to_string(K.width) + "x" +
+                      std::to_string(K.height) + " (0 for unknown, else positive)");
+  }
+  // A NaN in T_b_c would make every projection fail: the run would go on IMU-only, silently.
+  if (!camera.bodyToCamera().matrix().allFinite()) {
+    return Status(StatusCode::kInvalidArgument,
+                  "Backend::create: the camera extrinsics T_b_c are not finite");
+  }
   return std::unique_ptr<Backend>(new Backend(params, inflated, camera));
 }
 
@@ -180,6 +190,29 @@ Status Backend::validateFrame(const StereoFrame& frame) {
                                                     " observed twice");
   }
   return Status::ok();
+}
+
+void Backend::screenObservations(StereoFrame* frame, BackendStats* stats) const {
+  const StereoCalibration& K = camera_.calibration();
+  std::vector<TrackObservation>& obs = frame->observations;
+  std::size_t kept = 0;
+  for (TrackObservation& o : obs) {
+    if (!K.inImage(o.u_left, o.v_left)) {
+      ++stats->outside_image_observations;
+      continue;
+    }
+    if (!std::isnan(o.u_right)) {
+      if (!K.inImage(o.u_right, o.v_left)) {
+        ++stats->outside_image_observations;
+        o.u_right = std::numeric_limits<double>::quiet_NaN();
+      } else if (!(o.u_left - o.u_right > 0.0)) {
+        ++stats->mono_disparity_observations;
+        o.u_right = std::numeric_limits<double>::quiet_NaN();
+      }
+    }
+    obs[kept++] = o;
+  }
+  obs.resize(kept);
 }
 
 Status Backend::addFrame(const StereoFrame& frame) {
@@ -302,6 +335,8 @@ void Backend::processReadyFrames() {
       ++frames_before_init_;
       continue;
     }
+    BackendStats screened;
+    screenObservations(&frame, &screened);
     bool keyframe = next_index_ == 0;
     if (!keyframe) {
       const auto interval = static_cast<std::int64_t>(params_.keyframe_interval_s * 1e9);
@@ -316,6 +351,9 @@ void Backend::processReadyFrames() {
     }
     if (!keyframe) continue;
     outputs_.push_back(processKeyframe(frame));
+    BackendStats& stats = outputs_.back().stats;
+    stats.mono_disparity_observations = screened.mono_disparity_observations;
+    stats.outside_image_observations = screened.outside_image_observations;
   }
 }
 

@@ -40,6 +40,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <deque>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <unordered_map>
@@ -59,13 +60,17 @@
 
 namespace canopy::vio {
 
-// One observation of a feature track in a rectified stereo frame [px]; u_right NaN when the
-// point was not matched in the right image.
+// One observation of a feature track in a rectified stereo frame [px]; u_right NaN (the
+// default) when the point was not matched in the right image. A right pixel whose disparity
+// u_left - u_right is not positive (pixel noise on a distant point, or a wrong match) is used
+// as monocular; an observation whose left pixel lies outside the image (when the camera's
+// calibration gives the image size) is refused, and one whose right pixel does is used as
+// monocular. Both are counted in BackendStats.
 struct TrackObservation {
   std::int64_t track_id = 0;
   double u_left = 0.0;
   double v_left = 0.0;
-  double u_right = 0.0;
+  double u_right = std::numeric_limits<double>::quiet_NaN();
 };
 
 struct StereoFrame {
@@ -89,6 +94,11 @@ struct BackendStats {
   // frozen_tracks: smart factors that left with the window (marginalized into the prior).
   int new_tracks = 0, extended_tracks = 0, frozen_tracks = 0, rejected_tracks = 0;
   int gated_observations = 0;
+  // Observations of the keyframe's frame used as monocular because their disparity was not
+  // positive; pixels outside the image refused (a left one drops the observation, a right one
+  // makes it monocular).
+  int mono_disparity_observations = 0;
+  int outside_image_observations = 0;
   int cliques = 0;
   int relinearized = 0;
   int reeliminated = 0;
@@ -209,6 +219,10 @@ class Backend {
   Backend(const BackendParams& params, const ImuParams& imu, const StereoCamera& camera);
 
   Status validateFrame(const StereoFrame& frame);
+  // Makes the observations of zero or negative disparity and with a right pixel outside the
+  // image monocular and removes those with a left pixel outside the image; the counts go into
+  // *stats.
+  void screenObservations(StereoFrame* frame, BackendStats* stats) const;
   void processReadyFrames();
   KeyframeOutput processKeyframe(const StereoFrame& frame);
   Status plan(const StereoFrame& frame, const Values& current, bool recovery, Plan* p) const;
