@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "core/common/parse_number.h"
 #include "core/batch/batch_solver.h"
 #include "datasets/g2o/g2o_reader.h"
 #include "datasets/synthetic/sphere_pose_graph.h"
@@ -62,9 +63,15 @@ int main(int argc, char** argv) {
     if (std::strcmp(argv[a], "--data") == 0 && a + 1 < argc) {
       data = argv[++a];
     } else if (std::strcmp(argv[a], "--repeat") == 0 && a + 1 < argc) {
-      repeat = std::max(1, std::atoi(argv[++a]));
+      const Expected<std::int64_t> n = parseInteger(argv[++a], "--repeat", 1, 1000000);
+      if (!n.isOk()) {
+        std::fprintf(stderr, "%s\n", n.status().message().c_str());
+        return 2;
+      }
+      repeat = static_cast<int>(*n);
     } else {
-      std::fprintf(stderr, "usage: %s [--data DIR] [--repeat N]\n", argv[0]);
+      std::fprintf(stderr, "unknown option or missing value: '%s'\nusage: %s [--data DIR] [--repeat N]\n",
+                   argv[a], argv[0]);
       return 2;
     }
   }

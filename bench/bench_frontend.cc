@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "core/common/parse_number.h"
 #include "datasets/euroc/euroc_reader.h"
 #include "vio/frontend/frontend.h"
 
@@ -41,10 +42,23 @@ void printStage(const Stage& s) {
 
 int main(int argc, char** argv) {
   const std::string root = std::string(CANOPY_DATA_DIR) + "/kimera_micro_euroc";
-  const int rounds = argc > 1 ? std::max(1, std::atoi(argv[1])) : 5;
+  if (argc > 3) {
+    std::fprintf(stderr, "usage: %s [ROUNDS] [THREADS]\n", argv[0]);
+    return 2;
+  }
+  const Expected<std::int64_t> rounds =
+      argc > 1 ? parseInteger(argv[1], "ROUNDS", 1, 10000) : Expected<std::int64_t>(5);
   // One OpenCV thread (as canopy_track by default): on a 2-core machine shared with the back
   // end, OpenCV's thread pool costs more than it gains on 752x480 images.
-  cv::setNumThreads(argc > 2 ? std::max(0, std::atoi(argv[2])) : 1);
+  const Expected<std::int64_t> threads =
+      argc > 2 ? parseInteger(argv[2], "THREADS", 0, 256) : Expected<std::int64_t>(1);
+  for (const Expected<std::int64_t>* n : {&rounds, &threads}) {
+    if (!n->isOk()) {
+      std::fprintf(stderr, "%s\n", n->status().message().c_str());
+      return 2;
+    }
+  }
+  cv::setNumThreads(static_cast<int>(*threads));
   Expected<datasets::EurocSequence> seq = datasets::EurocSequence::open(root);
   if (!seq.isOk()) {
     std::printf("{\"bench\": \"frontend\", \"skipped\": \"%s\"}\n",
@@ -74,12 +88,12 @@ int main(int argc, char** argv) {
   long long features = 0, matched = 0, lost_klt = 0, lost_fb = 0, lost_ransac = 0, s_klt = 0,
             s_fb = 0, s_row = 0, s_disp = 0;
   std::int64_t tracks = 0;
-  for (int round = 0; round < rounds; ++round) {
+  for (int round = 0; round < *rounds; ++round) {
     Expected<frontend::StereoFrontend> fe_or = frontend::StereoFrontend::create(*cam0, *cam1);
     if (!fe_or.isOk()) return 1;
     frontend::StereoFrontend fe = std::move(fe_or).value();
     datasets::StereoFrame frame;
-    const bool last = round == rounds - 1;
+    const bool last = round == *rounds - 1;
     for (std::size_t i = 0; i < stamps.size(); ++i) {
       if (!fe.process(stamps[i], lefts[i], rights[i], &frame).isOk()) return 1;
       const frontend::FrontendTimings& t = fe.timings();

@@ -41,6 +41,7 @@
 #include <vector>
 
 #include "core/batch/batch_solver.h"
+#include "core/common/parse_number.h"
 #include "core/common/timing.h"
 #include "core/graph/between_factor.h"
 #include "core/graph/prior_factor.h"
@@ -416,30 +417,47 @@ bool parseProtocols(const char* arg, std::vector<Protocol>* protocols) {
   return true;
 }
 
+// `val` as an int in [lo, 10^8] into *out; false after printing why not.
+bool count(const char* opt, const char* val, int lo, int* out) {
+  const Expected<std::int64_t> n = parseInteger(val, opt, lo, 100000000);
+  if (!n.isOk()) {
+    std::fprintf(stderr, "%s\n", n.status().message().c_str());
+    return false;
+  }
+  *out = static_cast<int>(*n);
+  return true;
+}
+
 bool parseArgs(int argc, char** argv, BenchOptions* o) {
   for (int a = 1; a < argc; ++a) {
     const char* opt = argv[a];
     const char* val = a + 1 < argc ? argv[a + 1] : nullptr;
-    if (val == nullptr) return false;
+    if (val == nullptr) {
+      std::fprintf(stderr, "missing value after %s\n", opt);
+      return false;
+    }
     ++a;
     if (std::strcmp(opt, "--data") == 0) {
       o->data = val;
     } else if (std::strcmp(opt, "--csv-dir") == 0) {
       o->csv_dir = val;
     } else if (std::strcmp(opt, "--poses") == 0) {
-      o->lattice_poses = std::max(10, std::atoi(val));
+      if (!count(opt, val, 10, &o->lattice_poses)) return false;
     } else if (std::strcmp(opt, "--protocol") == 0) {
       if (!parseProtocols(val, &o->protocols)) return false;
     } else if (std::strcmp(opt, "--batch-every") == 0) {
-      o->batch_every = std::max(0, std::atoi(val));
+      if (!count(opt, val, 0, &o->batch_every)) return false;
     } else if (std::strcmp(opt, "--dataset") == 0) {
       o->dataset = val;
       if (o->dataset != "sphere2500" && o->dataset != "lattice" && o->dataset != "all") {
         return false;
       }
     } else if (std::strcmp(opt, "--max-poses") == 0) {
-      o->max_poses = static_cast<std::size_t>(std::max(0, std::atoi(val)));
+      int n = 0;
+      if (!count(opt, val, 0, &n)) return false;
+      o->max_poses = static_cast<std::size_t>(n);
     } else {
+      std::fprintf(stderr, "unknown option '%s'\n", opt);
       return false;
     }
   }

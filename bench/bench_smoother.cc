@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "core/common/parse_number.h"
 #include "datasets/synthetic/vio_window_stream.h"
 
 namespace {
@@ -85,6 +86,11 @@ int run(int lag, int updates) {
   return 0;
 }
 
+int badUsage(const canopy::Status& st) {
+  std::fprintf(stderr, "%s\n", st.message().c_str());
+  return 2;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -93,21 +99,28 @@ int main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--updates" && i + 1 < argc) {
-      updates = std::atoi(argv[++i]);
+      const canopy::Expected<std::int64_t> n =
+          canopy::parseInteger(argv[++i], a, 1, 100000000);
+      if (!n.isOk()) return badUsage(n.status());
+      updates = static_cast<int>(*n);
     } else if (a == "--lags" && i + 1 < argc) {
       lags.clear();
       std::stringstream ss(argv[++i]);
       std::string item;
-      while (std::getline(ss, item, ',')) lags.push_back(std::atoi(item.c_str()));
+      while (std::getline(ss, item, ',')) {
+        const canopy::Expected<std::int64_t> n = canopy::parseInteger(item, a, 2, 100000);
+        if (!n.isOk()) return badUsage(n.status());
+        lags.push_back(static_cast<int>(*n));
+      }
     } else {
+      std::fprintf(stderr, "unknown option or missing value: '%s'\n", a.c_str());
       std::fprintf(stderr, "usage: %s [--updates N] [--lags 5,10,25,50,100]\n", argv[0]);
       return 2;
     }
   }
-  if (updates < 1 || lags.empty()) return 2;
+  if (lags.empty()) return 2;
   int failed = 0;
   for (int lag : lags) {
-    if (lag < 2) return 2;
     const pid_t pid = fork();
     if (pid == 0) _exit(run(lag, updates));
     int status = 0;

@@ -25,6 +25,7 @@
 #include <new>
 #include <string>
 
+#include "core/common/parse_number.h"
 #include "datasets/simulator/procedural_trajectory.h"
 #include "datasets/simulator/simulation_writer.h"
 #include "datasets/simulator/simulator.h"
@@ -100,6 +101,11 @@ int fail(const Status& st) {
   return 1;
 }
 
+int badUsage(const Status& st) {
+  std::fprintf(stderr, "canopy_bench_vio: %s\n", st.message().c_str());
+  return 2;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -114,17 +120,24 @@ int main(int argc, char** argv) {
       return 2;
     }
     if (std::strcmp(argv[a], "--duration") == 0) {
-      duration = std::atof(argv[a + 1]);
+      const Expected<double> d =
+          parseDouble(argv[a + 1], argv[a], 1.0, datasets::Simulator::kMaxDurationS);
+      if (!d.isOk()) return badUsage(d.status());
+      duration = *d;
     } else if (std::strcmp(argv[a], "--seed") == 0) {
-      seed = std::strtoull(argv[a + 1], nullptr, 10);
+      const Expected<std::int64_t> n = parseInteger(argv[a + 1], argv[a], 0);
+      if (!n.isOk()) return badUsage(n.status());
+      seed = static_cast<std::uint64_t>(*n);
     } else if (std::strcmp(argv[a], "--trajectory") == 0) {
       name = argv[a + 1];
     } else if (std::strcmp(argv[a], "--config") == 0) {
       config_file = argv[a + 1];
     } else if (std::strcmp(argv[a], "--max-track-length") == 0) {
-      config.max_track_length_frames = std::atoi(argv[a + 1]);
+      const Expected<std::int64_t> n = parseInteger(argv[a + 1], argv[a], 0, 1000000);
+      if (!n.isOk()) return badUsage(n.status());
+      config.max_track_length_frames = static_cast<int>(*n);
     } else {
-      std::fprintf(stderr, "unknown option %s\n", argv[a]);
+      std::fprintf(stderr, "unknown option '%s'\n", argv[a]);
       return 2;
     }
   }

@@ -9,12 +9,12 @@
 // EuRoC-layout data) and replay/ (trajectory, keyframes.csv, summary.json, eval/ plots).
 #include <unistd.h>
 
+#include <cstdint>
 #include <cstdio>
-#include <cstdlib>
-#include <cstring>
 #include <filesystem>
 #include <string>
 
+#include "core/common/parse_number.h"
 #include "datasets/simulator/procedural_trajectory.h"
 #include "datasets/simulator/simulation_writer.h"
 #include "datasets/simulator/simulator.h"
@@ -37,6 +37,13 @@ int usage(const char* argv0) {
   return 2;
 }
 
+constexpr double kMinDurationS = 5.0;
+
+int badValue(const Status& st) {
+  std::fprintf(stderr, "canopy_demo: %s\n", st.message().c_str());
+  return 2;
+}
+
 int fail(const Status& st) {
   std::fprintf(stderr, "canopy_demo: %s\n", st.toString().c_str());
   return 1;
@@ -50,22 +57,30 @@ int main(int argc, char** argv) {
   double duration = 60.0;
   std::uint64_t seed = 1;
   for (int a = 1; a < argc; ++a) {
-    const bool has_value = a + 1 < argc;
-    if (std::strcmp(argv[a], "--out") == 0 && has_value) {
-      out = argv[++a];
-    } else if (std::strcmp(argv[a], "--duration") == 0 && has_value) {
-      duration = std::atof(argv[++a]);
-    } else if (std::strcmp(argv[a], "--seed") == 0 && has_value) {
-      seed = std::strtoull(argv[++a], nullptr, 10);
-    } else if (std::strcmp(argv[a], "--trajectory") == 0 && has_value) {
-      name = argv[++a];
-    } else {
+    const std::string flag = argv[a];
+    if (flag != "--out" && flag != "--duration" && flag != "--seed" && flag != "--trajectory") {
+      std::fprintf(stderr, "canopy_demo: unknown option '%s'\n", flag.c_str());
       return usage(argv[0]);
     }
-  }
-  if (!(duration >= 5.0)) {
-    std::fprintf(stderr, "canopy_demo: --duration must be at least 5 s\n");
-    return 2;
+    if (a + 1 >= argc) {
+      std::fprintf(stderr, "canopy_demo: missing value after %s\n", flag.c_str());
+      return usage(argv[0]);
+    }
+    const std::string value = argv[++a];
+    if (flag == "--out") {
+      out = value;
+    } else if (flag == "--duration") {
+      const Expected<double> d =
+          parseDouble(value, flag, kMinDurationS, datasets::Simulator::kMaxDurationS);
+      if (!d.isOk()) return badValue(d.status());
+      duration = *d;
+    } else if (flag == "--seed") {
+      const Expected<std::int64_t> n = parseInteger(value, flag, 0);
+      if (!n.isOk()) return badValue(n.status());
+      seed = static_cast<std::uint64_t>(*n);
+    } else {
+      name = value;
+    }
   }
 
   std::printf("Canopy demo: stereo-inertial fixed-lag smoothing on a simulated sequence\n");
