@@ -80,7 +80,10 @@ Expected<ImuCsvReader> ImuCsvReader::open(const std::string& path) {
 }
 
 Expected<bool> ImuCsvReader::next(ImuSample* sample) {
-  if (!reader_.nextRow(&fields_)) return false;
+  if (!reader_.nextRow(&fields_)) {
+    if (has_last_) return false;
+    return Status(StatusCode::kParseError, path() + ": no IMU samples (the file has no data rows)");
+  }
   CANOPY_RETURN_IF_ERROR(checkColumns(reader_, fields_, 7, "timestamp, w xyz, a xyz"));
   std::int64_t t_ns = 0;
   CANOPY_RETURN_IF_ERROR(parseTimestampNs(reader_, fields_[0], &t_ns));
@@ -102,7 +105,11 @@ Expected<GroundTruthCsvReader> GroundTruthCsvReader::open(const std::string& pat
 }
 
 Expected<bool> GroundTruthCsvReader::next(GroundTruthState* state) {
-  if (!reader_.nextRow(&fields_)) return false;
+  if (!reader_.nextRow(&fields_)) {
+    if (has_last_) return false;
+    return Status(StatusCode::kParseError,
+                  path() + ": no ground-truth states (the file has no data rows)");
+  }
   CANOPY_RETURN_IF_ERROR(
       checkColumns(reader_, fields_, 17, "timestamp, p xyz, q wxyz, v xyz, bw xyz, ba xyz"));
   std::int64_t t_ns = 0;
@@ -252,6 +259,32 @@ Expected<EurocSequence> EurocSequence::open(const std::string& root) {
 bool EurocSequence::hasSensor(const std::string& sensor) const {
   std::error_code ec;
   return std::filesystem::is_directory(sensorDir(sensor), ec);
+}
+
+Status EurocSequence::checkOutputOutsideInputs(const std::string& out_dir,
+                                               const std::vector<std::string>& input_sensors,
+                                               const std::string& flag) const {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  // Resolved through symlinks and "..", so that e.g. out/../mav0/imu0 is caught too.
+  const fs::path out = fs::weakly_canonical(fs::absolute(out_dir, ec), ec);
+  for (const std::string& sensor : input_sensors) {
+    if (!hasSensor(sensor)) continue;
+    const fs::path input = fs::weakly_canonical(fs::absolute(sensorDir(sensor), ec), ec);
+    // `out` is inside `input` when input's components are a prefix of out's.
+    auto o = out.begin();
+    auto i = input.begin();
+    while (i != input.end() && o != out.end() && *i == *o) {
+      ++i;
+      ++o;
+    }
+    if (i == input.end()) {
+      return Status(StatusCode::kInvalidArgument,
+                    flag + " " + out_dir + " is inside the input folder " + sensorDir(sensor) +
+                        ": the outputs would overwrite the inputs; choose another folder");
+    }
+  }
+  return Status::ok();
 }
 
 Expected<ImuCsvReader> EurocSequence::openImu() const {

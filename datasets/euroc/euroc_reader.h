@@ -4,7 +4,8 @@
 //
 // Every error names the file and the line: malformed rows (wrong column count, text that is
 // not a number, NaN or infinite values, a zero quaternion), timestamps that do not increase,
-// and missing files (kNotFound). Lines starting with '#' (the header) and blank lines are
+// and missing files (kNotFound); an IMU or ground-truth file without a data row is an error
+// too (kParseError naming the file). Lines starting with '#' (the header) and blank lines are
 // skipped.
 //
 //   Expected<ImuCsvReader> imu = ImuCsvReader::open("mav0/imu0/data.csv");
@@ -120,6 +121,12 @@ class EurocSequence {
   // <mav0>/<sensor>, e.g. sensorDir("imu0").
   std::string sensorDir(const std::string& sensor) const { return mav0_ + "/" + sensor; }
   bool hasSensor(const std::string& sensor) const;
+  // kInvalidArgument when the folder `out_dir` (which need not exist yet) is one of the
+  // sequence's `input_sensors` folders or inside one: a tool must not write its outputs over
+  // its inputs. `flag` names the option in the message, e.g. "--out".
+  Status checkOutputOutsideInputs(const std::string& out_dir,
+                                  const std::vector<std::string>& input_sensors,
+                                  const std::string& flag) const;
 
   Expected<ImuCsvReader> openImu() const;
   Expected<GroundTruthCsvReader> openGroundTruth() const;

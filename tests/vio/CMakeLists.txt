@@ -20,3 +20,23 @@ canopy_add_test(vio_e2e_realdata_test SOURCES e2e_realdata_test.cc LABELS vio e2
 # the tools' command lines and files, and the real clip without ground truth.
 canopy_add_test(vio_bad_inputs_test SOURCES bad_inputs_test.cc LABELS vio faults unit
                 LIBS canopy::vio TIMEOUT 60)
+if(NOT CMAKE_CROSSCOMPILING AND TARGET canopy_euroc_replay AND TARGET canopy_simulate AND
+   TARGET canopy_demo)
+  canopy_add_test(vio_tools_cli_test SOURCES tools_cli_test.cc LABELS vio faults TIMEOUT 300)
+  if(TARGET vio_tools_cli_test)  # not built when the labels leave it out
+    add_dependencies(vio_tools_cli_test canopy_euroc_replay canopy_simulate canopy_demo)
+    target_compile_definitions(vio_tools_cli_test PRIVATE
+      CANOPY_REPLAY_BIN="$<TARGET_FILE:canopy_euroc_replay>"
+      CANOPY_SIMULATE_BIN="$<TARGET_FILE:canopy_simulate>"
+      CANOPY_DEMO_BIN="$<TARGET_FILE:canopy_demo>")
+  endif()
+endif()
+if(TARGET canopy_vio_replay AND TARGET canopy_track)
+  canopy_add_test(vio_replay_inputs_realdata_test SOURCES replay_inputs_realdata_test.cc
+                  LABELS vio realdata e2e LIBS canopy_vio_replay TIMEOUT 600)
+  if(TARGET vio_replay_inputs_realdata_test)
+    add_dependencies(vio_replay_inputs_realdata_test canopy_track)
+    target_compile_definitions(vio_replay_inputs_realdata_test PRIVATE
+      CANOPY_TRACK_PROGRAM="$<TARGET_FILE:canopy_track>")
+  endif()
+endif()

@@ -52,6 +52,10 @@ Expected<TrackingRunSummary> runEurocTracking(const std::string& dataset,
   Expected<datasets::EurocSequence> seq_or = datasets::EurocSequence::open(dataset);
   if (!seq_or.isOk()) return seq_or.status();
   const datasets::EurocSequence& seq = *seq_or;
+  if (!options.output_dir.empty()) {
+    CANOPY_RETURN_IF_ERROR(seq.checkOutputOutsideInputs(
+        options.output_dir, {"cam0", "cam1", "imu0", "state_groundtruth_estimate0"}, "--output"));
+  }
   Expected<datasets::CameraSensorInfo> cam0 = seq.cameraInfo(0);
   if (!cam0.isOk()) return cam0.status();
   Expected<datasets::CameraSensorInfo> cam1 = seq.cameraInfo(1);

@@ -25,7 +25,8 @@ namespace canopy::frontend {
 
 struct TrackingRunOptions {
   FrontendParams frontend;
-  // Where data.csv and sensor.yaml go; empty: <mav0>/tracks0.
+  // Where data.csv and sensor.yaml go; empty: <mav0>/tracks0. Inside an input folder (cam0,
+  // cam1, imu0, state_groundtruth_estimate0) it is refused (kInvalidArgument).
   std::string output_dir;
   std::int64_t pairing_tolerance_ns = 100000;  // 0.1 ms
   int max_frames = -1;                         // < 0: all cam0 entries

@@ -8,28 +8,37 @@
 // (default 1: on small images its thread pool costs more than it gains on a shared 2-core CPU).
 #include <unistd.h>
 
+#include <cstdint>
 #include <cstdio>
-#include <cstdlib>
 #include <iostream>
 #include <opencv2/core.hpp>
 #include <string>
 
+#include "core/common/parse_number.h"
 #include "vio/frontend/euroc_tracking.h"
 
 namespace {
+
+constexpr int kMaxCount = 1000000;  // --max-features, --max-frames
 
 void usage() {
   std::cerr << "usage: canopy_track --dataset DIR [--output DIR] [--max-features N] "
                "[--max-frames N] [--threads N] [--quiet]\n"
                "  Tracks stereo features in the EuRoC folder DIR (mav0 or its parent) and\n"
-               "  writes mav0/tracks0/{data.csv,sensor.yaml} (or into --output DIR).\n";
+               "  writes mav0/tracks0/{data.csv,sensor.yaml} (or into --output DIR, which must\n"
+               "  not be inside cam0, cam1, imu0 or state_groundtruth_estimate0).\n"
+               "  --max-features N in [1, 1000000], --max-frames N in [-1, 1000000] (-1: all),\n"
+               "  --threads N in [0, 256].\n";
 }
 
-bool parseInt(const std::string& s, int* out) {
-  char* end = nullptr;
-  const long v = std::strtol(s.c_str(), &end, 10);
-  if (end == s.c_str() || *end != '\0' || v < -1 || v > 1000000) return false;
-  *out = static_cast<int>(v);
+// `text` as an integer in [lo, hi] into *out; false after printing why not.
+bool parseInt(const std::string& flag, const std::string& text, int lo, int hi, int* out) {
+  const canopy::Expected<std::int64_t> v = canopy::parseInteger(text, flag, lo, hi);
+  if (!v.isOk()) {
+    std::cerr << "canopy_track: " << v.status().message() << "\n";
+    return false;
+  }
+  *out = static_cast<int>(*v);
   return true;
 }
 
@@ -42,26 +51,39 @@ int main(int argc, char** argv) {
   int threads = 1;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
-    auto value = [&](std::string* out) {
-      if (i + 1 >= argc) return false;
-      *out = argv[++i];
-      return true;
-    };
-    std::string v;
-    if (arg == "--dataset" && value(&dataset)) {
-    } else if (arg == "--output" && value(&options.output_dir)) {
-    } else if (arg == "--max-features" && value(&v) &&
-               parseInt(v, &options.frontend.tracker.max_features) &&
-               options.frontend.tracker.max_features > 0) {
-    } else if (arg == "--max-frames" && value(&v) && parseInt(v, &options.max_frames)) {
-    } else if (arg == "--threads" && value(&v) && parseInt(v, &threads) && threads >= 0) {
-    } else if (arg == "--quiet") {
+    if (arg == "--quiet") {
       quiet = true;
-    } else if (arg == "--help" || arg == "-h") {
+      continue;
+    }
+    if (arg == "--help" || arg == "-h") {
       usage();
       return 0;
+    }
+    if (arg != "--dataset" && arg != "--output" && arg != "--max-features" &&
+        arg != "--max-frames" && arg != "--threads") {
+      std::cerr << "canopy_track: unknown option '" << arg << "'\n";
+      usage();
+      return 2;
+    }
+    if (i + 1 >= argc) {
+      std::cerr << "canopy_track: missing value after " << arg << "\n";
+      usage();
+      return 2;
+    }
+    const std::string v = argv[++i];
+    bool ok = true;
+    if (arg == "--dataset") {
+      dataset = v;
+    } else if (arg == "--output") {
+      options.output_dir = v;
+    } else if (arg == "--max-features") {
+      ok = parseInt(arg, v, 1, kMaxCount, &options.frontend.tracker.max_features);
+    } else if (arg == "--max-frames") {
+      ok = parseInt(arg, v, -1, kMaxCount, &options.max_frames);
     } else {
-      std::cerr << "canopy_track: bad argument '" << arg << "'\n";
+      ok = parseInt(arg, v, 0, 256, &threads);
+    }
+    if (!ok) {
       usage();
       return 2;
     }

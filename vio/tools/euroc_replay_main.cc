@@ -2,10 +2,12 @@
 // Canopy's mav0/tracks0/ (from canopy_simulate or a front end; for a sequence with images but
 // no tracks0, from canopy_track, which it runs first) and writes the trajectory, per-keyframe
 // statistics, summary.json and the evaluation plots (vio/tools/replay.h).
+#include <cstdint>
 #include <cstdio>
-#include <cstdlib>
+#include <limits>
 #include <string>
 
+#include "core/common/parse_number.h"
 #include "vio/tools/replay.h"
 
 namespace {
@@ -19,8 +21,13 @@ void usage(std::FILE* out) {
                "                     with cam0/ and cam1/ but no tracks0/, canopy_track runs\n"
                "                     first and writes its tracks into <out>/tracks0/\n"
                "  --out DIR          trajectory.{csv,tum}, keyframes.csv, summary.json, eval/\n"
-               "  --groundtruth FILE trajectory to evaluate against (default: the dataset's\n"
-               "                     state_groundtruth_estimate0, also used to initialize)\n"
+               "                     (not inside the dataset's cam0, cam1, imu0, tracks0 or\n"
+               "                     state_groundtruth_estimate0)\n"
+               "  --groundtruth FILE trajectory to evaluate against and to initialize from\n"
+               "                     (EuRoC state csv, or poses only: TUM or EuRoC pose csv,\n"
+               "                     velocity from the neighbouring poses, zero biases); default:\n"
+               "                     the dataset's state_groundtruth_estimate0/data.csv if any,\n"
+               "                     else a static start\n"
                "  --config FILE      back end yaml (default: the built-in values of\n"
                "                     config/backend/euroc.yaml)\n"
                "  --mode batch       also solve the same factors over all keyframes with the\n"
@@ -51,6 +58,13 @@ int main(int argc, char** argv) {
       options.static_init = true;
       continue;
     }
+    const bool takes_value = arg == "--dataset" || arg == "--out" || arg == "--groundtruth" ||
+                             arg == "--config" || arg == "--mode" || arg == "--nees-every" ||
+                             arg == "--tracker";
+    if (!takes_value) {
+      usage(stderr);
+      return fail("unknown option '" + arg + "'");
+    }
     if (i + 1 >= argc) {
       usage(stderr);
       return fail("missing value after " + arg);
@@ -68,12 +82,12 @@ int main(int argc, char** argv) {
       if (value != "batch" && value != "fixed-lag") return fail("--mode: fixed-lag or batch");
       options.batch = value == "batch";
     } else if (arg == "--nees-every") {
-      options.nees_every_n = std::atoi(value.c_str());
-    } else if (arg == "--tracker") {
-      options.tracker = value;
+      const canopy::Expected<std::int64_t> n =
+          canopy::parseInteger(value, arg, 0, std::numeric_limits<int>::max());
+      if (!n.isOk()) return fail(n.status().message());
+      options.nees_every_n = static_cast<int>(*n);
     } else {
-      usage(stderr);
-      return fail("unknown option " + arg);
+      options.tracker = value;
     }
   }
   if (options.dataset.empty() || options.out_dir.empty()) {

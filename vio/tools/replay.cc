@@ -14,7 +14,9 @@
 #include <memory>
 #include <optional>
 #include <sstream>
+#include <string_view>
 #include <unordered_map>
+#include <vector>
 
 #if defined(__GLIBC__) && (__GLIBC__ > 2 || (__GLIBC__ == 2 && __GLIBC_MINOR__ >= 33))
 #define CANOPY_GLIBC_MALLOC 1
@@ -22,6 +24,7 @@
 #endif
 
 #include "core/batch/batch_solver.h"
+#include "datasets/euroc/csv.h"
 #include "datasets/euroc/euroc_reader.h"
 #include "datasets/euroc/sensor_yaml.h"
 #include "datasets/evaluation/evaluation_report.h"
@@ -94,6 +97,7 @@ struct RunRecord {
   std::vector<Row> rows;
   std::unordered_map<std::uint64_t, Pose3> smoothed;  // keyframe -> last estimate in the window
   int refused_imu = 0;
+  int frames_before_init = 0;  // frames dropped waiting for the initialization
   double heap_mb_after_warmup = -1.0;
   double heap_mb_end = 0.0;
 };
@@ -110,7 +114,7 @@ void writeKeyframesCsv(const std::vector<Row>& rows, std::ostream& os) {
         "latency_ms,preintegrate_ms,tracks_ms,update_ms,relinearize_ms,ordering_ms,"
         "eliminate_ms,backsubstitute_ms,marginalize_ms,output_ms,backend_ms,factors,"
         "smart_factors,landmarks,new_tracks,extended_tracks,frozen_tracks,rejected_tracks,gated,"
-        "cliques,relinearized,reeliminated,marginalized,nees\n";
+        "mono_disparity,outside_image,cliques,relinearized,reeliminated,marginalized,nees\n";
   char buf[1024];
   for (const Row& o : rows) {
     const Eigen::Quaterniond q = o.T_w_b.rotation().quaternion();
@@ -120,7 +124,7 @@ void writeKeyframesCsv(const std::vector<Row>& rows, std::ostream& os) {
         buf, sizeof(buf),
         "%lld,%llu,%s,%.9f,%.9f,%.9f,%.9f,%.9f,%.9f,%.9f,%.6f,%.6f,%.6f,%.6g,%.6g,%.6g,%.6g,"
         "%.6g,%.6g,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%d,%d,%d,%d,%d,%d,%d,"
-        "%d,%d,%d,%d,%d,%.4g\n",
+        "%d,%d,%d,%d,%d,%d,%d,%.4g\n",
         static_cast<long long>(o.t_ns), static_cast<unsigned long long>(o.index),
         toString(o.keyframe_status), p.x(), p.y(), p.z(), q.w(), q.x(), q.y(), q.z(), o.v_w.x(),
         o.v_w.y(), o.v_w.z(), o.bias.acc.x(), o.bias.acc.y(), o.bias.acc.z(), o.bias.gyro.x(),
@@ -129,7 +133,8 @@ void writeKeyframesCsv(const std::vector<Row>& rows, std::ostream& os) {
         s.seconds_isam2_ordering * 1e3, s.seconds_isam2_eliminate * 1e3,
         s.seconds_isam2_backsubstitute * 1e3, s.seconds_marginalize * 1e3, s.seconds_output * 1e3,
         s.seconds_total * 1e3, s.factors, s.smart_factors, s.landmarks, s.new_tracks,
-        s.extended_tracks, s.frozen_tracks, s.rejected_tracks, s.gated_observations, s.cliques,
+        s.extended_tracks, s.frozen_tracks, s.rejected_tracks, s.gated_observations,
+        s.mono_disparity_observations, s.outside_image_observations, s.cliques,
         s.relinearized, s.reeliminated, s.marginalized, o.nees);
     os << buf;
   }
@@ -212,42 +217,131 @@ Expected<std::unique_ptr<Backend>> createBackend(const ReplayOptions& options,
   Expected<BackendParams> params = loadParams(options);
   if (!params.isOk()) return params.status();
   const datasets::StereoTracksCalibration& tc = *tracks_calib;
-  Expected<StereoCalibration> K =
+  Expected<StereoCalibration> made =
       StereoCalibration::create(tc.fx, tc.fy, 0.0, tc.cx, tc.cy, tc.baseline);
-  if (!K.isOk()) return wrap(K.status(), tracks_yaml);
-  return Backend::create(*params, imuParams(*imu_info), StereoCamera(*K, tc.T_b_c));
+  if (!made.isOk()) return wrap(made.status(), tracks_yaml);
+  StereoCalibration K = *made;
+  K.width = tc.width;  // the resolution of tracks0/sensor.yaml: pixels outside are refused
+  K.height = tc.height;
+  return Backend::create(*params, imuParams(*imu_info), StereoCamera(K, tc.T_b_c));
 }
 
-// Nothing when the sequence has no state_groundtruth_estimate0. The poses are kept only with
-// keep_poses: held during the keyframe loop they add to the replay's peak memory (2 MB for the
-// 83 s of anchor_sim_V1_02), so they are read then only when NEES needs them.
-Expected<GroundTruth> readGroundTruth(const datasets::EurocSequence& seq,
-                                      std::int64_t t_first_frame, bool keep_poses) {
+// A trajectory file to evaluate against; a repeated timestamp is dropped with a warning (as
+// evo does: the TUM RGB-D ground truth has them).
+Expected<eval::Trajectory> readTruthFile(const std::string& path) {
+  eval::ReadInfo info;
+  Expected<eval::Trajectory> read = eval::readTrajectory(path, eval::ReadOptions(), &info);
+  if (read.isOk() && info.dropped_duplicates > 0) {
+    std::fprintf(stderr,
+                 "canopy replay: warning: %s: %zu repeated timestamps dropped (first at line %d)\n",
+                 path.c_str(), info.dropped_duplicates, info.first_duplicate_line);
+  }
+  return read;
+}
+
+// Keeps in `gt` the state nearest in time to the first frame (and all poses with keep_poses).
+void addTruth(const datasets::GroundTruthState& s, std::int64_t t_first_frame, bool keep_poses,
+              GroundTruth* gt) {
+  if (keep_poses) gt->poses.add(s.t_ns, s.T_w_b);
+  if (!gt->init ||
+      std::llabs(s.t_ns - t_first_frame) < std::llabs(gt->init->t_ns - t_first_frame)) {
+    gt->init = s;
+  }
+}
+
+// An EuRoC state csv (17 columns: pose, velocity, biases).
+Expected<GroundTruth> readStateFile(const std::string& path, std::int64_t t_first_frame,
+                                    bool keep_poses) {
   GroundTruth gt;
-  if (!seq.hasSensor("state_groundtruth_estimate0")) return gt;
-  Expected<datasets::GroundTruthCsvReader> reader = seq.openGroundTruth();
+  Expected<datasets::GroundTruthCsvReader> reader = datasets::GroundTruthCsvReader::open(path);
   if (!reader.isOk()) return reader.status();
   datasets::GroundTruthState s;
   for (;;) {
     Expected<bool> got = reader.value().next(&s);
     if (!got.isOk()) return got.status();
     if (!*got) break;
-    if (keep_poses) gt.poses.add(s.t_ns, s.T_w_b);
-    if (!gt.init ||
-        std::llabs(s.t_ns - t_first_frame) < std::llabs(gt.init->t_ns - t_first_frame)) {
-      gt.init = s;
-    }
+    addTruth(s, t_first_frame, keep_poses, &gt);
   }
   return gt;
+}
+
+// A trajectory of poses only (TUM, or EuRoC pose csv): the initial state is at the first
+// frame's time (a TUM file's stamps are rounded, and a state before the first IMU sample could
+// not be propagated), its pose interpolated between the poses around it, its velocity their
+// difference quotient, the biases zero.
+Expected<GroundTruth> readPoseFile(const std::string& path, std::int64_t t_first_frame,
+                                   bool keep_poses) {
+  Expected<eval::Trajectory> poses = readTruthFile(path);
+  if (!poses.isOk()) return poses.status();
+  const eval::Trajectory& traj = *poses;
+  // The poses around t_first_frame: [lo, hi] with t[lo] <= t <= t[hi] where the trajectory
+  // covers it, else its nearest end.
+  const auto it = std::lower_bound(traj.t_ns.begin(), traj.t_ns.end(), t_first_frame);
+  std::size_t hi = std::min(static_cast<std::size_t>(it - traj.t_ns.begin()), traj.size() - 1);
+  std::size_t lo = hi > 0 ? hi - 1 : 0;
+  if (hi == lo && traj.size() > 1) hi = lo + 1;
+  const std::size_t nearest = t_first_frame > traj.t_ns[hi] ? hi : lo;
+  datasets::GroundTruthState s;
+  s.t_ns = traj.t_ns[nearest];
+  s.T_w_b = traj.T_w_b[nearest];
+  if (hi > lo) {
+    const double dt = static_cast<double>(traj.t_ns[hi] - traj.t_ns[lo]) * 1e-9;
+    const Pose3& A = traj.T_w_b[lo];
+    const Pose3& B = traj.T_w_b[hi];
+    s.v_w = (B.translation() - A.translation()) / dt;
+    if (t_first_frame >= traj.t_ns[lo] && t_first_frame <= traj.t_ns[hi]) {
+      const double f = static_cast<double>(t_first_frame - traj.t_ns[lo]) * 1e-9 / dt;
+      s.t_ns = t_first_frame;
+      s.T_w_b = Pose3(A.rotation() * Rot3::exp(f * (A.rotation().inverse() * B.rotation()).log()),
+                      A.translation() + f * (B.translation() - A.translation()));
+    }
+  }
+  GroundTruth gt;
+  gt.init = s;
+  if (keep_poses) gt.poses = std::move(poses).value();
+  return gt;
+}
+
+// Whether the first data row of `path` has the 17 comma-separated columns of an EuRoC state
+// csv (a file that cannot be read is left to the trajectory reader's error).
+bool isStateCsv(const std::string& path) {
+  Expected<datasets::detail::CsvLineReader> reader =
+      datasets::detail::CsvLineReader::open(path, datasets::detail::CsvLineReader::Separator::kComma);
+  std::vector<std::string_view> fields;
+  return reader.isOk() && reader.value().nextRow(&fields) && fields.size() == 17;
+}
+
+std::string sequenceTruthPath(const datasets::EurocSequence& seq) {
+  return seq.sensorDir("state_groundtruth_estimate0") + "/data.csv";
+}
+
+// The ground truth of the replay: the --groundtruth file when given (a full EuRoC state csv,
+// else any trajectory file), else the sequence's state_groundtruth_estimate0/data.csv;
+// nothing when there is neither (a folder without data.csv, as in Kimera's MicroEurocDataset,
+// is none). The poses are kept only with keep_poses: held during the keyframe loop they add to
+// the replay's peak memory (2 MB for the 83 s of anchor_sim_V1_02), so they are read then only
+// when NEES needs them.
+Expected<GroundTruth> readGroundTruth(const ReplayOptions& options,
+                                      const datasets::EurocSequence& seq,
+                                      std::int64_t t_first_frame, bool keep_poses) {
+  if (!options.groundtruth.empty()) {
+    if (isStateCsv(options.groundtruth)) {
+      return readStateFile(options.groundtruth, t_first_frame, keep_poses);
+    }
+    return readPoseFile(options.groundtruth, t_first_frame, keep_poses);
+  }
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(sequenceTruthPath(seq), ec)) return GroundTruth();
+  return readStateFile(sequenceTruthPath(seq), t_first_frame, keep_poses);
 }
 
 // The trajectory to evaluate against: options.groundtruth, else the sequence's ground truth
 // (read again unless `gt` holds its poses already); empty when there is none.
 Expected<eval::Trajectory> evaluationTruth(const ReplayOptions& options,
                                            const datasets::EurocSequence& seq, GroundTruth* gt) {
-  if (!options.groundtruth.empty()) return eval::readTrajectory(options.groundtruth);
+  if (!options.groundtruth.empty()) return readTruthFile(options.groundtruth);
   if (!gt->poses.empty() || !gt->init) return std::move(gt->poses);
-  Expected<GroundTruth> read = readGroundTruth(seq, gt->init->t_ns, true);
+  Expected<GroundTruth> read = readGroundTruth(options, seq, gt->init->t_ns, true);
   if (!read.isOk()) return read.status();
   return std::move(read.value().poses);
 }
@@ -399,6 +493,8 @@ Status summarizeKeyframes(const ReplayOptions& options, const RunRecord& run, Re
     for (std::size_t i = 0; i < std::size(kPhases); ++i) {
       phases[i].push_back(o.stats.*kPhases[i].seconds * 1e3);
     }
+    sum->mono_disparity_observations += o.stats.mono_disparity_observations;
+    sum->outside_image_observations += o.stats.outside_image_observations;
     sum->mean_smart_factors += o.stats.smart_factors;
     sum->mean_landmarks += o.stats.landmarks;
     sum->mean_factors += o.stats.factors;
@@ -408,8 +504,15 @@ Status summarizeKeyframes(const ReplayOptions& options, const RunRecord& run, Re
     }
   }
   if (sum->keyframes == 0) {
+    std::string why;
+    if (run.rows.empty() && run.frames_before_init > 0) {
+      why = " (all " + std::to_string(run.frames_before_init) +
+            " frames came before the initialization: for a static start the IMU must be still "
+            "for initialization.static_duration_s within the static_max_*_spread limits; give "
+            "--groundtruth FILE to initialize from a trajectory)";
+    }
     return Status(StatusCode::kFailedPrecondition,
-                  "replay of " + options.dataset + ": no keyframe was processed");
+                  "replay of " + options.dataset + ": no keyframe was processed" + why);
   }
   const double n = sum->keyframes;
   sum->mean_smart_factors /= n;
@@ -520,6 +623,8 @@ std::string summaryJson(const ReplayOptions& options, const ReplaySummary& sum) 
      << ", \"zero_motion_keyframes\": " << sum.zero_motion_keyframes
      << ", \"imu_only_keyframes\": " << sum.imu_only_keyframes
      << ", \"recovered_keyframes\": " << sum.recovered_keyframes
+     << ", \"mono_disparity_observations\": " << sum.mono_disparity_observations
+     << ", \"outside_image_observations\": " << sum.outside_image_observations
      << ", \"sequence_s\": " << sum.sequence_s << ", \"latency_ms_p50\": " << sum.latency_ms_p50
      << ", \"latency_ms_p95\": " << sum.latency_ms_p95
      << ", \"latency_ms_p99\": " << sum.latency_ms_p99
@@ -625,6 +730,11 @@ Expected<ReplaySummary> runReplay(const ReplayOptions& options) {
   const double start_rss_mb = currentRssMb();
   Expected<datasets::EurocSequence> seq = datasets::EurocSequence::open(options.dataset);
   if (!seq.isOk()) return seq.status();
+  if (!options.out_dir.empty()) {
+    CANOPY_RETURN_IF_ERROR(seq->checkOutputOutsideInputs(
+        options.out_dir, {"cam0", "cam1", "imu0", "state_groundtruth_estimate0", "tracks0"},
+        "--out"));
+  }
   Expected<std::string> tracks_dir =
       resolveTracksDir(*seq, options.dataset, options.out_dir, options.tracker);
   if (!tracks_dir.isOk()) return tracks_dir.status();
@@ -640,12 +750,14 @@ Expected<ReplaySummary> runReplay(const ReplayOptions& options) {
   if (*first == nullptr) {
     return Status(StatusCode::kFailedPrecondition, input.tracksPath() + ": no frames");
   }
-  Expected<GroundTruth> gt = readGroundTruth(*seq, (*first)->t_ns, options.nees_every_n > 0);
+  Expected<GroundTruth> gt =
+      readGroundTruth(options, *seq, (*first)->t_ns, options.nees_every_n > 0);
   if (!gt.isOk()) return gt.status();
   CANOPY_RETURN_IF_ERROR(initializeBackend(options, *gt, backend.get()));
 
   RunRecord run;
   CANOPY_RETURN_IF_ERROR(runKeyframeLoop(options, gt->poses, *first, &input, backend.get(), &run));
+  run.frames_before_init = backend->framesBeforeInit();
   recordWindow(*backend, &run.smoothed);
 
   ReplaySummary sum;

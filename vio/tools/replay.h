@@ -2,7 +2,8 @@
 // through vio::Backend: the engine of canopy_euroc_replay, canopy_demo and canopy_bench_vio.
 //
 // Reads imu0/ and tracks0/ (calibration from their sensor.yaml), initializes from the
-// ground truth at the first frame when the sequence has one (static start otherwise), feeds
+// ground truth at the first frame when there is one (the `groundtruth` file, else the
+// sequence's state_groundtruth_estimate0/data.csv; static start otherwise), feeds
 // the IMU and the frames in time order, and writes into `out_dir`:
 //   trajectory.csv (EuRoC: t_ns,px,py,pz,qw,qx,qy,qz), trajectory.tum (the output at each
 //   keyframe, as a front end gets it), trajectory_smoothed.tum (each keyframe's estimate when
@@ -30,9 +31,14 @@ namespace canopy::vio {
 
 struct ReplayOptions {
   std::string dataset;      // the mav0 folder or the folder containing it
-  std::string groundtruth;  // trajectory file for the evaluation (default: the dataset's)
+  // Trajectory file for the initialization and the evaluation (default: the dataset's): an
+  // EuRoC state csv, or poses only (TUM, EuRoC pose csv; the initial velocity is then the
+  // central difference of the poses around the first frame, the biases zero).
+  std::string groundtruth;
   std::string config;       // backend yaml (default: BackendParams defaults)
-  std::string out_dir;      // empty: nothing written
+  // Empty: nothing written. Refused inside the dataset's input folders (cam0, cam1, imu0,
+  // tracks0, state_groundtruth_estimate0).
+  std::string out_dir;
   // Also solve the same factors over all keyframes with the batch solver (no
   // marginalization), starting from the fixed-lag estimate.
   bool batch = false;
@@ -80,6 +86,9 @@ struct ReplaySummary {
   int zero_motion_keyframes = 0;
   int imu_only_keyframes = 0;
   int recovered_keyframes = 0;
+  // Observations used as monocular for a disparity that is not positive, and pixels outside
+  // the image refused, summed over the keyframes (BackendStats).
+  int mono_disparity_observations = 0, outside_image_observations = 0;
   double latency_ms_p50 = 0, latency_ms_p95 = 0, latency_ms_p99 = 0, latency_ms_max = 0;
   double latency_ms_mean = 0;
   PhaseMs phase_ms_p50, phase_ms_p99;
