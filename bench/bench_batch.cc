@@ -16,8 +16,8 @@
 #include <string>
 #include <vector>
 
-#include "core/common/parse_number.h"
 #include "core/batch/batch_solver.h"
+#include "core/common/parse_number.h"
 #include "datasets/g2o/g2o_reader.h"
 #include "datasets/synthetic/sphere_pose_graph.h"
 
@@ -70,7 +70,8 @@ int main(int argc, char** argv) {
       }
       repeat = static_cast<int>(*n);
     } else {
-      std::fprintf(stderr, "unknown option or missing value: '%s'\nusage: %s [--data DIR] [--repeat N]\n",
+      std::fprintf(stderr,
+                   "unknown option or missing value: '%s'\nusage: %s [--data DIR] [--repeat N]\n",
                    argv[a], argv[0]);
       return 2;
     }

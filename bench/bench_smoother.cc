@@ -99,8 +99,7 @@ int main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--updates" && i + 1 < argc) {
-      const canopy::Expected<std::int64_t> n =
-          canopy::parseInteger(argv[++i], a, 1, 100000000);
+      const canopy::Expected<std::int64_t> n = canopy::parseInteger(argv[++i], a, 1, 100000000);
       if (!n.isOk()) return badUsage(n.status());
       updates = static_cast<int>(*n);
     } else if (a == "--lags" && i + 1 < argc) {

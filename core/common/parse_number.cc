@@ -37,8 +37,7 @@ Expected<double> parseDouble(std::string_view text, std::string_view what, doubl
   const std::string_view digits = dropPlus(text);
   double value = 0.0;
   const auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), value);
-  if (digits.empty() || end != digits.data() + digits.size() ||
-      ec == std::errc::invalid_argument) {
+  if (digits.empty() || end != digits.data() + digits.size() || ec == std::errc::invalid_argument) {
     return invalid(what, quoteForError(text) + " is not a number");
   }
   // from_chars accepts "nan", "inf" and "infinity"; an overflow is result_out_of_range.
@@ -56,8 +55,7 @@ Expected<std::int64_t> parseInteger(std::string_view text, std::string_view what
   const std::string_view digits = dropPlus(text);
   std::int64_t value = 0;
   const auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), value);
-  if (digits.empty() || end != digits.data() + digits.size() ||
-      ec == std::errc::invalid_argument) {
+  if (digits.empty() || end != digits.data() + digits.size() || ec == std::errc::invalid_argument) {
     return invalid(what, quoteForError(text) + " is not an integer");
   }
   if (ec != std::errc() || value < lo || value > hi) {

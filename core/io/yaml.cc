@@ -397,7 +397,9 @@ Expected<const YamlNode*> child(const YamlDocument& doc, const YamlNode& node,
 // A finite number: "nan", "inf" or an overflowing exponent in a calibration or config file is
 // an error, not a value that silently poisons what is computed from it.
 Expected<double> scalarNumber(const YamlDocument& doc, const YamlNode& node) {
-  if (!node.isScalar()) return doc.error(node, "the value is not a number", StatusCode::kParseError);
+  if (!node.isScalar()) {
+    return doc.error(node, "the value is not a number", StatusCode::kParseError);
+  }
   Expected<double> value = parseDouble(node.scalar(), "");
   if (!value.isOk()) return doc.error(node, value.status().message(), StatusCode::kParseError);
   return value;
@@ -431,8 +433,8 @@ Expected<double> YamlDocument::getDoubleOr(const YamlNode& node, std::string_vie
   return getDouble(node, key);
 }
 
-Expected<long long> YamlDocument::getInt(const YamlNode& node, std::string_view key,
-                                         long long lo, long long hi) const {
+Expected<long long> YamlDocument::getInt(const YamlNode& node, std::string_view key, long long lo,
+                                         long long hi) const {
   Expected<const YamlNode*> c = child(*this, node, key);
   if (!c.isOk()) return c.status();
   const YamlNode& n = **c;

@@ -144,8 +144,8 @@ Expected<CameraSensorInfo> readCameraSensorYaml(const std::string& path) {
   if (!loaded.isOk()) return loaded.status();
   const YamlDocument& doc = *loaded;
   CANOPY_RETURN_IF_ERROR(requireKnownKeys(
-      doc, {"sensor_type", "comment", "T_BS", "rate_hz", "resolution", "camera_model",
-            "intrinsics", "distortion_model", "distortion_coefficients"}));
+      doc, {"sensor_type", "comment", "T_BS", "rate_hz", "resolution", "camera_model", "intrinsics",
+            "distortion_model", "distortion_coefficients"}));
   CameraSensorInfo info;
   SENSOR_YAML_ASSIGN_OR_RETURN(info.T_b_c, readTbs(doc));
   SENSOR_YAML_ASSIGN_OR_RETURN(info.rate_hz, doc.getDouble("rate_hz"));
@@ -195,9 +195,9 @@ Expected<StereoTracksCalibration> readStereoTracksYaml(const std::string& path) 
   Expected<YamlDocument> loaded = YamlDocument::load(path);
   if (!loaded.isOk()) return loaded.status();
   const YamlDocument& doc = *loaded;
-  CANOPY_RETURN_IF_ERROR(requireKnownKeys(doc, {"sensor_type", "comment", "T_BS", "rate_hz",
-                                                "resolution", "intrinsics", "baseline",
-                                                "pixel_noise_sigma"}));
+  CANOPY_RETURN_IF_ERROR(
+      requireKnownKeys(doc, {"sensor_type", "comment", "T_BS", "rate_hz", "resolution",
+                             "intrinsics", "baseline", "pixel_noise_sigma"}));
   std::string sensor_type;
   SENSOR_YAML_ASSIGN_OR_RETURN(sensor_type, doc.getString(doc.root(), "sensor_type"));
   if (sensor_type != "stereo_tracks") {

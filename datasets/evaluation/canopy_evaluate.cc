@@ -145,7 +145,8 @@ int main(int argc, char** argv) {
     return badUsage("both --groundtruth FILE and --estimate FILE are required");
   }
 
-  if (!out_dir.empty() && (reportOverwrites(out_dir, gt_path) || reportOverwrites(out_dir, est_path))) {
+  if (!out_dir.empty() &&
+      (reportOverwrites(out_dir, gt_path) || reportOverwrites(out_dir, est_path))) {
     return badUsage("--out " + out_dir + " would overwrite an input file (" + gt_path + " or " +
                     est_path + ")");
   }

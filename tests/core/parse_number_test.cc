@@ -37,7 +37,8 @@ TEST(ParseNumber, RefusesWhatAtoiAndStrtodAccept) {
   expectError(parseDouble("3x", "--d").status(), "'3x' is not a number");
   expectError(parseDouble(" 3", "--d").status(), "is not a number");
   expectError(parseDouble("0x10", "--d").status(), "is not a number");
-  expectError(parseInteger("abc", "--nees-every").status(), "--nees-every: 'abc' is not an integer");
+  expectError(parseInteger("abc", "--nees-every").status(),
+              "--nees-every: 'abc' is not an integer");
   expectError(parseInteger("2.5", "--n").status(), "'2.5' is not an integer");
   expectError(parseInteger("1e3", "--n").status(), "'1e3' is not an integer");
   expectError(parseInteger("12abc", "--n").status(), "is not an integer");

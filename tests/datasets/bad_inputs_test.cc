@@ -49,17 +49,17 @@ void expectError(const Status& st, const std::vector<std::string>& parts) {
 }
 
 const char* kImuYaml =
-    "%YAML:1.0\n"                                    // 1
-    "sensor_type: imu\n"                             // 2
-    "T_BS:\n"                                        // 3
-    "  cols: 4\n"                                    // 4
-    "  rows: 4\n"                                    // 5
+    "%YAML:1.0\n"                                      // 1
+    "sensor_type: imu\n"                               // 2
+    "T_BS:\n"                                          // 3
+    "  cols: 4\n"                                      // 4
+    "  rows: 4\n"                                      // 5
     "  data: [1,0,0,TX, 0,1,0,0, 0,0,1,0, 0,0,0,1]\n"  // 6
-    "rate_hz: 200\n"                                 // 7
-    "gyroscope_noise_density: GN\n"                  // 8
-    "gyroscope_random_walk: GW\n"                    // 9
-    "accelerometer_noise_density: 2.0e-3\n"          // 10
-    "accelerometer_random_walk: 3.0e-3\n";           // 11
+    "rate_hz: 200\n"                                   // 7
+    "gyroscope_noise_density: GN\n"                    // 8
+    "gyroscope_random_walk: GW\n"                      // 9
+    "accelerometer_noise_density: 2.0e-3\n"            // 10
+    "accelerometer_random_walk: 3.0e-3\n";             // 11
 
 std::string imuYaml(const std::string& tx, const std::string& gn, const std::string& gw) {
   std::string s = kImuYaml;
@@ -113,10 +113,9 @@ TEST_F(BadInputs, TracksCalibrationNonFiniteAndUnknown) {
               {"cx.yaml:8:", "intrinsics[2]", "not a finite number"});
   expectError(readStereoTracksYaml(write("b.yaml", tracksYaml("367", "inf"))).status(),
               {"b.yaml:9:", "baseline", "not a finite number"});
-  expectError(
-      readStereoTracksYaml(write("k.yaml", tracksYaml("367", "0.11") + "baseline_m: 0.1\n"))
-          .status(),
-      {"k.yaml:10:", "baseline_m", "unknown key"});
+  expectError(readStereoTracksYaml(write("k.yaml", tracksYaml("367", "0.11") + "baseline_m: 0.1\n"))
+                  .status(),
+              {"k.yaml:10:", "baseline_m", "unknown key"});
 }
 
 TEST_F(BadInputs, EmptyImuAndGroundTruthFilesNameTheFile) {
@@ -210,9 +209,9 @@ TEST_F(BadInputs, SimulatorConfigRefusesNonFiniteAndNarrowedValues) {
   expectError(narrowed, {"n.yaml:2:", "tracks/max_features_per_frame", "out of range"});
   expectError(loadSimulatorConfig(write("g.yaml", "imu:\n  gravity: inf\n")).status(),
               {"g.yaml:2:", "imu/gravity", "not a finite number"});
-  expectError(loadSimulatorConfig(write("f.yaml", "tracks:\n  max_features_per_frame: 2000000\n"))
-                  .status(),
-              {"tracks/max_features_per_frame", "[0, 100000]"});
+  expectError(
+      loadSimulatorConfig(write("f.yaml", "tracks:\n  max_features_per_frame: 2000000\n")).status(),
+      {"tracks/max_features_per_frame", "[0, 100000]"});
   expectError(loadSimulatorConfig(dir_).status(), {"is a folder, not a file"});
   SimulatorConfig api;
   api.gyro_noise_density = HUGE_VAL;  // through the API, not yaml

@@ -91,9 +91,9 @@ TEST_F(EvaluateCli, UsageAndBadArguments) {
 
 TEST_F(EvaluateCli, NumbersAreStrict) {
   // strtod took these: NaN and infinity made the offset and tolerance undefined int64 casts.
-  for (const char* bad : {"--offset-ms nan", "--offset-ms inf", "--max-dt-ms 1e300",
-                          "--max-dt-ms -1", "--align-frames 2.5", "--align-frames 1e3",
-                          "--rpe-lengths 10,nan", "--offset-ms 5ms"}) {
+  for (const char* bad :
+       {"--offset-ms nan", "--offset-ms inf", "--max-dt-ms 1e300", "--max-dt-ms -1",
+        "--align-frames 2.5", "--align-frames 1e3", "--rpe-lengths 10,nan", "--offset-ms 5ms"}) {
     const ToolRun r = run("--groundtruth " + gt_ + " --estimate " + est_ + " " + bad);
     EXPECT_EQ(r.exit_code, 2) << bad << ": " << r.out;
     const std::string flag = std::string(bad).substr(0, std::string(bad).find(' '));

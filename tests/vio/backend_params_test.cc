@@ -146,7 +146,8 @@ TEST(BackendParams, NumbersAreStrictAndTheConfigIsAFile) {
             std::string::npos)
       << c.status().message();
   // A folder read as an empty file would have given every default, silently.
-  const std::string folder = (std::filesystem::temp_directory_path() / "canopy_backend_dir").string();
+  const std::string folder =
+      (std::filesystem::temp_directory_path() / "canopy_backend_dir").string();
   std::filesystem::create_directories(folder);
   Expected<BackendParams> d = loadBackendParams(folder);
   ASSERT_FALSE(d.isOk());

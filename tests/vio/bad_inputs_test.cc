@@ -39,13 +39,13 @@ StereoFrame frame(std::int64_t t_ns) {
     const double u = 100.0 + 17.0 * j, v = 100.0 + 9.0 * j;
     f.observations.push_back({j, u, v, u - 10.0});
   }
-  f.observations.push_back({100, 300.0, 200.0, 300.0});       // zero disparity
-  f.observations.push_back({101, 310.0, 210.0, 312.5});       // negative
-  f.observations.push_back({102, 320.0, 220.0, 400.0});       // negative
-  f.observations.push_back({103, -40.0, 200.0, -60.0});       // left outside
-  f.observations.push_back({104, 500.0, 1e6, 490.0});         // left outside (v)
-  f.observations.push_back({105, 5.0, 200.0, -30.0});         // right outside
-  f.observations.push_back({106, 751.4, 479.4, 741.0});       // inside, at the border
+  f.observations.push_back({100, 300.0, 200.0, 300.0});  // zero disparity
+  f.observations.push_back({101, 310.0, 210.0, 312.5});  // negative
+  f.observations.push_back({102, 320.0, 220.0, 400.0});  // negative
+  f.observations.push_back({103, -40.0, 200.0, -60.0});  // left outside
+  f.observations.push_back({104, 500.0, 1e6, 490.0});    // left outside (v)
+  f.observations.push_back({105, 5.0, 200.0, -30.0});    // right outside
+  f.observations.push_back({106, 751.4, 479.4, 741.0});  // inside, at the border
   return f;
 }
 

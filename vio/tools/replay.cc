@@ -134,8 +134,8 @@ void writeKeyframesCsv(const std::vector<Row>& rows, std::ostream& os) {
         s.seconds_isam2_backsubstitute * 1e3, s.seconds_marginalize * 1e3, s.seconds_output * 1e3,
         s.seconds_total * 1e3, s.factors, s.smart_factors, s.landmarks, s.new_tracks,
         s.extended_tracks, s.frozen_tracks, s.rejected_tracks, s.gated_observations,
-        s.mono_disparity_observations, s.outside_image_observations, s.cliques,
-        s.relinearized, s.reeliminated, s.marginalized, o.nees);
+        s.mono_disparity_observations, s.outside_image_observations, s.cliques, s.relinearized,
+        s.reeliminated, s.marginalized, o.nees);
     os << buf;
   }
 }
@@ -305,8 +305,8 @@ Expected<GroundTruth> readPoseFile(const std::string& path, std::int64_t t_first
 // Whether the first data row of `path` has the 17 comma-separated columns of an EuRoC state
 // csv (a file that cannot be read is left to the trajectory reader's error).
 bool isStateCsv(const std::string& path) {
-  Expected<datasets::detail::CsvLineReader> reader =
-      datasets::detail::CsvLineReader::open(path, datasets::detail::CsvLineReader::Separator::kComma);
+  Expected<datasets::detail::CsvLineReader> reader = datasets::detail::CsvLineReader::open(
+      path, datasets::detail::CsvLineReader::Separator::kComma);
   std::vector<std::string_view> fields;
   return reader.isOk() && reader.value().nextRow(&fields) && fields.size() == 17;
 }

@@ -30,12 +30,12 @@
 namespace canopy::vio {
 
 struct ReplayOptions {
-  std::string dataset;      // the mav0 folder or the folder containing it
+  std::string dataset;  // the mav0 folder or the folder containing it
   // Trajectory file for the initialization and the evaluation (default: the dataset's): an
   // EuRoC state csv, or poses only (TUM, EuRoC pose csv; the initial velocity is then the
   // central difference of the poses around the first frame, the biases zero).
   std::string groundtruth;
-  std::string config;       // backend yaml (default: BackendParams defaults)
+  std::string config;  // backend yaml (default: BackendParams defaults)
   // Empty: nothing written. Refused inside the dataset's input folders (cam0, cam1, imu0,
   // tracks0, state_groundtruth_estimate0).
   std::string out_dir;
