@@ -12,6 +12,7 @@
 #include "tests/support/random.h"
 #include "vio/imu/bias_between_factor.h"
 #include "vio/imu/combined_imu_factor.h"
+#include "vio/imu/constant_velocity_factor.h"
 #include "vio/imu/imu_factor.h"
 
 namespace canopy::vio {
@@ -204,6 +205,45 @@ TEST(BiasBetweenFactor, ResidualJacobiansAndNoise) {
     EXPECT_NEAR(cov(3 + i, 3 + i), params.gyro_random_walk * params.gyro_random_walk * 0.25, 1e-14);
   }
   EXPECT_EQ(BiasBetweenFactor::create(B(0), B(1), params, 0.0).status().code(),
+            StatusCode::kInvalidArgument);
+}
+
+TEST(ConstantVelocityFactor, ResidualAndJacobiansOfAllFourKeys) {
+  std::mt19937 rng(31);
+  auto created = ConstantVelocityFactor::create(X(0), V(0), X(1), V(1), 0.2, 0.1, 0.05);
+  ASSERT_TRUE(created.isOk()) << created.status().toString();
+  const ConstantVelocityFactor& f = **created;
+  for (int trial = 0; trial < 20; ++trial) {
+    const States s = randomStates(rng);
+    ConstantVelocityFactor::Residual r;
+    ConstantVelocityFactor::JPose J_Ti, J_Tj;
+    ConstantVelocityFactor::JVel J_vi, J_vj;
+    ASSERT_TRUE(f.evaluate(s.T_i, s.v_i, s.T_j, s.v_j, &r, &J_Ti, &J_vi, &J_Tj, &J_vj));
+    EXPECT_TRUE(r.head<3>().isApprox(s.T_j.rotation().boxminus(s.T_i.rotation()), 1e-12));
+    EXPECT_TRUE(r.tail<3>().isApprox(
+        s.T_j.translation() - s.T_i.translation() - 0.1 * (s.v_i + s.v_j), 1e-12));
+    auto res = [&](const Pose3& Ti, const Eigen::Vector3d& vi, const Pose3& Tj,
+                   const Eigen::Vector3d& vj) {
+      ConstantVelocityFactor::Residual out;
+      f.evaluate(Ti, vi, Tj, vj, &out, nullptr, nullptr, nullptr, nullptr);
+      return Vector6d(out);
+    };
+    EXPECT_TRUE(jacobianMatchesNumerical<Vector6d>(
+        J_Ti, [&](const Pose3& x) { return res(x, s.v_i, s.T_j, s.v_j); }, s.T_i, 1e-8));
+    EXPECT_TRUE(jacobianMatchesNumerical<Vector6d>(
+        J_vi, [&](const Eigen::Vector3d& x) { return res(s.T_i, x, s.T_j, s.v_j); }, s.v_i, 1e-8));
+    EXPECT_TRUE(jacobianMatchesNumerical<Vector6d>(
+        J_Tj, [&](const Pose3& x) { return res(s.T_i, s.v_i, x, s.v_j); }, s.T_j, 1e-8));
+    EXPECT_TRUE(jacobianMatchesNumerical<Vector6d>(
+        J_vj, [&](const Eigen::Vector3d& x) { return res(s.T_i, s.v_i, s.T_j, x); }, s.v_j, 1e-8));
+  }
+  EXPECT_EQ(ConstantVelocityFactor::create(X(0), V(0), X(1), V(1), 0.0, 0.1, 0.05)
+                .status()
+                .code(),
+            StatusCode::kInvalidArgument);
+  EXPECT_EQ(ConstantVelocityFactor::create(X(0), V(0), X(1), V(1), 0.2, 0.1, std::nan(""))
+                .status()
+                .code(),
             StatusCode::kInvalidArgument);
 }
 

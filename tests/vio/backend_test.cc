@@ -7,6 +7,7 @@
 
 #include <Eigen/Cholesky>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <unordered_set>
 
@@ -318,6 +319,144 @@ TEST(Backend, BatchProblemOfTheSameFactors) {
   // The smoothed batch optimum is at least as close to the truth as the filter outputs.
   EXPECT_LT(std::sqrt(after / n), 1.1 * std::sqrt(before / n));
   EXPECT_LT(std::sqrt(after / n), 0.03);
+}
+
+}  // namespace
+}  // namespace canopy::vio
+
+namespace canopy::vio {
+namespace {
+
+// Feeds `sim` to a back end made with `params`; `between(backend, outputs so far)` runs
+// after each frame. All outputs, with the true state at each output's frame in *truth.
+std::vector<KeyframeOutput> feedAll(
+    datasets::Simulator* sim, const BackendParams& params,
+    const std::function<void(Backend*, const std::vector<KeyframeOutput>&)>& between,
+    std::vector<datasets::GroundTruthState>* truth, std::unique_ptr<Backend>* made = nullptr) {
+  std::unique_ptr<Backend> backend =
+      Backend::create(params, test::imuParamsOf(*sim), test::cameraOf(*sim)).value();
+  std::vector<KeyframeOutput> outputs;
+  datasets::SimulationStep step;
+  bool started = false;
+  while (sim->next(&step)) {
+    if (!test::feedStep(backend.get(), step, &started)) continue;
+    KeyframeOutput out;
+    while (backend->popOutput(&out)) {
+      outputs.push_back(out);
+      truth->push_back(step.state);
+    }
+    between(backend.get(), outputs);
+  }
+  if (made != nullptr) *made = std::move(backend);
+  return outputs;
+}
+
+TEST(BackendRecovery, ReinitializesAfterConsecutiveFailures) {
+  datasets::Simulator sim =
+      test::makeSimulator(test::proceduralWithStill("lissajous", 8.0, 0.0), 8.0, 11);
+  BackendParams p = shortWindow();
+  p.max_consecutive_failures = 3;
+  std::vector<datasets::GroundTruthState> truth;
+  bool injected = false;
+  std::unique_ptr<Backend> backend;
+  const std::vector<KeyframeOutput> out = feedAll(
+      &sim, p,
+      [&](Backend* b, const std::vector<KeyframeOutput>& so_far) {
+        if (!injected && so_far.size() == 10) {
+          b->injectUpdateFailures(3);
+          injected = true;
+        }
+      },
+      &truth, &backend);
+  ASSERT_GE(out.size(), 30u);
+  for (std::size_t i = 10; i < 13; ++i) {
+    EXPECT_EQ(out[i].keyframe_status, KeyframeStatus::kFailed) << i;
+    EXPECT_NE(out[i].status.message().find("injected"), std::string::npos) << i;
+  }
+  EXPECT_EQ(out[13].keyframe_status, KeyframeStatus::kReinitialized);
+  EXPECT_NE(out[13].reason.find("3 consecutive failed keyframes"), std::string::npos)
+      << out[13].reason;
+  for (std::size_t i = 14; i < out.size(); ++i) {
+    EXPECT_NE(out[i].keyframe_status, KeyframeStatus::kFailed) << i;
+    EXPECT_NE(out[i].keyframe_status, KeyframeStatus::kReinitialized) << i;
+  }
+  EXPECT_EQ(backend->faults().failed_keyframes, 3);
+  EXPECT_EQ(backend->faults().reinitializations, 1);
+  // The new window starts from the last good state propagated on the IMU: still on track.
+  for (std::size_t i = 13; i < out.size(); ++i) {
+    EXPECT_LT((out[i].T_w_b.translation() - truth[i].T_w_b.translation()).norm(), 0.3) << i;
+  }
+}
+
+TEST(BackendRecovery, FewerFailuresThanTheLimitKeepTheWindow) {
+  datasets::Simulator sim =
+      test::makeSimulator(test::proceduralWithStill("lissajous", 6.0, 0.0), 6.0, 12);
+  BackendParams p = shortWindow();
+  p.max_consecutive_failures = 3;
+  std::vector<datasets::GroundTruthState> truth;
+  bool injected = false;
+  const std::vector<KeyframeOutput> out = feedAll(
+      &sim, p,
+      [&](Backend* b, const std::vector<KeyframeOutput>& so_far) {
+        if (!injected && so_far.size() == 10) {
+          b->injectUpdateFailures(2);
+          injected = true;
+        }
+      },
+      &truth);
+  ASSERT_GE(out.size(), 20u);
+  EXPECT_EQ(out[10].keyframe_status, KeyframeStatus::kFailed);
+  EXPECT_EQ(out[11].keyframe_status, KeyframeStatus::kFailed);
+  for (std::size_t i = 12; i < out.size(); ++i) {
+    EXPECT_NE(out[i].keyframe_status, KeyframeStatus::kFailed) << i;
+    EXPECT_NE(out[i].keyframe_status, KeyframeStatus::kReinitialized) << i;
+    // A failed keyframe changed nothing: the next one continues the window (index 10 again).
+    EXPECT_EQ(out[i].index, i - 2) << i;
+    EXPECT_LT((out[i].T_w_b.translation() - truth[i].T_w_b.translation()).norm(), 0.1) << i;
+  }
+}
+
+TEST(BackendRecovery, ResetReturnsToAFreshBackend) {
+  datasets::Simulator sim =
+      test::makeSimulator(test::proceduralWithStill("lissajous", 3.0, 0.0), 3.0, 13);
+  std::vector<datasets::GroundTruthState> truth;
+  std::unique_ptr<Backend> backend;
+  const std::vector<KeyframeOutput> out =
+      feedAll(&sim, shortWindow(), [](Backend*, const std::vector<KeyframeOutput>&) {}, &truth,
+              &backend);
+  ASSERT_GE(out.size(), 10u);
+  backend->reset();
+  EXPECT_FALSE(backend->initialized());
+  EXPECT_EQ(backend->numKeyframes(), 0u);
+  EXPECT_EQ(backend->smoother().factors().size(), 0u);
+  StereoFrame f;
+  f.t_ns = out.back().t_ns + kNsPerS;
+  EXPECT_EQ(backend->addFrame(f).code(), StatusCode::kFailedPrecondition);
+  // And it starts again like a new one.
+  const datasets::GroundTruthState& g = truth.back();
+  ASSERT_TRUE(
+      backend->initialize(g.t_ns, NavState(g.T_w_b, g.v_w), ImuBias(g.bias_acc, g.bias_gyro))
+          .isOk());
+}
+
+TEST(BackendRecovery, OutputQueueIsBounded) {
+  datasets::Simulator sim =
+      test::makeSimulator(test::proceduralWithStill("lissajous", 3.0, 0.0), 3.0, 14);
+  BackendParams p = shortWindow();
+  p.max_outputs = 4;
+  std::unique_ptr<Backend> backend =
+      Backend::create(p, test::imuParamsOf(sim), test::cameraOf(sim)).value();
+  datasets::SimulationStep step;
+  bool started = false;
+  while (sim.next(&step)) test::feedStep(backend.get(), step, &started);  // never popped
+  const std::uint64_t keyframes = backend->numKeyframes();
+  ASSERT_GE(keyframes, 14u);
+  std::vector<KeyframeOutput> out;
+  KeyframeOutput o;
+  while (backend->popOutput(&o)) out.push_back(o);
+  ASSERT_EQ(out.size(), 4u);
+  EXPECT_EQ(out.back().index, keyframes - 1);  // the newest are kept
+  EXPECT_EQ(backend->faults().outputs_dropped, static_cast<int>(keyframes) - 4);
 }
 
 }  // namespace

@@ -13,6 +13,7 @@
 #include "core/graph/prior_factor.h"
 #include "vio/imu/bias_between_factor.h"
 #include "vio/imu/combined_imu_factor.h"
+#include "vio/imu/constant_velocity_factor.h"
 
 namespace canopy::vio {
 namespace {
@@ -403,16 +404,16 @@ void Backend::addPriors(std::uint64_t k, const NavState& state, const ImuBias& b
       B(k), bias, diagonalNoise({{3, sigmas.accel_bias}, {3, sigmas.gyro_bias}}));
 }
 
-Status Backend::addGapFactors(std::uint64_t k, double dt_s, const Pose3& motion,
-                              FactorGraph* graph) const {
-  // A weak constant-velocity model: X(k) = X(k-1)·motion (the relative pose predicted at the
-  // velocity of k-1) and V(k) = V(k-1), each up to a random walk over dt; the biases follow
-  // their random walk.
+Status Backend::addGapFactors(std::uint64_t k, double dt_s, FactorGraph* graph) const {
+  // A weak constant-velocity model over dt: the attitude held and the positions following
+  // the velocities (ConstantVelocityFactor), the velocities and the biases each up to their
+  // random walk.
   const double sq = std::sqrt(dt_s);
   const double sv = params_.imu_gap_velocity_sigma * sq;
-  graph->emplace<BetweenFactor<Pose3>>(
-      X(k - 1), X(k), motion,
-      diagonalNoise({{3, params_.imu_gap_rotation_sigma * sq}, {3, sv * dt_s}}));
+  Expected<std::unique_ptr<ConstantVelocityFactor>> motion = ConstantVelocityFactor::create(
+      X(k - 1), V(k - 1), X(k), V(k), dt_s, params_.imu_gap_rotation_sigma * sq, 0.5 * sv * dt_s);
+  if (!motion.isOk()) return motion.status();
+  graph->add(std::move(motion).value());
   graph->emplace<BetweenFactor<Eigen::Vector3d>>(V(k - 1), V(k), Eigen::Vector3d::Zero(),
                                                  diagonalNoise({{3, sv}}));
   Expected<std::unique_ptr<BiasBetweenFactor>> bias =
@@ -461,7 +462,9 @@ Status Backend::plan(const StereoFrame& frame, bool recovery, Plan* p) const {
       }
     }
     if (f != nullptr) {
-      if (f->state() == SmartStereoFactor::State::kValid) {
+      // The gate needs a good prediction: none across an IMU gap (the triangulation's
+      // outlier test still applies).
+      if (f->state() == SmartStereoFactor::State::kValid && !interval_.imu_gap) {
         StereoMeasurement z;
         bool ok = camera_.project(T_pred, f->point(), &z);
         if (ok) {
@@ -523,7 +526,7 @@ Status Backend::plan(const StereoFrame& frame, bool recovery, Plan* p) const {
     addPriors(k, current_prediction_, current_bias_, start_sigmas_, &p->graph);
   } else {
     if (interval_.imu_gap) {
-      CANOPY_RETURN_IF_ERROR(addGapFactors(k, interval_.dt_s, interval_.gap_motion, &p->graph));
+      CANOPY_RETURN_IF_ERROR(addGapFactors(k, interval_.dt_s, &p->graph));
     } else {
       Expected<std::unique_ptr<CombinedImuFactor>> imu =
           CombinedImuFactor::create(X(k - 1), V(k - 1), B(k - 1), X(k), V(k), B(k), pim_);
@@ -564,6 +567,11 @@ KeyframeOutput Backend::processKeyframe(const StereoFrame& frame) {
   if (!st.isOk()) return fail(st);
   const bool zero_motion = isZeroMotion(frame);
   const bool restarted = startsWindow() && next_index_ > 0;
+  if (injected_failures_ > 0) {
+    --injected_failures_;
+    return fail(Status(StatusCode::kFailedPrecondition,
+                       "keyframe " + std::to_string(next_index_) + ": injected failure"));
+  }
   Plan p;
   p.zero_motion = zero_motion;
   FixedLagResult result;
@@ -615,13 +623,18 @@ Status Backend::predict(std::int64_t t_ns) {
     }
     interval_.gap_reason = "the IMU cannot be preintegrated: " + st.message();
   }
-  // Across the gap: constant velocity, attitude held.
+  // Across the gap: constant velocity, and the attitude turning at the rate it had between
+  // the two previous keyframes (held when there is no such rate).
   interval_.imu_gap = true;
   ++faults_.imu_gaps;
   const Pose3& T = from_state.pose();
   const Eigen::Vector3d p = T.translation() + from_state.velocity() * interval_.dt_s;
-  current_prediction_ = NavState(Pose3(T.rotation(), p), from_state.velocity());
-  interval_.gap_motion = T.inverse() * current_prediction_.pose();
+  Rot3 R = T.rotation();
+  if (!first && previous_kf_dt_s_ > 0.0) {
+    const Eigen::Vector3d w_b = T.rotation().boxminus(previous_kf_R_) / previous_kf_dt_s_;
+    R = T.rotation() * Rot3::exp(w_b * interval_.dt_s);
+  }
+  current_prediction_ = NavState(Pose3(R, p), from_state.velocity());
   return Status::ok();
 }
 
@@ -785,7 +798,6 @@ void Backend::recordHistory(const StereoFrame& frame, const Plan& p, const Keyfr
     h.start = HistoryStart{current_prediction_, current_bias_, start_sigmas_};
   } else if (interval_.imu_gap) {
     h.gap_s = interval_.dt_s;
-    h.gap_motion = interval_.gap_motion;
   } else {
     h.pim = pim_;
   }
@@ -797,6 +809,10 @@ void Backend::recordHistory(const StereoFrame& frame, const Plan& p, const Keyfr
 }
 
 void Backend::advance(const StereoFrame& frame, const KeyframeOutput& out) {
+  if (next_index_ > 0) {
+    previous_kf_R_ = last_state_.pose().rotation();
+    previous_kf_dt_s_ = static_cast<double>(frame.t_ns - last_kf_t_) * 1e-9;
+  }
   next_index_ += 1;
   last_kf_t_ = frame.t_ns;
   last_state_ = NavState(out.T_w_b, out.v_w);
@@ -831,7 +847,7 @@ Status Backend::buildBatchProblem(FactorGraph* graph, Values* initial) const {
       if (!imu.isOk()) return imu.status();
       graph->add(std::move(imu).value());
     } else {
-      CANOPY_RETURN_IF_ERROR(addGapFactors(k, h.gap_s, h.gap_motion, graph));
+      CANOPY_RETURN_IF_ERROR(addGapFactors(k, h.gap_s, graph));
     }
     if (h.zero_motion) addZeroMotion(k, graph);
   }

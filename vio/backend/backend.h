@@ -179,6 +179,9 @@ class Backend {
   // counts zero. For a caller that restarts the estimation itself.
   void reset();
   const BackendFaults& faults() const { return faults_; }
+  // For tests of the recovery policy: the next `n` keyframe updates fail (kFailedPrecondition,
+  // "injected failure") before anything changes, as a refused update would.
+  void injectUpdateFailures(int n) { injected_failures_ = n; }
   // The marginal covariance is computed at the next keyframe.
   void requestCovariance() { covariance_requested_ = true; }
 
@@ -216,7 +219,6 @@ class Backend {
     std::optional<HistoryStart> start;    // the first keyframe of a window: its priors
     std::optional<ImuPreintegrator> pim;  // from the previous keyframe (no gap)
     double gap_s = 0.0;                   // > 0: an IMU gap of this interval instead
-    Pose3 gap_motion;                     // the constant-velocity relative pose of the gap
     bool zero_motion = false;
     NavState state;
     ImuBias bias;
@@ -248,7 +250,6 @@ class Backend {
     double dt_s = 0.0;
     bool imu_gap = false;
     std::string gap_reason;
-    Pose3 gap_motion;  // T_{k-1}⁻¹·T_k predicted at constant velocity (imu_gap)
   };
 
   Backend(const BackendParams& params, const ImuParams& imu, const StereoCamera& camera);
@@ -294,7 +295,7 @@ class Backend {
   void writeOutput(const FixedLagResult& result, KeyframeOutput* out);
   void recordHistory(const StereoFrame& frame, const Plan& p, const KeyframeOutput& out);
   // The factors standing in for the IMU across a gap of `dt_s` from keyframe k-1 to k.
-  Status addGapFactors(std::uint64_t k, double dt_s, const Pose3& motion, FactorGraph* graph) const;
+  Status addGapFactors(std::uint64_t k, double dt_s, FactorGraph* graph) const;
   // The keyframe becomes the newest: index, time, state, pixels, IMU buffer.
   void advance(const StereoFrame& frame, const KeyframeOutput& out);
   bool tryStaticInit(std::int64_t t_ns);
@@ -325,6 +326,7 @@ class Backend {
   StartSigmas start_sigmas_;  // of the window's first keyframe
   std::uint64_t window_start_ = 0;
   int consecutive_failures_ = 0;
+  int injected_failures_ = 0;
   std::string restart_reason_;  // why the window restarts at the next keyframe
   BackendFaults faults_;
 
@@ -340,6 +342,10 @@ class Backend {
   std::uint64_t next_index_ = 0;
   std::int64_t last_kf_t_ = 0;
   NavState last_state_;
+  // The attitude of the keyframe before the newest and the time between the two (0: none),
+  // for the attitude rate across an IMU gap.
+  Rot3 previous_kf_R_;
+  double previous_kf_dt_s_ = 0.0;
   ImuBias last_bias_;
   std::unordered_map<std::int64_t, Eigen::Vector2d> last_kf_pixels_;  // track -> (u, v)
   std::unordered_map<std::int64_t, Track> tracks_;
