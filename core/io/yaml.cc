@@ -6,6 +6,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "core/common/quote.h"
+
 namespace canopy::io {
 
 const YamlNode* YamlNode::find(std::string_view key) const {
@@ -114,6 +116,11 @@ bool parseNumber(const std::string& text, double* out) {
 
 class YamlParser {
  public:
+  // Nesting of blocks and flow collections is bounded: each level is a recursive call, and
+  // a hostile file ("[[[[...", or "- - - ..." on one line) must fail with an error instead
+  // of overflowing the stack. Calibration and parameter files nest 3 or 4 levels.
+  static constexpr int kMaxDepth = 64;
+
   YamlParser(std::vector<Line> lines, const std::string& source)
       : lines_(std::move(lines)), source_(source) {}
 
@@ -144,9 +151,28 @@ class YamlParser {
     return parent.empty() ? key : parent + "/" + key;
   }
 
+  // Counts one level of nesting for as long as it lives.
+  class DepthGuard {
+   public:
+    explicit DepthGuard(int* depth) : depth_(depth) { ++*depth_; }
+    ~DepthGuard() { --*depth_; }
+    DepthGuard(const DepthGuard&) = delete;
+    DepthGuard& operator=(const DepthGuard&) = delete;
+    bool tooDeep() const { return *depth_ > kMaxDepth; }
+
+   private:
+    int* depth_;
+  };
+
+  Status tooDeep(int line) const {
+    return fail(line, "nesting deeper than " + std::to_string(kMaxDepth) + " levels");
+  }
+
   // A block of lines at exactly `indent` starting at *i: a map or a sequence. The caller
   // has set the node's line (where its key is).
   Status parseBlock(std::size_t* i, int indent, const std::string& path, YamlNode* node) {
+    const DepthGuard guard(&depth_);
+    if (guard.tooDeep()) return tooDeep(lines_[*i].number);
     node->path_ = path;
     if (isSequenceItem(lines_[*i].text)) return parseSequence(i, indent, path, node);
     return parseMap(i, indent, path, node);
@@ -158,11 +184,12 @@ class YamlParser {
       const Line& line = lines_[*i];
       const std::size_t colon = keyColon(line.text);
       if (colon == std::string::npos) {
-        return fail(line.number, "expected 'key: value', got '" + line.text + "'");
+        return fail(line.number, "expected 'key: value', got " + boundedQuote(line.text));
       }
       const std::string key = unquote(trim(std::string_view(line.text).substr(0, colon)));
       if (key.empty()) return fail(line.number, "empty key");
-      if (node->find(key) != nullptr) return fail(line.number, "duplicate key '" + key + "'");
+      if (node->find(key) != nullptr)
+        return fail(line.number, "duplicate key " + boundedQuote(key));
       const std::string_view rest = trim(std::string_view(line.text).substr(colon + 1));
       YamlNode child;
       CANOPY_RETURN_IF_ERROR(parseValue(i, indent, rest, childPath(path, key), line.number, &child,
@@ -216,13 +243,17 @@ class YamlParser {
       return Status::ok();
     }
     if (rest.front() == '[' || rest.front() == '{') {
-      // A flow collection, possibly continued on the following (more indented) lines.
+      // A flow collection, possibly continued on the following (more indented) lines. The
+      // scanner sees each line once (rescanning the joined text per line would be quadratic).
       std::string flow(rest);
-      while (!balanced(flow)) {
+      FlowScanner scan;
+      for (char c : flow) scan.take(c);
+      while (scan.depth > 0) {
         if (*i >= lines_.size())
           return fail(line_number, "unterminated '" + flow.substr(0, 1) + "'");
         flow += ' ';
         flow += lines_[*i].text;
+        for (char c : lines_[*i].text) scan.take(c);
         ++*i;
       }
       std::size_t pos = 0;
@@ -243,12 +274,6 @@ class YamlParser {
     return Status::ok();
   }
 
-  static bool balanced(const std::string& s) {
-    FlowScanner scan;
-    for (char c : s) scan.take(c);
-    return scan.depth <= 0;
-  }
-
   static void skipBlanks(const std::string& s, std::size_t* pos) {
     while (*pos < s.size() && s[*pos] == ' ') ++*pos;
   }
@@ -256,6 +281,8 @@ class YamlParser {
   // A flow sequence "[a, b, [c]]" or flow map "{k: v, ...}" starting at s[*pos].
   Status parseFlow(const std::string& s, std::size_t* pos, const std::string& path, int line,
                    YamlNode* node) {
+    const DepthGuard guard(&depth_);
+    if (guard.tooDeep()) return tooDeep(line);
     node->path_ = path;
     node->line_ = line;
     const char open = s[*pos];
@@ -323,6 +350,7 @@ class YamlParser {
 
   std::vector<Line> lines_;
   const std::string& source_;
+  int depth_ = 0;
 };
 
 Expected<YamlDocument> YamlDocument::parse(std::string_view text, std::string source_name) {
@@ -375,9 +403,21 @@ Expected<YamlDocument> YamlDocument::load(const std::string& path) {
   return parse(buffer.str(), path);
 }
 
+namespace {
+
+// A key path as shown in messages: whole when short, else its end (the keys come from the
+// file and can be arbitrarily long).
+std::string boundedPath(const std::string& path) {
+  constexpr std::size_t kMaxPathChars = 2 * kMaxQuotedChars;
+  if (path.size() <= kMaxPathChars) return path;
+  return "..." + path.substr(path.size() - kMaxPathChars);
+}
+
+}  // namespace
+
 Status YamlDocument::error(const YamlNode& node, std::string_view message, StatusCode code) const {
   std::string text = source_ + ":" + std::to_string(node.line()) + ": ";
-  if (!node.path().empty()) text += node.path() + ": ";
+  if (!node.path().empty()) text += boundedPath(node.path()) + ": ";
   text += message;
   return Status(code, std::move(text));
 }
@@ -390,7 +430,8 @@ Expected<const YamlNode*> child(const YamlDocument& doc, const YamlNode& node,
   if (!node.isMap()) return doc.error(node, "is not a map", StatusCode::kParseError);
   const YamlNode* found = node.find(key);
   if (found == nullptr) {
-    const std::string where = node.path().empty() ? std::string() : " in " + node.path();
+    const std::string where =
+        node.path().empty() ? std::string() : " in " + boundedPath(node.path());
     return Status(StatusCode::kNotFound, doc.sourceName() + ":" + std::to_string(node.line()) +
                                              ": missing key '" + std::string(key) + "'" + where);
   }
@@ -400,7 +441,7 @@ Expected<const YamlNode*> child(const YamlDocument& doc, const YamlNode& node,
 Expected<double> scalarNumber(const YamlDocument& doc, const YamlNode& node) {
   double value = 0.0;
   if (!node.isScalar() || !parseNumber(node.scalar(), &value)) {
-    const std::string shown = node.isScalar() ? "'" + node.scalar() + "'" : "the value";
+    const std::string shown = node.isScalar() ? boundedQuote(node.scalar()) : "the value";
     return doc.error(node, shown + " is not a number", StatusCode::kParseError);
   }
   return value;
@@ -445,7 +486,8 @@ Expected<long long> YamlDocument::getInt(const YamlNode& node, std::string_view 
     if (end == n.scalar().c_str() + n.scalar().size() && errno != ERANGE) return v;
   }
   return error(
-      n, (n.isScalar() ? "'" + n.scalar() + "'" : std::string("the value")) + " is not an integer",
+      n,
+      (n.isScalar() ? boundedQuote(n.scalar()) : std::string("the value")) + " is not an integer",
       StatusCode::kParseError);
 }
 
@@ -459,7 +501,7 @@ Expected<bool> YamlDocument::getBool(const YamlNode& node, std::string_view key)
     if (s == "false" || s == "False" || s == "FALSE" || s == "0") return false;
   }
   return error(
-      n, (n.isScalar() ? "'" + n.scalar() + "'" : std::string("the value")) + " is not a boolean",
+      n, (n.isScalar() ? boundedQuote(n.scalar()) : std::string("the value")) + " is not a boolean",
       StatusCode::kParseError);
 }
 

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <system_error>
 
+#include "core/common/quote.h"
 #include "datasets/euroc/sensor_yaml.h"
 
 namespace canopy::datasets {
@@ -18,11 +19,11 @@ Status parseFinite(const CsvLineReader& reader, const std::vector<std::string_vi
   for (int k = 0; k < n; ++k) {
     const std::string_view f = fields[first + k];
     if (!detail::parseDouble(f, &out[k])) {
-      return reader.error("column " + std::to_string(first + k + 1) + ": '" + std::string(f) +
-                          "' is not a number");
+      return reader.error("column " + std::to_string(first + k + 1) + ": " + boundedQuote(f) +
+                          " is not a number");
     }
     if (!std::isfinite(out[k])) {
-      return reader.error("column " + std::to_string(first + k + 1) + ": value " + std::string(f) +
+      return reader.error("column " + std::to_string(first + k + 1) + ": value " + boundedQuote(f) +
                           " is not finite");
     }
   }
@@ -31,7 +32,7 @@ Status parseFinite(const CsvLineReader& reader, const std::vector<std::string_vi
 
 Status parseTimestampNs(const CsvLineReader& reader, std::string_view field, std::int64_t* t_ns) {
   if (!detail::parseInt64(field, t_ns)) {
-    return reader.error("timestamp '" + std::string(field) + "' is not an integer (nanoseconds)");
+    return reader.error("timestamp " + boundedQuote(field) + " is not an integer (nanoseconds)");
   }
   return Status::ok();
 }
@@ -159,14 +160,14 @@ Status TracksCsvReader::readRow() {
   row.line = reader_.line();
   CANOPY_RETURN_IF_ERROR(parseTimestampNs(reader_, fields_[0], &row.t_ns));
   if (!detail::parseInt64(fields_[1], &row.obs.track_id) || row.obs.track_id < -1) {
-    return reader_.error("track_id '" + std::string(fields_[1]) +
-                         "' is not a non-negative integer (or -1 for an empty frame)");
+    return reader_.error("track_id " + boundedQuote(fields_[1]) +
+                         " is not a non-negative integer (or -1 for an empty frame)");
   }
   double px[4];
   for (int k = 0; k < 4; ++k) {
     if (!detail::parseDouble(fields_[2 + k], &px[k])) {
-      return reader_.error("column " + std::to_string(3 + k) + ": '" + std::string(fields_[2 + k]) +
-                           "' is not a number");
+      return reader_.error("column " + std::to_string(3 + k) + ": " + boundedQuote(fields_[2 + k]) +
+                           " is not a number");
     }
   }
   if (row.obs.track_id >= 0) {

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "core/common/quote.h"
 #include "datasets/euroc/csv.h"
 
 namespace canopy::datasets {
@@ -52,6 +53,23 @@ void appendTbs(std::string* out, const Pose3& T) {
     if (r < 3) out->append(",\n         ");
   }
   out->append("]\n");
+}
+
+// `resolution: [w, h]`, two whole numbers of pixels. The range is checked before the
+// conversion to int, which is undefined for a value out of int's range or NaN.
+Status readResolution(const YamlDocument& doc, int* width, int* height) {
+  constexpr double kMaxPixels = 1 << 20;
+  Expected<std::vector<double>> resolution = doc.getDoubles(doc.root(), "resolution", 2);
+  if (!resolution.isOk()) return resolution.status();
+  for (const double v : *resolution) {
+    if (!(v >= 1 && v <= kMaxPixels) || v != std::floor(v)) {
+      return doc.error(*doc.root().find("resolution"),
+                       "must be two whole numbers of pixels in [1, 1048576]");
+    }
+  }
+  *width = static_cast<int>((*resolution)[0]);
+  *height = static_cast<int>((*resolution)[1]);
+  return Status::ok();
 }
 
 Expected<std::string> stringOr(const YamlDocument& doc, std::string_view key) {
@@ -128,14 +146,7 @@ Expected<CameraSensorInfo> readCameraSensorYaml(const std::string& path) {
   SENSOR_YAML_ASSIGN_OR_RETURN(info.T_b_c, readTbs(doc));
   SENSOR_YAML_ASSIGN_OR_RETURN(info.rate_hz, doc.getDouble("rate_hz"));
   CANOPY_RETURN_IF_ERROR(requirePositive(doc, "rate_hz", info.rate_hz));
-  std::vector<double> resolution;
-  SENSOR_YAML_ASSIGN_OR_RETURN(resolution, doc.getDoubles(doc.root(), "resolution", 2));
-  info.width = static_cast<int>(resolution[0]);
-  info.height = static_cast<int>(resolution[1]);
-  if (info.width <= 0 || info.height <= 0 || info.width != resolution[0] ||
-      info.height != resolution[1]) {
-    return doc.error(*doc.root().find("resolution"), "must be two positive integers");
-  }
+  CANOPY_RETURN_IF_ERROR(readResolution(doc, &info.width, &info.height));
   SENSOR_YAML_ASSIGN_OR_RETURN(info.camera_model, doc.getString(doc.root(), "camera_model"));
   std::vector<double> intrinsics;
   SENSOR_YAML_ASSIGN_OR_RETURN(intrinsics, doc.getDoubles(doc.root(), "intrinsics", 4));
@@ -177,20 +188,13 @@ Expected<StereoTracksCalibration> readStereoTracksYaml(const std::string& path) 
   SENSOR_YAML_ASSIGN_OR_RETURN(sensor_type, doc.getString(doc.root(), "sensor_type"));
   if (sensor_type != "stereo_tracks") {
     return doc.error(*doc.root().find("sensor_type"),
-                     "is '" + sensor_type + "', expected 'stereo_tracks'");
+                     "is " + boundedQuote(sensor_type) + ", expected 'stereo_tracks'");
   }
   StereoTracksCalibration calib;
   SENSOR_YAML_ASSIGN_OR_RETURN(calib.T_b_c, readTbs(doc));
   SENSOR_YAML_ASSIGN_OR_RETURN(calib.rate_hz, doc.getDouble("rate_hz"));
   CANOPY_RETURN_IF_ERROR(requirePositive(doc, "rate_hz", calib.rate_hz));
-  std::vector<double> resolution;
-  SENSOR_YAML_ASSIGN_OR_RETURN(resolution, doc.getDoubles(doc.root(), "resolution", 2));
-  calib.width = static_cast<int>(resolution[0]);
-  calib.height = static_cast<int>(resolution[1]);
-  if (calib.width <= 0 || calib.height <= 0 || calib.width != resolution[0] ||
-      calib.height != resolution[1]) {
-    return doc.error(*doc.root().find("resolution"), "must be two positive integers");
-  }
+  CANOPY_RETURN_IF_ERROR(readResolution(doc, &calib.width, &calib.height));
   std::vector<double> k;
   SENSOR_YAML_ASSIGN_OR_RETURN(k, doc.getDoubles(doc.root(), "intrinsics", 4));
   calib.fx = k[0];

@@ -8,6 +8,7 @@
 #include <unordered_map>
 #include <unordered_set>
 
+#include "core/common/quote.h"
 #include "core/graph/between_factor.h"
 #include "core/graph/prior_factor.h"
 
@@ -26,6 +27,9 @@ bool readNumbers(std::istringstream& ss, int n, double* out) {
   }
   return true;
 }
+
+// A vertex id must fit a Key's index: X(2^56) would silently be X(0).
+bool validId(long long id) { return id >= 0 && static_cast<std::uint64_t>(id) <= Key::kMaxIndex; }
 
 bool hasTrailing(std::istringstream& ss) {
   std::string rest;
@@ -72,8 +76,10 @@ Expected<PoseGraph3d> parseG2o3d(std::istream& in, const std::string& name) {
     if (tag == "VERTEX_SE3:QUAT") {
       long long id = -1;
       double v[7];
-      if (!(ss >> id) || id < 0 || !readNumbers(ss, 7, v)) {
-        return lineError(name, line, "VERTEX_SE3:QUAT needs id x y z qx qy qz qw (finite numbers)");
+      if (!(ss >> id) || !validId(id) || !readNumbers(ss, 7, v)) {
+        return lineError(
+            name, line,
+            "VERTEX_SE3:QUAT needs id (0 to 2^56-1) x y z qx qy qz qw (finite numbers)");
       }
       if (hasTrailing(ss)) return lineError(name, line, "extra fields after VERTEX_SE3:QUAT");
       PoseGraph3d::Vertex vertex;
@@ -87,9 +93,10 @@ Expected<PoseGraph3d> parseG2o3d(std::istream& in, const std::string& name) {
       long long i = -1, j = -1;
       double v[7];
       double info[21];
-      if (!(ss >> i >> j) || i < 0 || j < 0 || !readNumbers(ss, 7, v)) {
-        return lineError(name, line,
-                         "EDGE_SE3:QUAT needs i j x y z qx qy qz qw and 21 information entries");
+      if (!(ss >> i >> j) || !validId(i) || !validId(j) || !readNumbers(ss, 7, v)) {
+        return lineError(
+            name, line,
+            "EDGE_SE3:QUAT needs i j (0 to 2^56-1) x y z qx qy qz qw and 21 information entries");
       }
       if (!readNumbers(ss, 21, info)) {
         return lineError(name, line, "EDGE_SE3:QUAT needs 21 finite information entries");
@@ -109,9 +116,10 @@ Expected<PoseGraph3d> parseG2o3d(std::istream& in, const std::string& name) {
       pg.edges.push_back(edge);
     } else if (tag.rfind("VERTEX_SE2", 0) == 0 || tag.rfind("EDGE_SE2", 0) == 0 ||
                tag == "VERTEX2" || tag == "EDGE2") {
-      return lineError(name, line, tag + " is a 2D record; this reader reads 3D graphs");
+      return lineError(name, line,
+                       boundedQuote(tag) + " is a 2D record; this reader reads 3D graphs");
     } else {
-      return lineError(name, line, "unknown record '" + tag + "'");
+      return lineError(name, line, "unknown record " + boundedQuote(tag));
     }
   }
   if (in.bad())

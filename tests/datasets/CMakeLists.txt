@@ -11,6 +11,8 @@ if(TARGET canopy_test_simulator)  # not built when the labels leave it out
 endif()
 canopy_add_test(canopy_test_euroc_io SOURCES euroc_io_test.cc LABELS datasets unit
                 LIBS canopy::datasets)
+canopy_add_test(canopy_test_parser_limits SOURCES parser_limits_test.cc LABELS datasets core unit
+                LIBS canopy::datasets)
 canopy_add_test(canopy_test_euroc_realdata SOURCES euroc_realdata_test.cc
                 LABELS datasets realdata LIBS canopy::datasets)
 canopy_add_test(canopy_test_simulator_realdata SOURCES simulator_realdata_test.cc
