@@ -7,15 +7,24 @@ target_link_libraries(canopy_test_support INTERFACE canopy::core GTest::gtest GT
 target_compile_definitions(canopy_test_support INTERFACE
   CANOPY_DATA_DIR="${CANOPY_DATA_DIR}")
 
-# Build time (CI builds everything three times: native, arm64, armhf): test code is compiled
-# at -O1 (what it runs is mostly the libraries, which keep the release flags), and the headers
-# every test includes (GoogleTest, Eigen) are precompiled once and reused by every test.
+# Build time (CI builds the tests four times: native, arm64, armhf, sanitizers): test code is
+# compiled at -O1 (what it runs is mostly the libraries, which keep the release flags), and the
+# headers most tests include are precompiled once and reused by every test: GoogleTest, Eigen,
+# and the core headers whose inline code costs 2-4 s to parse per file (a fifth of a typical
+# test file's compile time, measured with g++ 12 -O1).
 set(CANOPY_TEST_OPT -O1)
 add_executable(canopy_test_pch pch_host.cc)
 target_link_libraries(canopy_test_pch PRIVATE canopy_test_support canopy_warnings)
 target_compile_options(canopy_test_pch PRIVATE ${CANOPY_TEST_OPT})
 target_precompile_headers(canopy_test_pch PRIVATE <gtest/gtest.h> <Eigen/Core> <Eigen/Dense>
-                          <map> <memory> <random> <string> <vector>)
+                          <map> <memory> <random> <string> <vector>
+                          "${PROJECT_SOURCE_DIR}/core/graph/between_factor.h"
+                          "${PROJECT_SOURCE_DIR}/core/graph/prior_factor.h"
+                          "${PROJECT_SOURCE_DIR}/core/batch/batch_solver.h"
+                          "${PROJECT_SOURCE_DIR}/core/isam2/isam2.h"
+                          "${PROJECT_SOURCE_DIR}/core/smoother/fixed_lag_smoother.h"
+                          "${PROJECT_SOURCE_DIR}/tests/support/random.h"
+                          "${PROJECT_SOURCE_DIR}/tests/support/numerical_jacobian.h")
 
 # canopy_add_test(<name> SOURCES <files...> LABELS <labels...> [LIBS <targets...>] [TIMEOUT s]
 #                 [NO_PCH])

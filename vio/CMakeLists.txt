@@ -23,8 +23,11 @@ endif()
 # Replay of EuRoC-layout data (IMU + mav0/tracks0) through the back end. A dataset with images
 # but no tracks0 is tracked first by running the canopy_track program: the replay does not link
 # OpenCV (its shared libraries alone are about 50 MB of resident memory).
+# Built only for what links it (the replay tool, the e2e tests): the unit-test-only builds
+# (ARM, sanitizers) have no use for it.
 if(TARGET canopy_datasets)
-  add_library(canopy_vio_replay STATIC tools/replay.cc tools/replay_input.cc tools/subprocess.cc)
+  add_library(canopy_vio_replay STATIC EXCLUDE_FROM_ALL
+              tools/replay.cc tools/replay_input.cc tools/subprocess.cc)
   target_link_libraries(canopy_vio_replay PUBLIC canopy::vio canopy::datasets
                         PRIVATE canopy_warnings)
   if(CANOPY_BUILD_TOOLS)
