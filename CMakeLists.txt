@@ -46,6 +46,22 @@ endif()
 # be compiled with it too, since Eigen's fixed-size members change alignment with AVX.
 option(CANOPY_NATIVE_ARCH "Compile for the build machine's CPU (-march=native)" OFF)
 
+# Sanitizers for the whole build (every library and test must be instrumented alike, so this is
+# the one flag set for all targets), e.g. "address;undefined" for `toolchains/canopy
+# test-sanitize`, plus "fuzzer-no-link" for the fuzz targets' libraries. UBSan findings abort
+# (-fno-sanitize-recover), so that a test with one fails instead of printing and passing.
+set(CANOPY_SANITIZE "" CACHE STRING "Sanitizers for all targets, a ;-list (address;undefined)")
+if(CANOPY_SANITIZE)
+  list(JOIN CANOPY_SANITIZE "," _canopy_sanitizers)
+  add_compile_options(-fsanitize=${_canopy_sanitizers} -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=${_canopy_sanitizers})
+  if("undefined" IN_LIST CANOPY_SANITIZE)
+    add_compile_options(-fno-sanitize-recover=undefined)
+  endif()
+endif()
+# libFuzzer targets of the file parsers (tests/fuzz); clang only.
+option(CANOPY_BUILD_FUZZERS "Build the libFuzzer targets of the parsers (clang)" OFF)
+
 # Per-target warnings; errors only when CANOPY_WERROR is on (CI).
 add_library(canopy_warnings INTERFACE)
 target_compile_options(canopy_warnings INTERFACE -Wall -Wextra -Wpedantic
@@ -62,6 +78,9 @@ if(CANOPY_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()
 
+if(CANOPY_BUILD_FUZZERS)
+  add_subdirectory(tests/fuzz)
+endif()
 if(CANOPY_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
@@ -93,4 +112,5 @@ install(FILES ${PROJECT_BINARY_DIR}/canopyConfig.cmake ${PROJECT_BINARY_DIR}/can
 
 message(STATUS "Canopy ${PROJECT_VERSION}: build type ${CMAKE_BUILD_TYPE}, tests ${CANOPY_BUILD_TESTS}, "
                "benchmarks ${CANOPY_BUILD_BENCHMARKS}, native arch ${CANOPY_NATIVE_ARCH}, OpenCV front end ${CANOPY_WITH_OPENCV}, tools ${CANOPY_BUILD_TOOLS}, unit tests only "
-               "${CANOPY_UNIT_TESTS_ONLY}, Werror ${CANOPY_WERROR}, data ${CANOPY_DATA_DIR}")
+               "${CANOPY_UNIT_TESTS_ONLY}, Werror ${CANOPY_WERROR}, sanitizers '${CANOPY_SANITIZE}', "
+               "fuzzers ${CANOPY_BUILD_FUZZERS}, data ${CANOPY_DATA_DIR}")
