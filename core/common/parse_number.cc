@@ -1,4 +1,5 @@
 #include "core/common/parse_number.h"
+#include "core/common/quote.h"
 
 #include <charconv>
 #include <cmath>
@@ -28,24 +29,19 @@ Status invalid(std::string_view what, const std::string& message) {
 
 }  // namespace
 
-std::string quoteForError(std::string_view text) {
-  if (text.size() <= kMaxQuotedChars) return "'" + std::string(text) + "'";
-  return "'" + std::string(text.substr(0, kMaxQuotedChars)) + "...'";
-}
-
 Expected<double> parseDouble(std::string_view text, std::string_view what, double lo, double hi) {
   const std::string_view digits = dropPlus(text);
   double value = 0.0;
   const auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), value);
   if (digits.empty() || end != digits.data() + digits.size() || ec == std::errc::invalid_argument) {
-    return invalid(what, quoteForError(text) + " is not a number");
+    return invalid(what, boundedQuote(text) + " is not a number");
   }
   // from_chars accepts "nan", "inf" and "infinity"; an overflow is result_out_of_range.
   if (ec != std::errc() || !std::isfinite(value)) {
-    return invalid(what, quoteForError(text) + " is not a finite number");
+    return invalid(what, boundedQuote(text) + " is not a finite number");
   }
   if (!(value >= lo && value <= hi)) {
-    return invalid(what, quoteForError(text) + " is out of range " + rangeText(lo, hi));
+    return invalid(what, boundedQuote(text) + " is out of range " + rangeText(lo, hi));
   }
   return value;
 }
@@ -56,10 +52,10 @@ Expected<std::int64_t> parseInteger(std::string_view text, std::string_view what
   std::int64_t value = 0;
   const auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), value);
   if (digits.empty() || end != digits.data() + digits.size() || ec == std::errc::invalid_argument) {
-    return invalid(what, quoteForError(text) + " is not an integer");
+    return invalid(what, boundedQuote(text) + " is not an integer");
   }
   if (ec != std::errc() || value < lo || value > hi) {
-    return invalid(what, quoteForError(text) + " is out of range " + rangeText(lo, hi));
+    return invalid(what, boundedQuote(text) + " is out of range " + rangeText(lo, hi));
   }
   return value;
 }

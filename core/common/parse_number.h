@@ -4,7 +4,7 @@
 // a silent 0, a NaN that poisons a run, or a value truncated to fit an int.
 //
 // Errors are kInvalidArgument and start with `what` (the flag or "file:line: key" at fault;
-// nothing when it is empty), then quote the text (at most kMaxQuotedChars of it):
+// nothing when it is empty), then quote the text (boundedQuote, core/common/quote.h):
 //   "--nees-every: 'x' is not an integer"
 //   "--duration: 1e+300 is out of range [0.001, 86400]"
 #pragma once
@@ -17,9 +17,6 @@
 
 namespace canopy {
 
-// The longest part of a bad text an error message quotes.
-constexpr std::size_t kMaxQuotedChars = 40;
-
 // A finite decimal number in [lo, hi] (decimal or exponent notation; a leading '+' is allowed,
 // blanks are not).
 Expected<double> parseDouble(std::string_view text, std::string_view what,
@@ -29,8 +26,5 @@ Expected<double> parseDouble(std::string_view text, std::string_view what,
 // A decimal integer in [lo, hi].
 Expected<std::int64_t> parseInteger(std::string_view text, std::string_view what,
                                     std::int64_t lo = INT64_MIN, std::int64_t hi = INT64_MAX);
-
-// `text` in single quotes, cut to kMaxQuotedChars with "..." (for error messages).
-std::string quoteForError(std::string_view text);
 
 }  // namespace canopy
