@@ -1,12 +1,12 @@
 #include "core/batch/batch_solver.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <limits>
 #include <unordered_map>
 
+#include "core/common/timing.h"
 #include "core/inference/ordering.h"
 #include "core/linear/sparse_cholesky.h"
 #include "core/linear/sparse_normal_equations.h"
@@ -14,11 +14,7 @@
 namespace canopy {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-double secondsSince(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
+using Clock = SteadyClock;
 
 // The problem's structure: variables in elimination order and each factor's positions.
 struct Problem {

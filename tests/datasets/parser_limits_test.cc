@@ -148,7 +148,8 @@ TEST_F(ParserLimits, SensorYamlQuotesBounded) {
 }
 
 // Found by fuzz_sensor_yaml: the resolution was converted to int before its range was
-// checked (undefined for 1e300 or NaN; UBSan: float-cast-overflow).
+// checked (undefined for 1e300 or NaN; UBSan: float-cast-overflow). A NaN is refused by the
+// yaml reader itself (no number may be non-finite), the others by the resolution's range.
 TEST_F(ParserLimits, ResolutionOutsideIntRangeIsAnError) {
   const std::string tracks_yaml =
       "sensor_type: stereo_tracks\nT_BS:\n  cols: 4\n  rows: 4\n"
@@ -158,8 +159,10 @@ TEST_F(ParserLimits, ResolutionOutsideIntRangeIsAnError) {
     const Expected<datasets::StereoTracksCalibration> calib =
         datasets::readStereoTracksYaml(write("tracks.yaml", tracks_yaml + resolution + "\n"));
     ASSERT_FALSE(calib.isOk()) << resolution;
-    EXPECT_NE(calib.status().message().find("resolution: must be two whole numbers of pixels"),
-              std::string::npos)
+    const std::string expected = std::string(resolution).find("nan") != std::string::npos
+                                     ? "tracks.yaml:9: resolution[1]: 'nan' is not a finite number"
+                                     : "resolution: must be two whole numbers of pixels";
+    EXPECT_NE(calib.status().message().find(expected), std::string::npos)
         << calib.status().toString();
   }
   const Expected<datasets::StereoTracksCalibration> ok =
