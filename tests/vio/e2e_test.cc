@@ -96,6 +96,41 @@ std::string readFile(const std::string& path) {
 
 // The replay on files written by the simulator: with the sequence's ground truth (given-state
 // initialization), and without it (static start, evaluated against --groundtruth).
+// issue 15: an IMU recording that stops 1 s before the frames is no silent stop of the run:
+// the frames after it go on vision (imu_gap keyframes), are counted in summary.json, and no
+// keyframe fails.
+TEST(VioReplay, ImuEndingBeforeTheFramesIsReported) {
+  const std::string dir =
+      (std::filesystem::temp_directory_path() / "canopy_vio_replay_imu_end_test").string();
+  std::filesystem::remove_all(dir);
+  datasets::Simulator sim =
+      test::makeSimulator(test::proceduralWithStill("circle", 6.0, 0.0), 6.0, 32);
+  ASSERT_TRUE(datasets::writeSimulationEuroc(&sim, dir + "/seq").isOk());
+  const std::string imu_csv = dir + "/seq/mav0/imu0/data.csv";
+  {
+    std::stringstream in(readFile(imu_csv));
+    std::ofstream out(imu_csv);
+    std::string line;
+    for (int row = 0; std::getline(in, line) && row <= 1000; ++row) out << line << '\n';  // 5 s
+  }
+  ReplayOptions o;
+  o.dataset = dir + "/seq";
+  o.out_dir = dir + "/out";
+  Expected<ReplaySummary> s = runReplay(o);
+  ASSERT_TRUE(s.isOk()) << s.status().toString();
+  EXPECT_EQ(s->failed_keyframes, 0);
+  EXPECT_GE(s->keyframes, 29);  // all 6 s at 5 keyframes/s, not only the 5 s with IMU
+  EXPECT_GE(s->imu_gap_keyframes, 4);
+  EXPECT_GT(s->frames_without_imu, 0);
+  const std::string json = readFile(o.out_dir + "/summary.json");
+  for (const char* key : {"\"imu_gap_keyframes\"", "\"frames_without_imu\"",
+                          "\"reinitialized_keyframes\"", "\"outputs_dropped\""}) {
+    EXPECT_NE(json.find(key), std::string::npos) << key << " in " << json;
+  }
+  EXPECT_LT(s->ate_rmse_m, 0.05);
+  std::filesystem::remove_all(dir);
+}
+
 TEST(VioReplay, WritesTrajectoriesSummaryAndPlots) {
   const std::string dir =
       (std::filesystem::temp_directory_path() / "canopy_vio_replay_test").string();

@@ -98,6 +98,7 @@ struct RunRecord {
   std::unordered_map<std::uint64_t, Pose3> smoothed;  // keyframe -> last estimate in the window
   int refused_imu = 0;
   int frames_before_init = 0;  // frames dropped waiting for the initialization
+  BackendFaults faults;
   double heap_mb_after_warmup = -1.0;
   double heap_mb_end = 0.0;
 };
@@ -470,6 +471,10 @@ Status runKeyframeLoop(const ReplayOptions& options, const eval::Trajectory& gt,
     frame = *next;
   }
   if (progress) std::fprintf(stderr, "\n");
+  // Frames the IMU never covered (it ended first) are processed now, on vision, and counted.
+  backend->finish();
+  collectOutputs(options, gt, 0.0, backend, run);
+  run->faults = backend->faults();
   run->heap_mb_end = heapInUseMb();
   return Status::ok();
 }
@@ -489,6 +494,8 @@ Status summarizeKeyframes(const ReplayOptions& options, const RunRecord& run, Re
     sum->zero_motion_keyframes += o.keyframe_status == KeyframeStatus::kZeroMotion ? 1 : 0;
     sum->imu_only_keyframes += o.keyframe_status == KeyframeStatus::kImuOnly ? 1 : 0;
     sum->recovered_keyframes += o.keyframe_status == KeyframeStatus::kRecovered ? 1 : 0;
+    sum->imu_gap_keyframes += o.keyframe_status == KeyframeStatus::kImuGap ? 1 : 0;
+    sum->reinitialized_keyframes += o.keyframe_status == KeyframeStatus::kReinitialized ? 1 : 0;
     lat.push_back(o.latency_s * 1e3);
     for (std::size_t i = 0; i < std::size(kPhases); ++i) {
       phases[i].push_back(o.stats.*kPhases[i].seconds * 1e3);
@@ -529,6 +536,8 @@ Status summarizeKeyframes(const ReplayOptions& options, const RunRecord& run, Re
     sum->phase_ms_p99.*kPhases[i].ms = percentile(phases[i], 0.99);
   }
   sum->refused_imu_samples = run.refused_imu;
+  sum->frames_without_imu = run.faults.frames_without_imu;
+  sum->outputs_dropped = run.faults.outputs_dropped;
   sum->heap_mb_after_warmup = run.heap_mb_after_warmup;
   sum->heap_mb_end = run.heap_mb_end;
   return Status::ok();
@@ -623,6 +632,10 @@ std::string summaryJson(const ReplayOptions& options, const ReplaySummary& sum) 
      << ", \"zero_motion_keyframes\": " << sum.zero_motion_keyframes
      << ", \"imu_only_keyframes\": " << sum.imu_only_keyframes
      << ", \"recovered_keyframes\": " << sum.recovered_keyframes
+     << ", \"imu_gap_keyframes\": " << sum.imu_gap_keyframes
+     << ", \"reinitialized_keyframes\": " << sum.reinitialized_keyframes
+     << ", \"frames_without_imu\": " << sum.frames_without_imu
+     << ", \"outputs_dropped\": " << sum.outputs_dropped
      << ", \"mono_disparity_observations\": " << sum.mono_disparity_observations
      << ", \"outside_image_observations\": " << sum.outside_image_observations
      << ", \"sequence_s\": " << sum.sequence_s << ", \"latency_ms_p50\": " << sum.latency_ms_p50

@@ -86,6 +86,13 @@ struct ReplaySummary {
   int zero_motion_keyframes = 0;
   int imu_only_keyframes = 0;
   int recovered_keyframes = 0;
+  // Faults the back end handled: keyframes across an IMU gap (on vision), windows restarted
+  // after repeated failures, frames processed before the IMU covered them (it stopped
+  // first), outputs dropped from a full queue (Backend::faults()).
+  int imu_gap_keyframes = 0;
+  int reinitialized_keyframes = 0;
+  int frames_without_imu = 0;
+  int outputs_dropped = 0;
   // Observations used as monocular for a disparity that is not positive, and pixels outside
   // the image refused, summed over the keyframes (BackendStats).
   int mono_disparity_observations = 0, outside_image_observations = 0;
