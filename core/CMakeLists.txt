@@ -25,6 +25,7 @@ add_library(canopy_core
   bayes_tree/bayes_tree.cc
   isam2/isam2.cc
   isam2/isam2_marginalize.cc
+  isam2/isam2_state.cc
   isam2/dogleg.cc
   isam2/linearize_for.cc
   smoother/fixed_lag_smoother.cc

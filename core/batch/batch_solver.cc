@@ -182,8 +182,9 @@ Status Solver::solveDamped(double lambda, Eigen::VectorXd* delta) {
 Values Solver::retract(const Eigen::VectorXd& delta) const {
   Values out = *values_;
   for (std::size_t pos = 0; pos < problem_.keys.size(); ++pos) {
-    out.boxplusInPlace(problem_.keys[pos],
-                       delta.data() + system_.scalarOffset(static_cast<int>(pos)));
+    // The problem's keys are those of the values it was built from.
+    (void)out.boxplusInPlace(problem_.keys[pos],
+                             delta.data() + system_.scalarOffset(static_cast<int>(pos)));
   }
   return out;
 }

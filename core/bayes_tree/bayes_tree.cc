@@ -75,6 +75,7 @@ std::unique_ptr<Clique> BayesTree::detach(Clique* clique) {
       clique->parent == nullptr ? roots_ : clique->parent->children;
   auto it = std::find_if(siblings.begin(), siblings.end(),
                          [clique](const std::unique_ptr<Clique>& c) { return c.get() == clique; });
+  // Internal invariant: callers detach cliques they found in this tree.
   CANOPY_CHECK(it != siblings.end()) << "detach: the clique is not in the tree";
   std::unique_ptr<Clique> owned = std::move(*it);
   siblings.erase(it);
@@ -160,11 +161,8 @@ std::vector<const Clique*> BayesTree::cliquesTopDown() const {
   return out;
 }
 
-Eigen::MatrixXd BayesTree::marginalCovariance(Key key) const {
-  Eigen::MatrixXd out;
-  const Status s = jointMarginalCovariance({key}, &out);
-  CANOPY_CHECK(s.isOk()) << s.toString();
-  return out;
+Status BayesTree::marginalCovariance(Key key, Eigen::MatrixXd* covariance) const {
+  return jointMarginalCovariance({key}, covariance);
 }
 
 Status BayesTree::jointMarginalCovariance(const std::vector<Key>& keys,
@@ -254,6 +252,7 @@ Status BayesTree::jointMarginalCovariance(const std::vector<Key>& keys,
       int off = 0;
       std::size_t p = 0;
       for (; p < K.size() && K[p] != k; ++p) off += Kdim[p];
+      // Internal invariant: a separator is a subset of the parent's keys, kept on the path.
       CANOPY_CHECK(p < K.size()) << "separator key " << k << " missing on the path";
       for (int d = 0; d < Kdim[p]; ++d) idx->push_back(off + d);
     }

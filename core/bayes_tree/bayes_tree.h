@@ -80,7 +80,8 @@ class BayesTree {
 
   // Marginal covariance of `key`'s tangent, computed down the path from the root to the
   // key's clique (only the variables that later cliques on the path need are kept).
-  Eigen::MatrixXd marginalCovariance(Key key) const;
+  // kNotFound when the key is in no clique.
+  Status marginalCovariance(Key key, Eigen::MatrixXd* covariance) const;
   // The joint marginal covariance of `keys` (distinct), blocks in the order given. Keys in
   // different trees are independent (zero cross blocks); within one tree their cliques must
   // lie on one path from the root (the keys of the newest state do, being eliminated last):

@@ -13,6 +13,7 @@ GatheredFactor gathered(const CliqueMarginal& marginal) {
   GatheredFactor g;
   if (const auto* j = std::get_if<JacobianFactor>(&marginal)) g.jacobian = j;
   if (const auto* h = std::get_if<HessianFactor>(&marginal)) g.hessian = h;
+  // Internal invariant: only cliques with a parent are gathered, and those always hold one.
   CANOPY_CHECK(g.jacobian != nullptr || g.hessian != nullptr) << "an empty clique marginal";
   return g;
 }
@@ -31,6 +32,7 @@ void positionsOf(const CliqueLayout& layout, const std::vector<Key>& keys, std::
   pos->resize(keys.size());
   for (std::size_t k = 0; k < keys.size(); ++k) {
     (*pos)[k] = layout.find(keys[k]);
+    // Internal invariant: symbolic elimination put every key of the clique's factors in it.
     CANOPY_CHECK((*pos)[k] >= 0) << "factor key " << keys[k] << " is not in the clique";
   }
 }

@@ -28,6 +28,8 @@ SymbolicBayesTree eliminateSymbolic(int n, const std::vector<std::vector<int>>& 
 void eliminateSymbolic(int n, const std::vector<std::vector<int>>& factors,
                        const std::vector<int>* merge_groups, SymbolicWorkspace* ws,
                        SymbolicBayesTree* out) {
+  // Internal invariants: Isam2 and the batch solver build these inputs themselves from
+  // validated factors (every factor has keys, every key a variable number).
   CANOPY_CHECK(merge_groups == nullptr || static_cast<int>(merge_groups->size()) == n)
       << "merge_groups has " << merge_groups->size() << " entries for " << n << " variables";
   // Cliques of the last call go back to the pool (with their vectors' capacity).

@@ -36,6 +36,10 @@ class NonlinearFactor {
 
   const std::vector<Key>& keys() const { return keys_; }
   const NoiseModel& noiseModel() const { return noise_; }
+  // Ok unless the constructor was given arguments that do not fit together (a noise model
+  // whose dimension is not the residual's): such a factor evaluates and linearizes to this
+  // status, and solvers refuse it when it is added, naming its slot.
+  const Status& construction() const { return construction_; }
   int residualDim() const { return noise_.dim(); }
 
   // The factor's error at `values` (≥ 0). Errors (a missing key, a wrong type, a residual
@@ -58,9 +62,14 @@ class NonlinearFactor {
   virtual bool hasSchurForm() const { return false; }
   virtual Status linearizeSchur(const Values& values, SchurFactor* out) const;
 
+ protected:
+  // For constructors: records why the arguments are unusable (see construction()).
+  void refuse(Status status) { construction_ = std::move(status); }
+
  private:
   std::vector<Key> keys_;
   NoiseModel noise_;
+  Status construction_;
 };
 
 }  // namespace canopy

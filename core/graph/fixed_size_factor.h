@@ -34,15 +34,19 @@ class FixedSizeFactor : public NonlinearFactor {
 
   FixedSizeFactor(const std::array<Key, kNumKeys>& keys, NoiseModel noise)
       : NonlinearFactor(std::vector<Key>(keys.begin(), keys.end()), std::move(noise)) {
-    CANOPY_CHECK(noiseModel().dim() == kResidualDim)
-        << "noise model of dimension " << noiseModel().dim() << " for a residual of dimension "
-        << kResidualDim;
+    if (noiseModel().dim() != kResidualDim) {
+      refuse(Status(StatusCode::kInvalidArgument,
+                    "noise model of dimension " + std::to_string(noiseModel().dim()) +
+                        " for a residual of dimension " + std::to_string(kResidualDim)));
+    }
   }
 
   Status error(const Values& values, double* error) const override {
+    CANOPY_RETURN_IF_ERROR(construction());
     return errorImpl(values, error, std::index_sequence_for<Vs...>());
   }
   Status linearize(const Values& values, JacobianFactor* out) const override {
+    CANOPY_RETURN_IF_ERROR(construction());
     return linearizeImpl(values, out, std::index_sequence_for<Vs...>());
   }
 

@@ -43,6 +43,8 @@ class NoiseModel {
   enum class Kind { kIsotropic, kDiagonal, kGaussian };
 
   // Unit isotropic noise of dimension `dim` (the factor's residual is already whitened).
+  // dim > 0: a precondition of the caller (a check failure otherwise); isotropic() and
+  // diagonal() validate their input and return a status.
   static NoiseModel unit(int dim);
   static Expected<NoiseModel> isotropic(int dim, double sigma);
   static Expected<NoiseModel> diagonal(const Eigen::VectorXd& sigmas);

@@ -86,10 +86,13 @@ int Values::dim(Key key) const {
   return v == nullptr ? 0 : tangentDim(*v);
 }
 
-void Values::boxplusInPlace(Key key, const double* delta) {
+Status Values::boxplusInPlace(Key key, const double* delta) {
   auto it = values_.find(key);
-  CANOPY_CHECK(it != values_.end()) << "boxplus on key " << key << ", which has no value";
+  if (it == values_.end()) {
+    return Status(StatusCode::kNotFound, "boxplus on key " + key.toString() + ", which has no value");
+  }
   canopy::boxplusInPlace(&it->second, delta);
+  return Status::ok();
 }
 
 Status Values::wrongType(Key key, const Value& stored, const char* wanted) const {

@@ -4,7 +4,8 @@
 //
 // Typed access never has undefined behaviour: find<T>() returns nullptr, get<T>() a Status
 // naming the key and both types, and at<T>() is for callers that know the key is there
-// (a CANOPY_CHECK failure otherwise).
+// (a CANOPY_CHECK failure otherwise: a broken precondition of the caller's own code, which
+// find<T>() or get<T>() check first when the key may be absent).
 #pragma once
 
 #include <Eigen/Core>
@@ -79,8 +80,8 @@ class Values {
 
   // Tangent dimension of the value at `key`; 0 when the key is missing.
   int dim(Key key) const;
-  // values[key] ⊞ delta in place; `delta` has dim(key) entries. Check failure on a missing key.
-  void boxplusInPlace(Key key, const double* delta);
+  // values[key] ⊞ delta in place; `delta` has dim(key) entries. kNotFound on a missing key.
+  Status boxplusInPlace(Key key, const double* delta);
 
   const_iterator begin() const { return values_.begin(); }
   const_iterator end() const { return values_.end(); }

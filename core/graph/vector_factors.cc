@@ -33,11 +33,16 @@ Status finishLinearization(const NoiseModel& noise, const std::vector<Key>& keys
 
 VectorPriorFactor::VectorPriorFactor(Key key, const Eigen::VectorXd& prior, NoiseModel noise)
     : NonlinearFactor({key}, std::move(noise)), prior_(prior) {
-  CANOPY_CHECK(noiseModel().dim() == prior_.size())
-      << "noise of dimension " << noiseModel().dim() << " for a prior of size " << prior_.size();
+  if (noiseModel().dim() != prior_.size()) {
+    refuse(Status(StatusCode::kInvalidArgument,
+                  "VectorPriorFactor on " + key.toString() + ": noise of dimension " +
+                      std::to_string(noiseModel().dim()) + " for a prior of size " +
+                      std::to_string(prior_.size())));
+  }
 }
 
 Status VectorPriorFactor::residual(const Values& values, Eigen::VectorXd* r) const {
+  CANOPY_RETURN_IF_ERROR(construction());
   const Eigen::VectorXd* x = nullptr;
   CANOPY_RETURN_IF_ERROR(lookupVector(values, keys()[0], prior_.size(), &x));
   *r = *x - prior_;
@@ -68,12 +73,16 @@ Status VectorPriorFactor::linearize(const Values& values, JacobianFactor* out) c
 VectorBetweenFactor::VectorBetweenFactor(Key a, Key b, const Eigen::VectorXd& measured,
                                          NoiseModel noise)
     : NonlinearFactor({a, b}, std::move(noise)), measured_(measured) {
-  CANOPY_CHECK(noiseModel().dim() == measured_.size())
-      << "noise of dimension " << noiseModel().dim() << " for a measurement of size "
-      << measured_.size();
+  if (noiseModel().dim() != measured_.size()) {
+    refuse(Status(StatusCode::kInvalidArgument,
+                  "VectorBetweenFactor on " + a.toString() + ", " + b.toString() +
+                      ": noise of dimension " + std::to_string(noiseModel().dim()) +
+                      " for a measurement of size " + std::to_string(measured_.size())));
+  }
 }
 
 Status VectorBetweenFactor::residual(const Values& values, Eigen::VectorXd* r) const {
+  CANOPY_RETURN_IF_ERROR(construction());
   const Eigen::VectorXd* a = nullptr;
   const Eigen::VectorXd* b = nullptr;
   CANOPY_RETURN_IF_ERROR(lookupVector(values, keys()[0], measured_.size(), &a));

@@ -91,7 +91,7 @@ void Isam2::doglegStep(Isam2Result* result) {
     }
     if (!have_error) break;
     Values moved = theta_;
-    for (const auto& [key, d] : step) moved.boxplusInPlace(key, d.data());
+    for (const auto& [key, d] : step) (void)moved.boxplusInPlace(key, d.data());  // keys of θ
     double error1 = 0.0;
     const bool ok = graph_.error(moved, &error1).isOk();
     const double predicted = m0 - model(step);

@@ -15,6 +15,7 @@
 #include "core/bayes_tree/symbolic_elimination.h"
 #include "core/common/timing.h"
 #include "core/inference/ordering.h"
+#include "core/isam2/isam2_staged.h"
 #include "core/isam2/linearize_for.h"
 
 namespace canopy {
@@ -44,40 +45,6 @@ void groupBy(const std::vector<int>& group_of, int num_groups, std::vector<int>*
 }
 
 }  // namespace
-
-// Everything an update computes before it changes the solver, so that a failure can be
-// undone: θ of relinearized variables (with their old values), the new variables, the
-// linear factors of the top, and the new cliques.
-struct Isam2::Staged {
-  const Isam2UpdateParams* params = nullptr;
-  const Values* new_values = nullptr;
-  std::vector<std::unique_ptr<NonlinearFactor>> new_factors;
-  std::vector<Key> new_keys;
-  std::unordered_set<FactorSlot> removed;
-  std::unordered_set<Key> relin;
-  std::vector<std::pair<Key, Value>> theta_undo;
-  std::vector<Key> observed;  // keys of new factors
-  std::vector<Key> marked;
-  std::vector<Key> affected;
-  bool full = false;
-
-  // Linear factors of the top: existing slots (cached or relinearized) and new factors.
-  std::vector<FactorSlot> top_slots;
-  std::vector<CachedLinearization> top_slot_linear;  // parallel to top_slots, where fresh
-  std::vector<char> top_slot_fresh;
-  std::vector<CachedLinearization> new_linear;  // parallel to new_factors
-
-  std::vector<const Clique*> orphans;  // subtrees that survive
-  std::vector<Key> order;              // eliminated variables, in elimination order
-  std::vector<Key> unused_keys;
-  std::vector<std::unique_ptr<Clique>> cliques;  // new cliques, children before parents
-  std::vector<int> clique_parent;                // index into cliques, -1 for a root
-  std::vector<int> orphan_parent;                // index into cliques, per orphan
-  int factors_recalculated = 0;
-  double seconds_relinearize = 0.0;
-  double seconds_ordering = 0.0;
-  double seconds_eliminate = 0.0;
-};
 
 Isam2::Isam2(const Isam2Options& options)
     : options_(options), dogleg_delta_(options.dogleg.initial_delta) {
@@ -132,6 +99,10 @@ Status Isam2::validate(const FactorGraph& new_factors, const Values& new_values,
       return Status(StatusCode::kInvalidArgument,
                     "new factor " + std::to_string(s) + " has no keys");
     }
+    if (!f->construction().isOk()) {
+      return Status(f->construction().code(),
+                    "new factor " + std::to_string(s) + ": " + f->construction().message());
+    }
     for (Key k : f->keys()) {
       if (new_values.exists(k)) {
         used_new.insert(k);
@@ -168,6 +139,17 @@ Status Isam2::validate(const FactorGraph& new_factors, const Values& new_values,
       return Status(
           StatusCode::kInvalidArgument,
           "constrained key " + key.toString() + " has negative group " + std::to_string(group));
+    }
+  }
+  std::unordered_set<Key> marg;
+  for (Key k : params.marginalize_keys) {
+    if (!theta_.exists(k) && !new_values.exists(k)) {
+      return Status(StatusCode::kNotFound, "cannot marginalize " + k.toString() +
+                                               ": it is neither in the solver nor new");
+    }
+    if (!marg.insert(k).second) {
+      return Status(StatusCode::kInvalidArgument,
+                    "cannot marginalize " + k.toString() + " twice in one update");
     }
   }
   // The thresholds are fixed options: the keys already in θ passed this check when new.
@@ -214,6 +196,15 @@ Isam2Result Isam2::update(FactorGraph&& new_factors, const Values& new_values,
   result.seconds_relinearize += secondsSince(t_relin);
 
   result.status = stageAndEliminate(&staged);
+  if (result.status.isOk() && !params.marginalize_keys.empty()) {
+    // The keys to marginalize, less those the update leaves with no factor (GTSAM #2479).
+    for (Key k : params.marginalize_keys) {
+      if (!std::binary_search(staged.unused_keys.begin(), staged.unused_keys.end(), k))
+        staged.marg.push_back(k);
+    }
+    std::sort(staged.marg.begin(), staged.marg.end());
+    result.status = stageMarginalization(&staged);
+  }
   if (!result.status.isOk()) {
     rollback(&staged);
     return result;
@@ -287,7 +278,7 @@ Status Isam2::stageAndEliminate(Staged* st) {
   // Relinearize: θ ← θ ⊞ δ for the relinearized variables (undone on failure).
   for (Key k : st->relin) {
     st->theta_undo.emplace_back(k, *theta_.findValue(k));
-    theta_.boxplusInPlace(k, delta_.at(k).data());
+    (void)theta_.boxplusInPlace(k, delta_.at(k).data());  // k has a δ, so it is in θ
   }
   for (const auto& [key, value] : *st->new_values) theta_.insertOrAssign(key, value);
 
@@ -678,6 +669,7 @@ void Isam2::commit(Staged* st, Isam2Result* result) {
   }
   refreshEstimate(changed);
   result->seconds_backsubstitute = secondsSince(t_back);
+  commitMarginalization(st, raw, result);
 
   result->variables_relinearized = static_cast<int>(st->relin.size());
   result->variables_reeliminated = static_cast<int>(st->order.size());
@@ -771,7 +763,7 @@ Values Isam2::calculateBestEstimate() const {
   BayesTree::DeltaMap full = delta_;
   tree_.solveAll(&full);
   Values out = theta_;
-  for (const auto& [key, d] : full) out.boxplusInPlace(key, d.data());
+  for (const auto& [key, d] : full) (void)out.boxplusInPlace(key, d.data());  // δ's keys are θ's
   return out;
 }
 
@@ -779,8 +771,7 @@ Status Isam2::marginalCovariance(Key key, Eigen::MatrixXd* covariance) const {
   if (tree_.cliqueOf(key) == nullptr) {
     return Status(StatusCode::kNotFound, "key " + key.toString() + " is not in the solver");
   }
-  *covariance = tree_.marginalCovariance(key);
-  return Status::ok();
+  return tree_.marginalCovariance(key, covariance);
 }
 
 }  // namespace canopy

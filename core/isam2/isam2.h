@@ -16,6 +16,7 @@
 #include <Eigen/Core>
 #include <functional>
 #include <memory>
+#include <ostream>
 #include <tuple>
 #include <unordered_map>
 #include <vector>
@@ -75,7 +76,8 @@ class Isam2 {
   // marginal factor (LinearizedFactor, at the current linearization point) per pruned
   // subtree; every factor on a marginalized key is deleted. Afterwards no marginalized key
   // remains in θ, δ, the variable index, the factors or the tree. Unknown or duplicate keys:
-  // kNotFound / kInvalidArgument, and nothing changes.
+  // kNotFound / kInvalidArgument; a marginal that cannot be represented (not finite):
+  // its status. On failure nothing changes, the re-elimination included.
   Status marginalizeLeaves(const std::vector<Key>& keys,
                            std::vector<FactorSlot>* marginal_factor_slots = nullptr,
                            std::vector<FactorSlot>* deleted_factor_slots = nullptr);
@@ -88,6 +90,11 @@ class Isam2 {
   // Consistency of θ, δ, the variable index, the factors, the linear cache and the tree
   // (for tests). Empty when consistent, else what is wrong.
   std::string checkInvariants() const;
+  // An exact text image of the whole state (θ, δ, the estimate, the factors by slot with
+  // their addresses, the variable index, the linear cache, the tree with its conditionals
+  // and marginals, the counters), numbers in hexfloat: for tests that compare states bit
+  // for bit. Proportional to the window.
+  void writeState(std::ostream* out) const;
 
   // θ ⊞ δ for every variable (a copy of estimate()), or for one (kNotFound when absent).
   Values calculateEstimate() const { return estimate_; }
@@ -136,6 +143,15 @@ class Isam2 {
   // Drops `slots` from the variable index; *keys gets the keys they were on, sorted.
   void removeFromVariableIndex(const std::unordered_set<FactorSlot>& slots, std::vector<Key>* keys);
   void rollback(Staged* staged);
+  // The marginalization of staged->marg on the tree the staged update will leave (with
+  // nothing staged: on the current tree): the tops of the subtrees to prune, their marginal
+  // factors and the factors' linearizations. Changes nothing. Fails when a key is not a
+  // leaf there or a marginal cannot be represented.
+  Status stageMarginalization(Staged* staged);
+  // Applies a staged marginalization (it cannot fail); `fresh` holds the tree's cliques made
+  // from staged->cliques, by index.
+  void commitMarginalization(Staged* staged, const std::vector<Clique*>& fresh,
+                             Isam2Result* result);
   // estimate_[k] = θ_k ⊞ δ_k for `keys` (present in θ).
   template <class Keys>
   void refreshEstimate(const Keys& keys);

@@ -1,12 +1,18 @@
 // Isam2::marginalizeLeaves and the leaf-subtree search it needs (isam2.h).
 #include <algorithm>
+#include <chrono>
 #include <memory>
+#include <set>
+#include <string>
+#include <unordered_map>
 #include <unordered_set>
 #include <utility>
 #include <variant>
 
+#include "core/common/timing.h"
 #include "core/graph/linearized_factor.h"
 #include "core/isam2/isam2.h"
+#include "core/isam2/isam2_staged.h"
 #include "core/isam2/linearize_for.h"
 
 namespace canopy {
@@ -69,43 +75,145 @@ Status Isam2::marginalizeLeaves(const std::vector<Key>& keys,
   }
   if (marg.empty()) return Status::ok();
 
+  Isam2Result result;
   std::vector<Clique*> roots;
   std::vector<Key> subtree_keys;
-  if (!findLeafSubtrees(marg, &roots, &subtree_keys)) {
-    // Make them leaves: re-eliminate their subtrees and the paths above with the keys in
-    // group 0, everything else after (seed §C.11; the case GTSAM #1101/#1638 got wrong).
+  if (findLeafSubtrees(marg, &roots, &subtree_keys)) {
+    Staged staged;
+    staged.marg.assign(marg.begin(), marg.end());
+    std::sort(staged.marg.begin(), staged.marg.end());
+    CANOPY_RETURN_IF_ERROR(stageMarginalization(&staged));
+    commitMarginalization(&staged, {}, &result);
+  } else {
+    // Make them leaves in the same transaction: re-eliminate their subtrees and the paths
+    // above with the keys in group 0, everything else after (seed §C.11; the case GTSAM
+    // #1101/#1638 got wrong), and marginalize them from the tree that leaves.
     Isam2UpdateParams params;
     params.extra_reelim_keys = subtree_keys;
     for (Key k : marg) params.constrained_keys[k] = 0;
     params.unconstrained_group = 1;
     params.skip_relinearization = true;
-    const Isam2Result r = update(FactorGraph(), Values(), params);
-    if (!r.status.isOk()) return r.status;
-    roots.clear();
-    subtree_keys.clear();
-    CANOPY_CHECK(findLeafSubtrees(marg, &roots, &subtree_keys))
-        << "re-elimination with the marginalized keys first did not make them leaves";
+    params.marginalize_keys.assign(keys.begin(), keys.end());
+    result = update(FactorGraph(), Values(), params);
+    if (!result.status.isOk()) return result.status;
   }
+  if (marginal_factor_slots != nullptr) *marginal_factor_slots = result.marginal_factor_slots;
+  if (deleted_factor_slots != nullptr) *deleted_factor_slots = result.marginalized_factor_slots;
+  return Status::ok();
+}
+
+Status Isam2::stageMarginalization(Staged* st) {
+  if (st->marg.empty()) return Status::ok();
+  const auto t0 = std::chrono::steady_clock::now();
+  using Node = Staged::MargRoot;  // a clique of the tree the update leaves
+  const std::unordered_set<Key> marg(st->marg.begin(), st->marg.end());
+  // What the update changes of the tree: its new cliques (those holding a marginalized key,
+  // and the children of each: new cliques and orphans) and the orphans' new parents. Every
+  // other clique keeps its place, its parent and its children.
+  std::unordered_map<Key, int> fresh_of;
+  std::vector<std::vector<Node>> fresh_children(st->cliques.size());
+  std::unordered_map<const Clique*, int> orphan_parent;
+  for (int c = 0; c < static_cast<int>(st->cliques.size()); ++c) {
+    const Clique& clique = *st->cliques[c];
+    for (int i = 0; i < clique.numFrontals(); ++i) {
+      if (marg.count(clique.frontal(i)) != 0) fresh_of[clique.frontal(i)] = c;
+    }
+    if (st->clique_parent[c] >= 0) fresh_children[st->clique_parent[c]].push_back({c, nullptr});
+  }
+  for (std::size_t o = 0; o < st->orphans.size(); ++o) {
+    fresh_children[st->orphan_parent[o]].push_back({-1, st->orphans[o]});
+    orphan_parent[st->orphans[o]] = st->orphan_parent[o];
+  }
+  auto cliqueOf = [&](const Node& n) -> const Clique& {
+    return n.kept != nullptr ? *n.kept : *st->cliques[n.fresh];
+  };
+  auto parentOf = [&](const Node& n) -> Node {  // {-1, nullptr} for a root
+    if (n.kept == nullptr) return {st->clique_parent[n.fresh], nullptr};
+    auto it = orphan_parent.find(n.kept);
+    if (it != orphan_parent.end()) return {it->second, nullptr};
+    return {-1, n.kept->parent};
+  };
+  auto id = [](const Node& n) { return std::make_pair(n.fresh, n.kept); };
+
+  // Every clique in the subtree of a marginalized key's clique must hold only marginalized
+  // frontals (each subtree is walked once).
+  std::set<std::pair<int, const Clique*>> seen;
+  std::vector<Node> walked;
+  for (Key k : st->marg) {
+    auto f = fresh_of.find(k);
+    const Node top = f != fresh_of.end() ? Node{f->second, nullptr} : Node{-1, tree_.cliqueOf(k)};
+    if (top.fresh < 0 && top.kept == nullptr) {
+      return Status(StatusCode::kFailedPrecondition,
+                    "cannot marginalize " + k.toString() + ": it is in no clique");
+    }
+    std::vector<Node> stack = {top};
+    while (!stack.empty()) {
+      const Node n = stack.back();
+      stack.pop_back();
+      if (!seen.insert(id(n)).second) continue;
+      walked.push_back(n);
+      const Clique& c = cliqueOf(n);
+      for (int i = 0; i < c.numFrontals(); ++i) {
+        if (marg.count(c.frontal(i)) == 0) {
+          return Status(StatusCode::kFailedPrecondition,
+                        "cannot marginalize " + k.toString() + ": " + c.frontal(i).toString() +
+                            ", which is kept, is in its clique or below it");
+        }
+      }
+      if (n.kept != nullptr) {
+        for (const auto& child : n.kept->children) stack.push_back({-1, child.get()});
+      } else {
+        for (const Node& child : fresh_children[n.fresh]) stack.push_back(child);
+      }
+    }
+  }
+  for (const Node& n : walked) {
+    const Node p = parentOf(n);
+    if ((p.fresh < 0 && p.kept == nullptr) || seen.count(id(p)) == 0) st->marg_roots.push_back(n);
+  }
+  // Deterministic order: by the first frontal key.
+  std::sort(st->marg_roots.begin(), st->marg_roots.end(), [&](const Node& a, const Node& b) {
+    return cliqueOf(a).frontal(0) < cliqueOf(b).frontal(0);
+  });
 
   // The marginal on each pruned subtree's separator, as the subtree passed it to its
-  // parent. Built before anything changes, so that a failure leaves the solver intact.
-  std::vector<std::unique_ptr<NonlinearFactor>> marginals;
-  for (const Clique* r : roots) {
-    if (r->parent == nullptr) continue;  // a whole tree of marginalized keys: no separator
+  // parent, and its linearization at θ (where the marginal was taken).
+  for (const Node& r : st->marg_roots) {
+    const Node p = parentOf(r);
+    if (p.fresh < 0 && p.kept == nullptr) continue;  // a whole tree of marginalized keys
+    const Clique& c = cliqueOf(r);
+    const std::string where = "the marginal of the subtree of " + c.frontal(0).toString();
     Expected<std::unique_ptr<LinearizedFactor>> f =
-        std::holds_alternative<HessianFactor>(r->marginal)
-            ? LinearizedFactor::fromHessian(std::get<HessianFactor>(r->marginal), theta_)
-            : LinearizedFactor::fromJacobian(std::get<JacobianFactor>(r->marginal), theta_);
+        std::holds_alternative<HessianFactor>(c.marginal)
+            ? LinearizedFactor::fromHessian(std::get<HessianFactor>(c.marginal), theta_)
+        : std::holds_alternative<JacobianFactor>(c.marginal)
+            ? LinearizedFactor::fromJacobian(std::get<JacobianFactor>(c.marginal), theta_)
+            : Expected<std::unique_ptr<LinearizedFactor>>(
+                  Status(StatusCode::kFailedPrecondition, "the clique passed up no marginal"));
     if (!f.isOk()) {
-      return Status(f.status().code(), "marginal of the subtree of " + r->frontal(0).toString() +
-                                           ": " + f.status().message());
+      return Status(f.status().code(), where + ": " + f.status().message());
     }
-    marginals.push_back(std::move(f).value());
+    CachedLinearization linear;
+    const Status ls = detail::linearizeFor(*f.value(), theta_, options_.factorization, &linear);
+    if (!ls.isOk()) return Status(ls.code(), where + " does not linearize: " + ls.message());
+    st->marginals.push_back(std::move(f).value());
+    st->marginal_linear.push_back(std::move(linear));
   }
+  if (options_.marginalization_fault) {
+    CANOPY_RETURN_IF_ERROR(options_.marginalization_fault(st->marg));
+  }
+  st->seconds_marginalize = secondsSince(t0);
+  return Status::ok();
+}
 
+void Isam2::commitMarginalization(Staged* st, const std::vector<Clique*>& fresh,
+                                  Isam2Result* result) {
+  if (st->marg.empty()) return;
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::unordered_set<Key> marg(st->marg.begin(), st->marg.end());
   // Delete every factor on a marginalized key (their information is in the marginals).
   std::vector<FactorSlot> dead;
-  for (Key k : marg) {
+  for (Key k : st->marg) {
     for (FactorSlot s : factorsOf(k)) dead.push_back(s);
   }
   std::sort(dead.begin(), dead.end());
@@ -119,8 +227,10 @@ Status Isam2::marginalizeLeaves(const std::vector<Key>& keys,
     linear_valid_[s] = 0;
     (void)graph_.remove(s);
   }
-  for (Clique* r : roots) tree_.detach(r);
-  for (Key k : marg) {
+  for (const Staged::MargRoot& r : st->marg_roots) {
+    tree_.detach(r.kept != nullptr ? const_cast<Clique*>(r.kept) : fresh[r.fresh]);
+  }
+  for (Key k : st->marg) {
     theta_.erase(k);
     estimate_.erase(k);
     delta_.erase(k);
@@ -131,22 +241,21 @@ Status Isam2::marginalizeLeaves(const std::vector<Key>& keys,
   // The marginals join the graph, their linearization cached: the tree already holds their
   // information (each parent eliminated its child's marginal).
   std::vector<FactorSlot> added;
-  for (auto& f : marginals) {
-    const FactorSlot s = graph_.add(std::move(f));
+  for (std::size_t i = 0; i < st->marginals.size(); ++i) {
+    const FactorSlot s = graph_.add(std::move(st->marginals[i]));
     for (Key k : graph_.at(s)->keys()) variable_index_[k].push_back(s);
     if (linear_cache_.size() <= s) {
       linear_cache_.resize(s + 1);
       linear_valid_.resize(s + 1, 0);
     }
-    CANOPY_CHECK(
-        detail::linearizeFor(*graph_.at(s), theta_, options_.factorization, &linear_cache_[s]).isOk())
-        << "a marginal factor does not linearize at its own linearization point";
+    linear_cache_[s] = std::move(st->marginal_linear[i]);
     linear_valid_[s] = 1;
     added.push_back(s);
   }
-  if (marginal_factor_slots != nullptr) *marginal_factor_slots = std::move(added);
-  if (deleted_factor_slots != nullptr) *deleted_factor_slots = std::move(dead);
-  return Status::ok();
+  result->marginalized_keys = st->marg;
+  result->marginal_factor_slots = std::move(added);
+  result->marginalized_factor_slots = std::move(dead);
+  result->seconds_marginalize = st->seconds_marginalize + secondsSince(t0);
 }
 
 }  // namespace canopy

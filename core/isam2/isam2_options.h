@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <optional>
 #include <unordered_map>
@@ -62,6 +63,10 @@ struct Isam2Options {
   // count: each factor and clique is computed by the same arithmetic whichever thread runs
   // it, and results are combined in a fixed order.
   int threads = 1;
+  // Fault injection, for tests only: when set, called with the keys an update is about to
+  // marginalize, after their marginal factors are built and before anything is committed;
+  // a non-ok status fails the update there, as a marginal that cannot be represented would.
+  std::function<Status(const std::vector<Key>& marginalized)> marginalization_fault;
 };
 
 struct Isam2UpdateParams {
@@ -89,6 +94,12 @@ struct Isam2UpdateParams {
   // needs no re-elimination; and new factors near the newest keys re-eliminate only the
   // path from their oldest key to the root.
   const std::unordered_map<Key, std::int64_t>* order_by_time = nullptr;
+  // Marginalized out exactly (as Isam2::marginalizeLeaves does) in the same transaction as
+  // the update: if the update or the marginalization fails, nothing changes. Each key is in
+  // the solver or new, and must be a leaf of the tree the update leaves (e.g. constrained
+  // into group 0 with everything below it re-eliminated); keys that the update leaves with
+  // no factor are dropped as unused instead.
+  std::vector<Key> marginalize_keys;
 };
 
 struct Isam2KeyDetail {
@@ -112,6 +123,11 @@ struct Isam2Result {
   bool full_reelimination = false;
   std::vector<Key> keys_with_removed_factors;
   std::vector<Key> unused_keys;  // left with no factors, and removed from the system
+  // Of params.marginalize_keys: the keys marginalized (sorted), the slots of the marginal
+  // factors added, and the slots of the factors deleted with the keys.
+  std::vector<Key> marginalized_keys;
+  std::vector<FactorSlot> marginal_factor_slots;
+  std::vector<FactorSlot> marginalized_factor_slots;
   std::optional<double> error_before;
   std::optional<double> error_after;
   std::unordered_map<Key, Isam2KeyDetail> detail;  // when enable_detailed_results
@@ -120,6 +136,7 @@ struct Isam2Result {
   double seconds_ordering = 0.0;     // CCOLAMD + symbolic elimination
   double seconds_eliminate = 0.0;    // numeric elimination of the top
   double seconds_backsubstitute = 0.0;
+  double seconds_marginalize = 0.0;  // building and committing the marginal factors
   // Dogleg only: the trust-region radius after the update and the steps tried.
   double dogleg_delta = 0.0;
   int dogleg_trials = 0;

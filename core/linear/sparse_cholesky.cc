@@ -65,10 +65,18 @@ Status SparseCholesky::analyze(const SparseNormalEquations& system) {
 
 Status SparseCholesky::factorize(const SparseNormalEquations& system,
                                  const Eigen::VectorXd* damping) {
-  CANOPY_CHECK(impl_->L != nullptr && system.dim() == impl_->n) << "factorize before analyze";
+  if (impl_->L == nullptr || system.dim() != impl_->n) {
+    return Status(StatusCode::kFailedPrecondition,
+                  "factorize: the system (" + std::to_string(system.dim()) +
+                      " scalars) was not analyzed first");
+  }
   const double* values = system.values().data();
   if (damping != nullptr) {
-    CANOPY_CHECK(damping->size() == impl_->n) << "damping has " << damping->size() << " entries";
+    if (damping->size() != impl_->n) {
+      return Status(StatusCode::kInvalidArgument,
+                    "factorize: damping has " + std::to_string(damping->size()) +
+                        " entries, the system " + std::to_string(impl_->n));
+    }
     impl_->damped = system.values();
     for (int s = 0; s < impl_->n; ++s) impl_->damped[system.diagonalIndex(s)] += (*damping)[s];
     values = impl_->damped.data();
@@ -93,7 +101,11 @@ Status SparseCholesky::factorize(const SparseNormalEquations& system,
 }
 
 Status SparseCholesky::solve(const Eigen::VectorXd& b, Eigen::VectorXd* x) {
-  CANOPY_CHECK(impl_->L != nullptr && b.size() == impl_->n) << "solve before factorize";
+  if (impl_->L == nullptr || b.size() != impl_->n) {
+    return Status(StatusCode::kFailedPrecondition,
+                  "solve: the right-hand side has " + std::to_string(b.size()) +
+                      " entries and the system was not factorized at that size");
+  }
   cholmod_dense B{};
   B.nrow = static_cast<size_t>(impl_->n);
   B.ncol = 1;

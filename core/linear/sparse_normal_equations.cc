@@ -18,6 +18,7 @@ void SparseNormalEquations::analyzePattern(const std::vector<int>& dims,
   for (int j = 0; j < n; ++j) rows_of[j].push_back(j);
   for (const auto& f : factor_positions) {
     for (int a : f) {
+      // Internal invariant: the batch solver numbers the positions from its own key list.
       CANOPY_CHECK(a >= 0 && a < n) << "factor position " << a << " of " << n;
       for (int b : f) {
         if (a < b) rows_of[b].push_back(a);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <limits>
+#include <map>
 #include <optional>
 #include <string>
 #include <utility>
@@ -137,10 +138,15 @@ FixedLagResult FixedLagSmoother::update(FactorGraph&& new_factors, const Values&
     }
   }
   if (options_.fix_marginal_linearization) params.no_relin_keys = &marginal_keys_;
+  // The update and the marginalization are one Isam2 transaction: the marginal factors are
+  // built from the tree the update is about to leave, before anything is committed, so a
+  // failure of either leaves the solver untouched.
+  params.marginalize_keys = leaving;
 
   const auto t_update = Clock::now();
   result.isam2 = isam_.update(std::move(new_factors), new_values, params);
-  result.seconds_update = secondsSince(t_update);
+  result.seconds_update = secondsSince(t_update) - result.isam2.seconds_marginalize;
+  result.seconds_marginalize = result.isam2.seconds_marginalize;
   if (!result.isam2.status.isOk()) {
     for (const auto& [key, t] : undo) {
       if (t) {
@@ -152,31 +158,48 @@ FixedLagResult FixedLagSmoother::update(FactorGraph&& new_factors, const Values&
     result.status = result.isam2.status;
     return result;
   }
+  // Committed: the smoother's own bookkeeping follows (nothing below can fail).
   latest_ = latest;
   result.new_factor_slots = result.isam2.new_factor_slots;
   result.factors_removed_by_user = static_cast<int>(remove_slots.size());
+  result.marginalized_keys = result.isam2.marginalized_keys;
+  result.marginal_factor_slots = result.isam2.marginal_factor_slots;
+  result.removed_factor_slots = result.isam2.marginalized_factor_slots;
   for (FactorSlot s : remove_slots) eraseMarginalSlot(s);
   for (Key k : result.isam2.unused_keys) eraseTimestamp(k);
-
-  // Marginalize what left the window (keys the update dropped as unused are already gone).
-  const auto t_marg = Clock::now();
-  for (Key k : leaving) {
-    if (isam_.linearizationPoint().exists(k)) result.marginalized_keys.push_back(k);
-  }
-  result.status = isam_.marginalizeLeaves(result.marginalized_keys, &result.marginal_factor_slots,
-                                          &result.removed_factor_slots);
-  result.seconds_marginalize = secondsSince(t_marg);
-  if (result.status.isOk()) {
-    for (FactorSlot s : result.removed_factor_slots) eraseMarginalSlot(s);
-    for (FactorSlot s : result.marginal_factor_slots) addMarginalSlot(s);
-    for (Key k : result.marginalized_keys) eraseTimestamp(k);
-  } else {
-    result.marginalized_keys.clear();
-  }
+  for (FactorSlot s : result.removed_factor_slots) eraseMarginalSlot(s);
+  for (FactorSlot s : result.marginal_factor_slots) addMarginalSlot(s);
+  for (Key k : result.marginalized_keys) eraseTimestamp(k);
   last_isam2_ = result.isam2;
   result.cliques = isam_.bayesTree().numCliques();
   result.seconds_total = secondsSince(t0);
   return result;
+}
+
+void FixedLagSmoother::writeState(std::ostream* out_ptr) const {
+  std::ostream& out = *out_ptr;
+  isam_.writeState(out_ptr);
+  out << "lag " << options_.lag_ns << " latest " << latest_ << "\n";
+  const std::map<Key, std::int64_t> stamps(timestamps_.begin(), timestamps_.end());
+  out << "timestamps " << stamps.size() << "\n";
+  for (const auto& [key, t] : stamps) out << "  " << key << " " << t << "\n";
+  out << "by time " << by_time_.size() << "\n";
+  for (const auto& [t, key] : by_time_) out << "  " << t << " " << key << "\n";
+  const std::map<FactorSlot, std::vector<Key>> slots(marginal_slots_.begin(),
+                                                     marginal_slots_.end());
+  out << "marginal slots " << slots.size() << "\n";
+  for (const auto& [slot, keys] : slots) {
+    out << "  " << slot;
+    for (Key k : keys) out << " " << k;
+    out << "\n";
+  }
+  const std::map<Key, int> refs(marginal_key_refs_.begin(), marginal_key_refs_.end());
+  out << "marginal keys " << refs.size() << " " << marginal_keys_.size() << "\n";
+  for (const auto& [key, n] : refs) {
+    out << "  " << key << " " << n << (marginal_keys_.count(key) != 0 ? "" : " unfrozen") << "\n";
+  }
+  out << "last isam2 update " << last_isam2_.status.toString() << " "
+      << last_isam2_.new_factor_slots.size() << " new, " << last_isam2_.cliques << " cliques\n";
 }
 
 }  // namespace canopy

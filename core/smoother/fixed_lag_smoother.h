@@ -16,6 +16,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <ostream>
 #include <set>
 #include <utility>
 #include <unordered_map>
@@ -43,7 +44,7 @@ struct FixedLagSmootherOptions {
 
 struct FixedLagResult {
   Status status;
-  Isam2Result isam2;                         // of the update (before marginalization)
+  Isam2Result isam2;                         // of the update and its marginalization
   std::vector<FactorSlot> new_factor_slots;  // the smoother's slot of each new factor, in order
   std::vector<Key> marginalized_keys;
   std::vector<FactorSlot> marginal_factor_slots;  // linear marginal factors added
@@ -98,6 +99,10 @@ class FixedLagSmoother {
   const FactorGraph& factors() const { return isam_.factors(); }
   const Isam2& isam2() const { return isam_; }
   const Isam2Result& lastIsam2Result() const { return last_isam2_; }
+  // An exact text image of the whole state (Isam2::writeState, then the timestamps and their
+  // time index, the marginal slots and key counts, the lag): for tests that compare states
+  // bit for bit.
+  void writeState(std::ostream* out) const;
 
  private:
   Status validate(const Values& new_values, const KeyTimestamps& timestamps) const;

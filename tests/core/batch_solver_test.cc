@@ -323,7 +323,7 @@ TEST(BatchSolver, UnconstrainedGaugeIsAStatusForGaussNewton) {
   options.method = BatchOptions::Method::kGaussNewton;
   // Perturb so that the gradient is not zero and a solve is attempted.
   const Pose3::Tangent kick = Pose3::Tangent::Constant(0.1);
-  values.boxplusInPlace(X(1), kick.data());
+  EXPECT_TRUE(values.boxplusInPlace(X(1), kick.data()).isOk());
   const Values before = values;
   const BatchSummary s = optimizeBatch(graph, options, &values);
   EXPECT_EQ(s.status.code(), StatusCode::kNotPositiveDefinite) << s.status.toString();

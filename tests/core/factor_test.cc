@@ -42,7 +42,7 @@ NoiseModel denseNoise(std::mt19937& rng, int dim) {
 
 Values perturbed(const Values& values, Key key, const Eigen::VectorXd& delta) {
   Values out = values;
-  out.boxplusInPlace(key, delta.data());
+  EXPECT_TRUE(out.boxplusInPlace(key, delta.data()).isOk());
   return out;
 }
 
@@ -395,14 +395,19 @@ TEST(VectorFactors, WrongSizeVectorIsAnError) {
   expectStatus(between, values, StatusCode::kInvalidArgument, "w0");
 }
 
-TEST(VectorFactors, NoiseDimensionMismatchFiresCheck) {
-  CheckFailureHandler previous =
-      setCheckFailureHandler([](const std::string& m) { throw std::runtime_error(m); });
-  EXPECT_THROW((void)VectorPriorFactor(Key('w', 0), Eigen::VectorXd::Zero(3), NoiseModel::unit(2)),
-               std::runtime_error);
-  EXPECT_THROW((void)VectorBetweenFactor(Key('w', 0), Key('w', 1), Eigen::VectorXd::Zero(3), NoiseModel::unit(4)),
-               std::runtime_error);
-  setCheckFailureHandler(previous);
+// A noise model that does not fit the residual is an input error, not an abort: the factor
+// reports it from every evaluation (and Isam2 refuses it when it is added).
+TEST(VectorFactors, NoiseDimensionMismatchIsAStatus) {
+  Values values;
+  ASSERT_TRUE(values.insert(Key('w', 0), Eigen::VectorXd(Eigen::VectorXd::Zero(3))).isOk());
+  ASSERT_TRUE(values.insert(Key('w', 1), Eigen::VectorXd(Eigen::VectorXd::Zero(3))).isOk());
+  const VectorPriorFactor prior(Key('w', 0), Eigen::VectorXd::Zero(3), NoiseModel::unit(2));
+  const VectorBetweenFactor between(Key('w', 0), Key('w', 1), Eigen::VectorXd::Zero(3),
+                                    NoiseModel::unit(4));
+  EXPECT_EQ(prior.construction().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(between.construction().code(), StatusCode::kInvalidArgument);
+  expectStatus(prior, values, StatusCode::kInvalidArgument, "w0");
+  expectStatus(between, values, StatusCode::kInvalidArgument, "w1");
 }
 
 // ---- robust factors ---------------------------------------------------------------------
@@ -601,12 +606,18 @@ TEST(FixedSizeFactor, UndefinedResidualContributesNothing) {
   EXPECT_TRUE(jf.matrix().isZero(0.0));
 }
 
-TEST(FixedSizeFactor, NoiseDimensionMismatchFiresCheck) {
-  CheckFailureHandler previous =
-      setCheckFailureHandler([](const std::string& m) { throw std::runtime_error(m); });
-  EXPECT_THROW((void)PriorFactor<Pose3>(X(0), Pose3(), NoiseModel::unit(3)), std::runtime_error);
-  EXPECT_THROW((void)BetweenFactor<Rot3>(X(0), X(1), Rot3(), NoiseModel::unit(6)), std::runtime_error);
-  setCheckFailureHandler(previous);
+TEST(FixedSizeFactor, NoiseDimensionMismatchIsAStatus) {
+  Values values;
+  ASSERT_TRUE(values.insert(X(0), Pose3()).isOk());
+  const PriorFactor<Pose3> prior(X(0), Pose3(), NoiseModel::unit(3));
+  EXPECT_EQ(prior.construction().code(), StatusCode::kInvalidArgument);
+  double e = 0.0;
+  EXPECT_EQ(prior.error(values, &e).code(), StatusCode::kInvalidArgument);
+  JacobianFactor jf;
+  EXPECT_EQ(prior.linearize(values, &jf).code(), StatusCode::kInvalidArgument);
+  const BetweenFactor<Rot3> between(X(0), X(1), Rot3(), NoiseModel::unit(6));
+  EXPECT_FALSE(between.construction().isOk());
+  EXPECT_NE(between.construction().message().find("dimension 6"), std::string::npos);
 }
 
 }  // namespace

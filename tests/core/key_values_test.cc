@@ -374,12 +374,12 @@ TEST(Values, BoxplusInPlaceMatchesTraits) {
   const Vector6 db = test::randomVector<6>(rng, 0.5);
   const Vector9 d9 = test::randomVector<9>(rng, 0.5);
   const Eigen::Vector3d dv = test::randomVector<3>(rng, 0.5);
-  values.boxplusInPlace(X(0), d6.data());
-  values.boxplusInPlace(Key('r', 0), d3.data());
-  values.boxplusInPlace(V(0), dv.data());
-  values.boxplusInPlace(Key('w', 0), d5.data());
-  values.boxplusInPlace(B(0), db.data());
-  values.boxplusInPlace(Key('n', 0), d9.data());
+  EXPECT_TRUE(values.boxplusInPlace(X(0), d6.data()).isOk());
+  EXPECT_TRUE(values.boxplusInPlace(Key('r', 0), d3.data()).isOk());
+  EXPECT_TRUE(values.boxplusInPlace(V(0), dv.data()).isOk());
+  EXPECT_TRUE(values.boxplusInPlace(Key('w', 0), d5.data()).isOk());
+  EXPECT_TRUE(values.boxplusInPlace(B(0), db.data()).isOk());
+  EXPECT_TRUE(values.boxplusInPlace(Key('n', 0), d9.data()).isOk());
 
   EXPECT_TRUE(values.at<Pose3>(X(0)).isApprox(T.boxplus(d6), 1e-15));
   EXPECT_TRUE(values.at<Rot3>(Key('r', 0)).isApprox(R.boxplus(d3), 1e-15));
@@ -394,13 +394,12 @@ TEST(Values, BoxplusInPlaceMatchesTraits) {
   EXPECT_TRUE(std::get<Pose3>(value).isApprox(T.boxplus(d6), 1e-15));
 }
 
-TEST(Values, BoxplusInPlaceOnMissingKeyFiresCheck) {
-  ThrowingCheckHandler handler;
+TEST(Values, BoxplusInPlaceOnMissingKeyIsNotFound) {
   Values values;
   const Vector6 d = Vector6::Zero();
-  const std::string msg = checkMessage([&] { values.boxplusInPlace(X(5), d.data()); });
-  EXPECT_FALSE(msg.empty());
-  EXPECT_TRUE(contains(msg, "x5")) << msg;
+  const Status s = values.boxplusInPlace(X(5), d.data());
+  EXPECT_EQ(s.code(), StatusCode::kNotFound);
+  EXPECT_TRUE(contains(s.message(), "x5")) << s.message();
 }
 
 TEST(Values, CopiesAreIndependent) {
@@ -408,7 +407,7 @@ TEST(Values, CopiesAreIndependent) {
   ASSERT_TRUE(a.insert(V(0), Eigen::Vector3d(1, 1, 1)).isOk());
   Values b = a;
   const Eigen::Vector3d d(1, 0, 0);
-  b.boxplusInPlace(V(0), d.data());
+  EXPECT_TRUE(b.boxplusInPlace(V(0), d.data()).isOk());
   EXPECT_EQ(a.at<Eigen::Vector3d>(V(0)), Eigen::Vector3d(1, 1, 1));
   EXPECT_EQ(b.at<Eigen::Vector3d>(V(0)), Eigen::Vector3d(2, 1, 1));
 }

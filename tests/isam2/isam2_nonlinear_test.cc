@@ -94,7 +94,7 @@ DenseStep denseGaussNewtonStep(const FactorGraph& graph, const Values& theta) {
   }
   const Eigen::VectorXd delta = out.H.llt().solve(out.g);
   out.stepped = theta;
-  for (Key k : keys) out.stepped.boxplusInPlace(k, delta.data() + out.offsets.at(k));
+  for (Key k : keys) EXPECT_TRUE(out.stepped.boxplusInPlace(k, delta.data() + out.offsets.at(k)).isOk());
   return out;
 }
 

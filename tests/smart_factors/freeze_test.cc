@@ -56,7 +56,7 @@ TEST(Freeze, FrozenFactorIsTheLinearizationAtX0) {
     auto diff = [&](double t) {
       Values x = x0;
       const Eigen::VectorXd d = t * dir;
-      for (int i = 0; i < smart->numViews(); ++i) x.boxplusInPlace(X(i), d.data() + 6 * i);
+      for (int i = 0; i < smart->numViews(); ++i) EXPECT_TRUE(x.boxplusInPlace(X(i), d.data() + 6 * i).isOk());
       double a = 0.0, b = 0.0;
       EXPECT_TRUE(smart->error(x, &a).isOk());
       EXPECT_TRUE(f.error(x, &b).isOk());

@@ -211,7 +211,7 @@ TEST(SmartStereoFactor, GradientIsTheNumericalGradientOfTheError) {
     ASSERT_TRUE(factor->linearizeHessian(c.values, &h).isOk());
     const auto error_at = [&](const Eigen::VectorXd& delta) {
       Values v = c.values;
-      for (int i = 0; i < m; ++i) v.boxplusInPlace(X(i), delta.data() + 6 * i);
+      for (int i = 0; i < m; ++i) EXPECT_TRUE(v.boxplusInPlace(X(i), delta.data() + 6 * i).isOk());
       double e = 0.0;
       EXPECT_TRUE(factor->error(v, &e).isOk());
       return Eigen::Matrix<double, 1, 1>(e);
@@ -381,13 +381,13 @@ TEST(SmartStereoFactor, RetriangulatesOnlyWhenPosesMoveBeyondTheThreshold) {
   // A move below the threshold keeps the point...
   Eigen::Matrix<double, 6, 1> small;
   small << 0, 0, 0, 2e-4, 0, 0;
-  v.boxplusInPlace(X(1), small.data());
+  EXPECT_TRUE(v.boxplusInPlace(X(1), small.data()).isOk());
   ASSERT_TRUE(factor->triangulate(v).isOk());
   EXPECT_EQ(factor->point(), p0);
   // ...one above it re-triangulates.
   Eigen::Matrix<double, 6, 1> large;
   large << 0, 0, 0, 0.05, 0, 0;
-  v.boxplusInPlace(X(1), large.data());
+  EXPECT_TRUE(v.boxplusInPlace(X(1), large.data()).isOk());
   ASSERT_TRUE(factor->triangulate(v).isOk());
   EXPECT_GT((factor->point() - p0).norm(), 1e-6);
 }

@@ -13,3 +13,5 @@ canopy_add_test(canopy_test_fixed_lag_memory SOURCES fixed_lag_memory_test.cc LA
                 LIBS canopy::datasets TIMEOUT 900)
 canopy_add_test(canopy_test_fixed_lag_locality SOURCES fixed_lag_locality_test.cc
                 LABELS smoother unit)
+canopy_add_test(canopy_test_fixed_lag_transaction SOURCES fixed_lag_transaction_test.cc
+                LABELS smoother isam2 faults unit)

@@ -27,9 +27,9 @@ void expectJacobiansMatch(const NonlinearFactor& f, const Values& values, double
       const double h = 1e-6;
       d[j] = h;
       Values plus = values, minus = values;
-      plus.boxplusInPlace(k, d.data());
+      EXPECT_TRUE(plus.boxplusInPlace(k, d.data()).isOk());
       d[j] = -h;
-      minus.boxplusInPlace(k, d.data());
+      EXPECT_TRUE(minus.boxplusInPlace(k, d.data()).isOk());
       JacobianFactor jp, jm;
       ASSERT_TRUE(f.linearize(plus, &jp).isOk());
       ASSERT_TRUE(f.linearize(minus, &jm).isOk());

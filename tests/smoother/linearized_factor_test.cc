@@ -34,8 +34,8 @@ JacobianFactor randomJacobian(std::mt19937& rng, int rows) {
 // x0 moved by (δa, δp) on the right: x ⊟ x0 = δ exactly for both types.
 Values moved(const Values& x0, const Eigen::VectorXd& d) {
   Values x = x0;
-  x.boxplusInPlace(a, d.data());
-  x.boxplusInPlace(p, d.data() + 3);
+  EXPECT_TRUE(x.boxplusInPlace(a, d.data()).isOk());
+  EXPECT_TRUE(x.boxplusInPlace(p, d.data() + 3).isOk());
   return x;
 }
 

@@ -1,0 +1,63 @@
+// Isam2::Staged: what an update computes before it changes the solver (isam2.cc), and the
+// marginalization committed with it (isam2_marginalize.cc). Internal to the Isam2 sources.
+#pragma once
+
+#include <memory>
+#include <unordered_set>
+#include <utility>
+#include <vector>
+
+#include "core/isam2/isam2.h"
+
+namespace canopy {
+
+// Everything an update computes before it changes the solver, so that a failure can be
+// undone: θ of relinearized variables (with their old values), the new variables, the
+// linear factors of the top, and the new cliques.
+struct Isam2::Staged {
+  const Isam2UpdateParams* params = nullptr;
+  const Values* new_values = nullptr;
+  std::vector<std::unique_ptr<NonlinearFactor>> new_factors;
+  std::vector<Key> new_keys;
+  std::unordered_set<FactorSlot> removed;
+  std::unordered_set<Key> relin;
+  std::vector<std::pair<Key, Value>> theta_undo;
+  std::vector<Key> observed;  // keys of new factors
+  std::vector<Key> marked;
+  std::vector<Key> affected;
+  bool full = false;
+
+  // Linear factors of the top: existing slots (cached or relinearized) and new factors.
+  std::vector<FactorSlot> top_slots;
+  std::vector<CachedLinearization> top_slot_linear;  // parallel to top_slots, where fresh
+  std::vector<char> top_slot_fresh;
+  std::vector<CachedLinearization> new_linear;  // parallel to new_factors
+
+  std::vector<const Clique*> orphans;  // subtrees that survive
+  std::vector<Key> order;              // eliminated variables, in elimination order
+  std::vector<Key> unused_keys;
+  std::vector<std::unique_ptr<Clique>> cliques;  // new cliques, children before parents
+  std::vector<int> clique_parent;                // index into cliques, -1 for a root
+  std::vector<int> orphan_parent;                // index into cliques, per orphan
+  int factors_recalculated = 0;
+
+  // The marginalization committed with the update: params->marginalize_keys without the
+  // keys the update drops as unused, sorted; the tops of the subtrees to prune (a staged
+  // clique by index, or a clique of the current tree that the update keeps); the marginal
+  // factors of those with a parent, and their linearizations.
+  struct MargRoot {
+    int fresh = -1;
+    const Clique* kept = nullptr;
+  };
+  std::vector<Key> marg;
+  std::vector<MargRoot> marg_roots;
+  std::vector<std::unique_ptr<NonlinearFactor>> marginals;
+  std::vector<CachedLinearization> marginal_linear;
+  double seconds_marginalize = 0.0;
+
+  double seconds_relinearize = 0.0;
+  double seconds_ordering = 0.0;
+  double seconds_eliminate = 0.0;
+};
+
+}  // namespace canopy

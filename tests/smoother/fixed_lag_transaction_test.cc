@@ -1,0 +1,172 @@
+// FixedLagSmoother::update is a transaction: when the marginalization that follows the
+// update fails (injected through Isam2Options::marginalization_fault, where the marginal
+// factors are built), the whole state is bit for bit what it was before the call, and the
+// same update then succeeds with the same result as on a smoother that never failed. Also
+// Isam2::marginalizeLeaves on keys that are not leaves: its re-elimination is undone too.
+#include <gtest/gtest.h>
+
+#include <memory>
+#include <random>
+#include <sstream>
+#include <string>
+
+#include "core/isam2/isam2.h"
+#include "core/smoother/fixed_lag_smoother.h"
+#include "tests/smoother/linear_window.h"
+
+namespace canopy::test {
+namespace {
+
+constexpr std::int64_t kMs = 1'000'000;
+constexpr int kDim = 2;
+Key x(int i) { return Key('x', i); }
+
+std::string stateOf(const FixedLagSmoother& s) {
+  std::ostringstream out;
+  s.writeState(&out);
+  return out.str();
+}
+
+std::string stateOf(const Isam2& isam) {
+  std::ostringstream out;
+  isam.writeState(&out);
+  return out.str();
+}
+
+// A smoother whose marginalization fails while *fail is set.
+FixedLagSmoother makeSmoother(const bool* fail) {
+  FixedLagSmootherOptions o;
+  o.lag_ns = 300 * kMs;
+  o.isam2.wildfire_threshold = 0.0;
+  o.isam2.marginalization_fault = [fail](const std::vector<Key>& keys) {
+    return *fail ? Status(StatusCode::kNonFinite,
+                          "injected: the marginal of " + keys.front().toString() + " is not finite")
+                 : Status::ok();
+  };
+  return FixedLagSmoother(o);
+}
+
+// One update, the same for every smoother fed the same `seed`: frame k (a between factor
+// from k-1, a cross factor from k-3 while it is in the window), the slots in `remove`, re-stamps in `restamp`.
+FixedLagResult step(FixedLagSmoother* s, int k, std::uint32_t seed,
+                    const std::vector<FactorSlot>& remove = {},
+                    const KeyTimestamps& restamp = {}) {
+  std::mt19937 rng(seed);
+  FactorGraph g;
+  Values v;
+  KeyTimestamps t = restamp;
+  g.add(k == 0 ? randomPrior(rng, x(0), kDim) : randomBetween(rng, x(k - 1), x(k), kDim));
+  if (k >= 3 && s->isam2().linearizationPoint().exists(x(k - 3))) g.add(randomLinearFactor(rng, {x(k - 3), x(k)}, {kDim, kDim}, 2));
+  EXPECT_TRUE(v.insert(x(k), Eigen::VectorXd::Zero(kDim).eval()).isOk());
+  t[x(k)] = k * 100 * kMs;
+  return s->update(std::move(g), v, t, remove);
+}
+
+void expectSameEstimate(const FixedLagSmoother& a, const FixedLagSmoother& b) {
+  ASSERT_EQ(a.estimate().size(), b.estimate().size());
+  for (const auto& [key, value] : a.estimate()) {
+    const Value* other = b.estimate().findValue(key);
+    ASSERT_NE(other, nullptr) << key;
+    EXPECT_TRUE(identical(value, *other)) << key;
+  }
+}
+
+// Runs `update` on `failing` with the fault on: it must fail with the injected status and
+// change nothing. Then without the fault on both smoothers: same success, same estimate.
+template <class Update>
+void failThenSucceed(FixedLagSmoother* failing, FixedLagSmoother* clean, bool* fail,
+                     const Update& update, const char* what, bool forced_leaves = false) {
+  SCOPED_TRACE(what);
+  const std::string before = stateOf(*failing);
+  *fail = true;
+  const FixedLagResult bad = update(failing);
+  *fail = false;
+  ASSERT_EQ(bad.status.code(), StatusCode::kNonFinite) << bad.status.toString();
+  EXPECT_NE(bad.status.message().find("injected"), std::string::npos) << bad.status.message();
+  EXPECT_TRUE(bad.marginalized_keys.empty());
+  EXPECT_EQ(failing->isam2().checkInvariants(), "");
+  EXPECT_EQ(stateOf(*failing), before);  // bit for bit, addresses of factors and cliques too
+
+  const FixedLagResult good = update(failing);
+  ASSERT_TRUE(good.status.isOk()) << good.status.toString();
+  const FixedLagResult twin = update(clean);
+  ASSERT_TRUE(twin.status.isOk()) << twin.status.toString();
+  EXPECT_FALSE(good.marginalized_keys.empty());
+  EXPECT_EQ(good.forced_leaves, forced_leaves);
+  EXPECT_EQ(good.marginalized_keys, twin.marginalized_keys);
+  EXPECT_EQ(good.new_factor_slots, twin.new_factor_slots);
+  EXPECT_EQ(good.marginal_factor_slots, twin.marginal_factor_slots);
+  EXPECT_EQ(failing->isam2().checkInvariants(), "");
+  expectSameEstimate(*failing, *clean);
+  EXPECT_EQ(failing->timestamps(), clean->timestamps());
+}
+
+TEST(FixedLagTransaction, FailedMarginalizationChangesNothing) {
+  bool fail = false;
+  const bool never = false;
+  FixedLagSmoother failing = makeSmoother(&fail);
+  FixedLagSmoother clean = makeSmoother(&never);
+  int k = 0;
+  for (; k < 6; ++k) {
+    ASSERT_TRUE(step(&failing, k, 100 + k).status.isOk());
+    ASSERT_TRUE(step(&clean, k, 100 + k).status.isOk());
+  }
+  // A frame whose timestamp pushes the oldest key out of the window.
+  failThenSucceed(&failing, &clean, &fail, [&](FixedLagSmoother* s) { return step(s, k, 100 + k); },
+                  "plain");
+  ++k;
+  // The same, with a user factor removed in the update (the cross factor of the last frame).
+  const FactorSlot cross = failing.isam2().factorsOf(x(k - 1)).back();
+  ASSERT_EQ(cross, clean.isam2().factorsOf(x(k - 1)).back());
+  failThenSucceed(&failing, &clean, &fail,
+                  [&](FixedLagSmoother* s) { return step(s, k, 100 + k, {cross}); }, "removal");
+  ++k;
+  // A re-stamp and a lag change together (the keys leaving are not leaves: the update
+  // forces them into its re-eliminated top, and that re-elimination is undone as well).
+  failing.setLag(250 * kMs);
+  clean.setLag(250 * kMs);
+  failThenSucceed(&failing, &clean, &fail,
+                  [&](FixedLagSmoother* s) { return step(s, k, 100 + k, {}, {{x(k - 1), 0}}); },
+                  "re-stamp and lag change", /*forced_leaves=*/true);
+  ++k;
+  // And it goes on.
+  for (; k < 14; ++k) {
+    const FixedLagResult r = step(&failing, k, 100 + k);
+    ASSERT_TRUE(r.status.isOk()) << r.status.toString();
+    ASSERT_TRUE(step(&clean, k, 100 + k).status.isOk());
+    EXPECT_EQ(failing.isam2().checkInvariants(), "");
+    expectSameEstimate(failing, clean);
+  }
+}
+
+TEST(FixedLagTransaction, Isam2MarginalizeLeavesUndoesItsReelimination) {
+  bool fail = false;
+  Isam2Options o;
+  o.marginalization_fault = [&fail](const std::vector<Key>&) {
+    return fail ? Status(StatusCode::kNonFinite, "injected") : Status::ok();
+  };
+  Isam2 isam(o);
+  std::mt19937 rng(9);
+  FactorGraph g;
+  Values v;
+  for (int k = 0; k < 8; ++k) {
+    g.add(k == 0 ? randomPrior(rng, x(0), kDim) : randomBetween(rng, x(k - 1), x(k), kDim));
+    ASSERT_TRUE(v.insert(x(k), Eigen::VectorXd::Zero(kDim).eval()).isOk());
+  }
+  ASSERT_TRUE(isam.update(std::move(g), v).status.isOk());
+  // x3 sits in the middle of the chain: not a leaf, so a re-elimination comes first.
+  std::vector<Key> below;
+  ASSERT_FALSE(isam.leafSubtreeKeys({x(3)}, &below));
+  const std::string before = stateOf(isam);
+  fail = true;
+  EXPECT_EQ(isam.marginalizeLeaves({x(3)}).code(), StatusCode::kNonFinite);
+  EXPECT_EQ(stateOf(isam), before);
+  EXPECT_EQ(isam.checkInvariants(), "");
+  fail = false;
+  ASSERT_TRUE(isam.marginalizeLeaves({x(3)}).isOk());
+  EXPECT_FALSE(isam.linearizationPoint().exists(x(3)));
+  EXPECT_EQ(isam.checkInvariants(), "");
+}
+
+}  // namespace
+}  // namespace canopy::test
