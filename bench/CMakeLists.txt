@@ -26,3 +26,5 @@ endif()
 add_executable(canopy_bench_datasets bench_datasets.cc evaluation_part.cc)
 target_link_libraries(canopy_bench_datasets PRIVATE canopy::datasets canopy_warnings)
 target_compile_definitions(canopy_bench_datasets PRIVATE CANOPY_DATA_DIR="${CANOPY_DATA_DIR}")
+# canopy_bench_fuzz_smoother (bench_fuzz_smoother.cc) is defined in tests/smoother: it runs
+# the smoother fuzz of the tests, and needs GoogleTest.

@@ -15,3 +15,10 @@ canopy_add_test(canopy_test_fixed_lag_locality SOURCES fixed_lag_locality_test.c
                 LABELS smoother unit)
 canopy_add_test(canopy_test_fixed_lag_transaction SOURCES fixed_lag_transaction_test.cc
                 LABELS smoother isam2 faults unit)
+canopy_add_test(canopy_test_fixed_lag_fuzz SOURCES fixed_lag_fuzz_test.cc LABELS smoother faults)
+# The same fuzz at benchmark length (100 000 updates by default), one JSON line; in bin/ with
+# the other benchmarks.
+if(CANOPY_BUILD_BENCHMARKS)
+  add_executable(canopy_bench_fuzz_smoother ${PROJECT_SOURCE_DIR}/bench/bench_fuzz_smoother.cc)
+  target_link_libraries(canopy_bench_fuzz_smoother PRIVATE canopy::core GTest::gtest canopy_warnings)
+endif()

@@ -1,7 +1,10 @@
-// Memory bounded by the window: 100 000 updates of a small VIO-shaped stream (not `unit`:
-// seconds natively). The number of factor slots, values, timestamps and cliques must stop
-// growing after warm-up; the process's resident memory is reported (not asserted: the
-// allocator may keep freed pages).
+// Memory bounded by the window: 100 000 updates of a small, deterministic VIO-shaped stream
+// (not `unit`: seconds natively). The number of factor slots, values, timestamps and cliques
+// must stop growing after warm-up, and the solver stays consistent (checked every 1000
+// updates); the process's resident memory is reported (not asserted: the allocator may keep
+// freed pages). This is a memory test, not a fuzz: the randomized stream with faults,
+// re-stamps and lag changes checked against the exact answer is fixed_lag_fuzz_test.cc (and
+// canopy_bench_fuzz_smoother for 100 000 updates).
 #include <gtest/gtest.h>
 
 #include <fstream>
@@ -45,6 +48,9 @@ TEST(FixedLagMemory, CountsStayFlatOverOneHundredThousandUpdates) {
     const std::size_t values = smoother.isam2().linearizationPoint().size();
     const std::size_t stamps = smoother.timestamps().size();
     const int cliques = smoother.isam2().bayesTree().numCliques();
+    if (k % 1000 == 0) {
+      ASSERT_EQ(smoother.isam2().checkInvariants(), "") << "update " << k;
+    }
     if (k < kWarmup) {
       max_slots = std::max(max_slots, slots);
       max_values = std::max(max_values, values);

@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <map>
 #include <memory>
@@ -24,16 +25,28 @@ namespace canopy::test {
 class SmootherTwin {
  public:
   SmootherTwin(std::int64_t lag_ns, bool keep_full_history,
-               Factorization factorization = Factorization::kCholesky)
-      : smoother_(options(lag_ns, factorization)), keep_full_(keep_full_history) {}
+               Factorization factorization = Factorization::kCholesky,
+               std::function<Status(const std::vector<Key>&)> marginalization_fault = {})
+      : smoother_(options(lag_ns, factorization, std::move(marginalization_fault))),
+        keep_full_(keep_full_history) {}
 
-  static FixedLagSmootherOptions options(std::int64_t lag_ns, Factorization factorization) {
+  static FixedLagSmootherOptions options(
+      std::int64_t lag_ns, Factorization factorization,
+      std::function<Status(const std::vector<Key>&)> marginalization_fault = {}) {
     FixedLagSmootherOptions o;
     o.lag_ns = lag_ns;
     o.isam2.factorization = factorization;
     o.isam2.wildfire_threshold = 0.0;
+    o.isam2.marginalization_fault = std::move(marginalization_fault);
     return o;
   }
+
+  // A factor for the smoother (any factor linear in vector values) with the same residual
+  // written as a LinearTestFactor, for the references.
+  struct Factor {
+    std::unique_ptr<NonlinearFactor> factor;
+    std::unique_ptr<LinearTestFactor> reference;
+  };
 
   struct NewKey {
     Key key;
@@ -45,18 +58,30 @@ class SmootherTwin {
   // One update. Returns the smoother's result; on success the references follow.
   FixedLagResult update(std::vector<std::unique_ptr<LinearTestFactor>> factors,
                         const std::vector<NewKey>& new_keys,
-                        const std::vector<FactorSlot>& remove = {}) {
+                        const std::vector<FactorSlot>& remove = {},
+                        const KeyTimestamps& restamp = {}) {
+    std::vector<Factor> pairs;
+    for (auto& f : factors) {
+      auto copy = std::make_unique<LinearTestFactor>(f->keys(), f->A(), f->z());
+      pairs.push_back({std::move(f), std::move(copy)});
+    }
+    return update(std::move(pairs), new_keys, remove, restamp);
+  }
+
+  // The same with factors of any kind; `restamp` gives existing keys new timestamps.
+  FixedLagResult update(std::vector<Factor> factors, const std::vector<NewKey>& new_keys,
+                        const std::vector<FactorSlot>& remove, const KeyTimestamps& restamp) {
     FactorGraph graph;
     Values values;
-    KeyTimestamps stamps;
+    KeyTimestamps stamps = restamp;
     std::vector<std::unique_ptr<LinearTestFactor>> copies;
     for (const NewKey& n : new_keys) {
       EXPECT_TRUE(values.insert(n.key, Eigen::VectorXd::Zero(n.dim).eval()).isOk());
       if (n.has_timestamp) stamps[n.key] = n.t_ns;
     }
     for (auto& f : factors) {
-      copies.push_back(std::make_unique<LinearTestFactor>(f->keys(), f->A(), f->z()));
-      graph.add(std::move(f));
+      copies.push_back(std::move(f.reference));
+      graph.add(std::move(f.factor));
     }
     FixedLagResult r = smoother_.update(std::move(graph), values, stamps, remove);
     if (!r.status.isOk()) return r;
@@ -67,6 +92,7 @@ class SmootherTwin {
       if (keep_full_) full_.addKey(n.key, n.dim);
       if (n.has_timestamp) stamps_[n.key] = n.t_ns;
     }
+    for (const auto& [k, t] : restamp) stamps_[k] = t;
     for (const auto& [k, t] : stamps_) latest_ = std::max(latest_, t);
     for (FactorSlot s : remove) {
       const LinearTestFactor& f = *live_.at(s);
@@ -94,6 +120,7 @@ class SmootherTwin {
       uses_.erase(k);
       stamps_.erase(k);
       dropped_.insert(k);
+      gone_since_check_.push_back(k);
     }
     // Keys older than the newest timestamp minus the lag leave the window.
     std::vector<Key> leaving;
@@ -126,6 +153,7 @@ class SmootherTwin {
         uses_.erase(k);
         stamps_.erase(k);
         marginalized_.insert(k);
+        gone_since_check_.push_back(k);
       }
     }
     return r;
@@ -154,8 +182,10 @@ class SmootherTwin {
         EXPECT_LT(relativeError(cov, full_.covariance(k)), tol) << k;
       }
     }
-    for (Key m : marginalized_) expectGone(m);
-    for (Key m : dropped_) expectGone(m);
+    // Each key that left is looked for once, at the first check after it left (a full sweep
+    // over the history would make long runs quadratic).
+    for (Key m : gone_since_check_) expectGone(m);
+    gone_since_check_.clear();
     EXPECT_EQ(s.timestamps().size(), stamps_.size());
   }
 
@@ -194,6 +224,7 @@ class SmootherTwin {
   std::int64_t latest_ = std::numeric_limits<std::int64_t>::min();
   std::set<Key> marginalized_;
   std::set<Key> dropped_;
+  std::vector<Key> gone_since_check_;
   std::set<Key> has_marginal_;
 };
 
