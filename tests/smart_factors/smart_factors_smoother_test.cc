@@ -6,8 +6,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <memory>
 #include <random>
+#include <string>
 #include <unordered_set>
 #include <vector>
 
@@ -179,15 +181,20 @@ TEST(SmartFactorsSmoother, SmartFactorsLeaveWithTheWindow) {
   }
 }
 
-// GTSAM #595: a smart factor without observations (refused at creation), and ones with a
-// single observation (mono: degenerate; stereo: no pose information) added to the smoother, then
-// the marginal covariance of every key. Each step succeeds or reports a clear status; the smoother
-// stays usable.
+// GTSAM #595 (InconsistentEliminationRequested from Marginals after smart factors without
+// measurements were added to the fixed-lag smoother): a smart factor without observations
+// is refused at creation; ones with a single observation (mono: degenerate; stereo: no pose
+// information) carry no information, so the update must succeed and every marginal
+// covariance must be computed, and equal what it was before they were added.
 TEST(SmartFactorsSmoother, EmptyAndSingleObservationSmartFactors) {
   for (auto degeneracy : {SmartStereoParams::Degeneracy::kZeroFactor,
                           SmartStereoParams::Degeneracy::kNoInformation}) {
     for (auto mode : {SmartStereoParams::Linearization::kHessian,
                       SmartStereoParams::Linearization::kJacobian}) {
+      SCOPED_TRACE(std::string(degeneracy == SmartStereoParams::Degeneracy::kZeroFactor
+                                   ? "zero factor"
+                                   : "no information") +
+                   (mode == SmartStereoParams::Linearization::kHessian ? ", Hessian" : ", Jacobian"));
       SmartStereoParams params;
       params.degeneracy = degeneracy;
       params.linearization = mode;
@@ -205,6 +212,8 @@ TEST(SmartFactorsSmoother, EmptyAndSingleObservationSmartFactors) {
       ASSERT_TRUE(v0.insert(X(0), scene.T_w_b[0]).isOk());
       ASSERT_TRUE(v0.insert(X(1), scene.T_w_b[1]).isOk());
       ASSERT_TRUE(smoother.update(std::move(g0), v0, {{X(0), 0}, {X(1), kSecond}}).status.isOk());
+      std::map<Key, Eigen::MatrixXd> before;
+      for (Key k : {X(0), X(1)}) ASSERT_TRUE(smoother.marginalCovariance(k, &before[k]).isOk());
 
       // No observations: refused at creation with a status, so it never reaches the smoother.
       const auto empty = SmartStereoFactor::create({}, scene.camera, params);
@@ -214,20 +223,16 @@ TEST(SmartFactorsSmoother, EmptyAndSingleObservationSmartFactors) {
       g1.add(SmartStereoFactor::create({{X(1), scene.measured[1]}}, scene.camera, params).value());
       g1.add(SmartStereoFactor::create({{X(0), scene.measured[0]}}, scene.camera, params).value());
       const FixedLagResult r = smoother.update(std::move(g1), Values(), {});
-      if (!r.status.isOk()) {
-        EXPECT_FALSE(r.status.message().empty());
-        std::printf("#595 update status: %s\n", r.status.toString().c_str());
-      }
+      ASSERT_TRUE(r.status.isOk()) << r.status.toString();
+      EXPECT_EQ(smoother.isam2().checkInvariants(), "");
       for (Key k : {X(0), X(1)}) {
         Eigen::MatrixXd cov;
         const Status st = smoother.marginalCovariance(k, &cov);
-        if (st.isOk()) {
-          EXPECT_EQ(cov.rows(), 6);
-          EXPECT_TRUE(cov.allFinite());
-          EXPECT_GT(cov.diagonal().minCoeff(), 0.0);
-        } else {
-          EXPECT_FALSE(st.message().empty());
-        }
+        ASSERT_TRUE(st.isOk()) << k << ": " << st.toString();
+        ASSERT_EQ(cov.rows(), 6);
+        EXPECT_TRUE(cov.allFinite()) << k;
+        EXPECT_GT(cov.diagonal().minCoeff(), 0.0) << k;
+        EXPECT_LT((cov - before[k]).norm(), 1e-9 * before[k].norm()) << k;
       }
       // Still usable: a further keyframe goes in.
       FactorGraph g2;

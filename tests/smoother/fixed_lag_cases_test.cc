@@ -4,6 +4,7 @@
 // unchanged after an error.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
 
 #include "core/graph/between_factor.h"
@@ -179,9 +180,9 @@ TEST(FixedLagCases, KeysUntouchedByTheUpdateAreStillMarginalized) {
   EXPECT_EQ(twin.smoother().isam2().linearizationPoint().size(), 1u);  // y1 only
 }
 
-// GTSAM #1680: VO-style keyframes and side frames, so that the key leaving the window
-// alternates between a keyframe of the chain and a frame hanging off it, with some side
-// frames dropped before they are old; and marginalizing repeatedly out of one clique.
+// VO-style keyframes and side frames, so that the key leaving the window alternates between
+// a keyframe of the chain and a frame hanging off it, with some side frames dropped before
+// they are old; and marginalizing repeatedly out of one clique.
 TEST(FixedLagCases, AlternatingKeyframeAndSideFrameMarginalization) {
   std::mt19937 rng(5);
   SmootherTwin twin(400 * kMs, true);
@@ -206,6 +207,87 @@ TEST(FixedLagCases, AlternatingKeyframeAndSideFrameMarginalization) {
     }
   }
   EXPECT_GT(twin.marginalized().size(), 40u);
+}
+
+// GTSAM #1679, its trigger: a faulty frame has all its factors removed and is marginalized
+// in the same update (re-stamped into the past, as a VO front end marks a frame to drop);
+// and, the second case, all its factors removed while it stays in the window. Either
+// way it carries no information: it is dropped (not marginalized) and nothing refers to it.
+TEST(FixedLagCases, Gtsam1679RemoveEveryFactorOfAKeyAndMarginalizeIt) {
+  for (bool marginalize_it : {true, false}) {
+    SCOPED_TRACE(marginalize_it ? "re-stamped into the past" : "kept in the window");
+    std::mt19937 rng(8);
+    SmootherTwin twin(450 * kMs, true);
+    for (int k = 0; k < 10; ++k) {
+      Factors f;
+      f.push_back(randomPrior(rng, x(k), 2));
+      if (k > 0) f.push_back(randomBetween(rng, x(k - 1), x(k), 2));
+      // (Not from x6 in the update that drops it: a new factor would keep it.)
+      if (k > 1 && k != 8) f.push_back(randomLinearFactor(rng, {x(k - 2), x(k)}, {2, 2}, 2));
+      std::vector<FactorSlot> remove;
+      KeyTimestamps restamp;
+      if (k == 8) {
+        remove = twin.smoother().isam2().factorsOf(x(6));  // x6 is faulty: all its factors go
+        ASSERT_EQ(remove.size(), 4u);
+        if (marginalize_it) restamp[x(6)] = 0;
+      }
+      const FixedLagResult r = twin.update(std::move(f), {{x(k), 2, true, k * 100 * kMs}}, remove,
+                                           restamp);
+      ASSERT_TRUE(r.status.isOk()) << k << ": " << r.status.toString();
+      if (k == 8) {
+        EXPECT_EQ(r.isam2.unused_keys, std::vector<Key>{x(6)});
+        EXPECT_EQ(std::count(r.marginalized_keys.begin(), r.marginalized_keys.end(), x(6)), 0);
+        EXPECT_EQ(r.marginalized_keys, std::vector<Key>{x(3)});
+      }
+      twin.check();
+    }
+    EXPECT_EQ(twin.dropped().count(x(6)), 1u);
+  }
+}
+
+// GTSAM #1680, its trigger: a VO sliding window where each new frame makes either the
+// oldest keyframe leave (by a lag change) or the previous frame, when it is no keyframe (by
+// re-stamping it into the past), both in the update that adds the frame. The frames are
+// linked to the previous frame and to keyframes of the window, so the frame that leaves sits
+// anywhere in the tree.
+TEST(FixedLagCases, Gtsam1680RestampAndLagChangeInOneUpdate) {
+  std::mt19937 rng(10);
+  const int kWindow = 5;
+  SmootherTwin twin(1000 * kMs, true);
+  std::vector<int> keyframes;
+  int forced = 0;
+  for (int j = 0; j < 60; ++j) {
+    const std::int64_t t = j * 100 * kMs;
+    Factors f;
+    if (j == 0) f.push_back(randomPrior(rng, x(0), 3));
+    if (j > 0) f.push_back(randomBetween(rng, x(j - 1), x(j), 3));
+    for (int c = 0; c < 2 && !keyframes.empty(); ++c) {
+      const int kf = keyframes[rng() % keyframes.size()];
+      if (kf != j - 1) f.push_back(randomLinearFactor(rng, {x(kf), x(j)}, {3, 3}, 3));
+    }
+    KeyTimestamps restamp;
+    if (j > 0) {
+      if (j == 1 || rng() % 2 == 0) {
+        keyframes.push_back(j - 1);  // the previous frame is a keyframe: it stays
+      } else {
+        restamp[x(j - 1)] = -1;  // not a keyframe: it leaves now
+      }
+    }
+    if (static_cast<int>(keyframes.size()) > kWindow) keyframes.erase(keyframes.begin());
+    // The lag keeps exactly the keyframes of the window (and the new frame).
+    const std::int64_t oldest = keyframes.empty() ? t : keyframes.front() * 100 * kMs;
+    twin.smoother().setLag(t - oldest);
+    const FixedLagResult r = twin.update(std::move(f), {{x(j), 3, true, t}}, {}, restamp);
+    ASSERT_TRUE(r.status.isOk()) << "frame " << j << ": " << r.status.toString();
+    if (r.forced_leaves) ++forced;
+    for (int kf : keyframes) EXPECT_TRUE(twin.inWindow(x(kf))) << "keyframe " << kf;
+    if (!restamp.empty()) {
+      EXPECT_FALSE(twin.inWindow(x(j - 1)));
+    }
+    twin.check();
+    if (::testing::Test::HasFailure()) FAIL() << "frame " << j;
+  }
+  EXPECT_GT(forced, 5) << "the leaving frame was never inside the tree";
 }
 
 TEST(FixedLagCases, AccessorsAndResult) {

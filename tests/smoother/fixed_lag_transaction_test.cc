@@ -10,6 +10,7 @@
 #include <sstream>
 #include <string>
 
+#include "core/graph/vector_factors.h"
 #include "core/isam2/isam2.h"
 #include "core/smoother/fixed_lag_smoother.h"
 #include "tests/smoother/linear_window.h"
@@ -166,6 +167,22 @@ TEST(FixedLagTransaction, Isam2MarginalizeLeavesUndoesItsReelimination) {
   ASSERT_TRUE(isam.marginalizeLeaves({x(3)}).isOk());
   EXPECT_FALSE(isam.linearizationPoint().exists(x(3)));
   EXPECT_EQ(isam.checkInvariants(), "");
+}
+
+// A factor built with a noise model that does not fit its residual is input, not a bug:
+// the update is refused naming the factor, and nothing changes.
+TEST(FixedLagTransaction, FactorWithAMismatchedNoiseModelIsRefused) {
+  const bool never = false;
+  FixedLagSmoother s = makeSmoother(&never);
+  for (int k = 0; k < 4; ++k) ASSERT_TRUE(step(&s, k, 200 + k).status.isOk());
+  const std::string before = stateOf(s);
+  FactorGraph g;
+  g.emplace<VectorPriorFactor>(x(3), Eigen::VectorXd::Zero(kDim), NoiseModel::unit(kDim + 1));
+  const FixedLagResult r = s.update(std::move(g), Values(), {});
+  EXPECT_EQ(r.status.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(r.status.message().find("new factor 0"), std::string::npos) << r.status.message();
+  EXPECT_NE(r.status.message().find("x3"), std::string::npos) << r.status.message();
+  EXPECT_EQ(stateOf(s), before);
 }
 
 }  // namespace
