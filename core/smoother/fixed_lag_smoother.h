@@ -1,9 +1,9 @@
 // FixedLagSmoother: incremental fixed-lag smoothing on Isam2 (seed §C.11).
 //
-// Every key may carry a timestamp (int64 nanoseconds). After each update the keys whose
-// timestamp is older than (newest timestamp - lag) are marginalized out exactly by
-// Isam2::marginalizeLeaves, which leaves linear marginal factors on the keys they were
-// connected to. Isam2 eliminates the keys in the order of their timestamps, and its
+// Every key may carry a timestamp (int64 nanoseconds). The keys whose timestamp is older
+// than (newest timestamp - lag) are marginalized out exactly in the same Isam2 transaction
+// as the update (Isam2UpdateParams::marginalize_keys, as Isam2::marginalizeLeaves does),
+// which leaves linear marginal factors on the keys they were connected to. Isam2 eliminates the keys in the order of their timestamps, and its
 // cliques never mix timestamps, so the leaving keys are already leaf cliques and each
 // update re-eliminates only the path from what changed to the root, not the window (when
 // they are not leaves, after a lag change or a re-stamp, the same update first makes them
@@ -11,7 +11,8 @@
 // timestamp are never marginalized and are eliminated last.
 //
 // Memory is bounded by the window: factor slots are reused, and nothing of a marginalized
-// key is kept. Failures are statuses and leave the smoother as it was.
+// key is kept. Failures are statuses and leave the smoother as it was: the update and its
+// marginalization commit together or not at all.
 #pragma once
 
 #include <Eigen/Core>
