@@ -1,9 +1,9 @@
 // FixedLagSmoother: incremental fixed-lag smoothing on Isam2 (seed §C.11).
 //
-// Every key may carry a timestamp (int64 nanoseconds). After each update the keys whose
-// timestamp is older than (newest timestamp - lag) are marginalized out exactly by
-// Isam2::marginalizeLeaves, which leaves linear marginal factors on the keys they were
-// connected to. Isam2 eliminates the keys in the order of their timestamps, and its
+// Every key may carry a timestamp (int64 nanoseconds). The keys whose timestamp is older
+// than (newest timestamp - lag) are marginalized out exactly in the same Isam2 transaction
+// as the update (Isam2UpdateParams::marginalize_keys, as Isam2::marginalizeLeaves does),
+// which leaves linear marginal factors on the keys they were connected to. Isam2 eliminates the keys in the order of their timestamps, and its
 // cliques never mix timestamps, so the leaving keys are already leaf cliques and each
 // update re-eliminates only the path from what changed to the root, not the window (when
 // they are not leaves, after a lag change or a re-stamp, the same update first makes them
@@ -11,11 +11,13 @@
 // timestamp are never marginalized and are eliminated last.
 //
 // Memory is bounded by the window: factor slots are reused, and nothing of a marginalized
-// key is kept. Failures are statuses and leave the smoother as it was.
+// key is kept. Failures are statuses and leave the smoother as it was: the update and its
+// marginalization commit together or not at all.
 #pragma once
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <ostream>
 #include <set>
 #include <utility>
 #include <unordered_map>
@@ -43,7 +45,7 @@ struct FixedLagSmootherOptions {
 
 struct FixedLagResult {
   Status status;
-  Isam2Result isam2;                         // of the update (before marginalization)
+  Isam2Result isam2;                         // of the update and its marginalization
   std::vector<FactorSlot> new_factor_slots;  // the smoother's slot of each new factor, in order
   std::vector<Key> marginalized_keys;
   std::vector<FactorSlot> marginal_factor_slots;  // linear marginal factors added
@@ -98,6 +100,10 @@ class FixedLagSmoother {
   const FactorGraph& factors() const { return isam_.factors(); }
   const Isam2& isam2() const { return isam_; }
   const Isam2Result& lastIsam2Result() const { return last_isam2_; }
+  // An exact text image of the whole state (Isam2::writeState, then the timestamps and their
+  // time index, the marginal slots and key counts, the lag): for tests that compare states
+  // bit for bit.
+  void writeState(std::ostream* out) const;
 
  private:
   Status validate(const Values& new_values, const KeyTimestamps& timestamps) const;
