@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "tests/support/file_fixture.h"
 #include "datasets/euroc/euroc_reader.h"
 #include "datasets/euroc/sensor_yaml.h"
 #include "datasets/evaluation/trajectory_io.h"
@@ -21,25 +22,7 @@
 namespace canopy::datasets {
 namespace {
 
-class BadInputs : public ::testing::Test {
- protected:
-  void SetUp() override {
-    dir_ = ::testing::TempDir() + "/canopy_bad_inputs_" +
-           ::testing::UnitTest::GetInstance()->current_test_info()->name();
-    std::filesystem::remove_all(dir_);
-    std::filesystem::create_directories(dir_);
-  }
-  void TearDown() override { std::filesystem::remove_all(dir_); }
-
-  std::string write(const std::string& name, const std::string& text) {
-    const std::string path = dir_ + "/" + name;
-    std::filesystem::create_directories(std::filesystem::path(path).parent_path());
-    std::ofstream(path) << text;
-    return path;
-  }
-
-  std::string dir_;
-};
+using BadInputs = test::FileTest;
 
 void expectError(const Status& st, const std::vector<std::string>& parts) {
   ASSERT_FALSE(st.isOk());

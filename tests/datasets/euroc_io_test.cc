@@ -7,6 +7,7 @@
 #include <fstream>
 #include <limits>
 
+#include "tests/support/file_fixture.h"
 #include "datasets/euroc/csv.h"
 #include "datasets/euroc/euroc_reader.h"
 #include "datasets/euroc/euroc_writer.h"
@@ -15,25 +16,7 @@
 namespace canopy::datasets {
 namespace {
 
-class EurocIo : public ::testing::Test {
- protected:
-  void SetUp() override {
-    dir_ = ::testing::TempDir() + "/canopy_euroc_io_" +
-           ::testing::UnitTest::GetInstance()->current_test_info()->name();
-    std::filesystem::remove_all(dir_);
-    std::filesystem::create_directories(dir_);
-  }
-  void TearDown() override { std::filesystem::remove_all(dir_); }
-
-  std::string write(const std::string& name, const std::string& text) {
-    const std::string path = dir_ + "/" + name;
-    std::filesystem::create_directories(std::filesystem::path(path).parent_path());
-    std::ofstream(path) << text;
-    return path;
-  }
-
-  std::string dir_;
-};
+using EurocIo = test::FileTest;
 
 // Reads every item with `next` until the end or an error; returns the final status.
 template <class Reader, class Item>

@@ -10,6 +10,7 @@
 #include <string>
 #include <utility>
 
+#include "tests/support/file_fixture.h"
 #include "core/common/quote.h"
 #include "core/io/yaml.h"
 #include "datasets/euroc/euroc_reader.h"
@@ -23,24 +24,7 @@ namespace {
 constexpr std::size_t kMaxMessage = 300;
 const std::string kHuge(100000, 'x');
 
-class ParserLimits : public ::testing::Test {
- protected:
-  void SetUp() override {
-    dir_ = ::testing::TempDir() + "/canopy_parser_limits_" +
-           ::testing::UnitTest::GetInstance()->current_test_info()->name();
-    std::filesystem::remove_all(dir_);
-    std::filesystem::create_directories(dir_);
-  }
-  void TearDown() override { std::filesystem::remove_all(dir_); }
-
-  std::string write(const std::string& name, const std::string& text) {
-    const std::string path = dir_ + "/" + name;
-    std::ofstream(path) << text;
-    return path;
-  }
-
-  std::string dir_;
-};
+using ParserLimits = test::FileTest;
 
 void expectBoundedError(const Status& s, const std::string& where, const std::string& what) {
   EXPECT_EQ(s.code(), StatusCode::kParseError) << s.toString().substr(0, 500);
