@@ -113,7 +113,7 @@ void solveClique(const Clique& clique, BayesTree::DeltaMap* delta) {
 }
 
 int BayesTree::backSubstitute(const std::unordered_set<const Clique*>& replaced, double threshold,
-                              DeltaMap* delta, std::unordered_set<Key>* solved_keys) const {
+                              DeltaMap* delta, std::vector<Key>* solved_keys) const {
   std::unordered_set<Key> moved;  // keys whose δ changed by more than the threshold
   int solved = 0;
   std::vector<const Clique*> stack;
@@ -141,7 +141,7 @@ int BayesTree::backSubstitute(const std::unordered_set<const Clique*>& replaced,
       if (is_new || (now - before[i]).cwiseAbs().maxCoeff() > threshold) {
         moved.insert(c->frontal(i));
       }
-      if (solved_keys != nullptr) solved_keys->insert(c->frontal(i));
+      if (solved_keys != nullptr) solved_keys->push_back(c->frontal(i));
     }
     for (const auto& child : c->children) stack.push_back(child.get());
   }

@@ -72,9 +72,9 @@ class BayesTree {
   // than `threshold` (wildfire, §C.10); threshold 0 with an empty set of replaced cliques
   // still recomputes everything that any change reaches. Returns the number of cliques
   // solved; the frontal keys of the solved cliques (whose δ was rewritten, whether or not by
-  // more than the threshold) are added to *solved_keys when non-null.
+  // more than the threshold; each once) are appended to *solved_keys when non-null.
   int backSubstitute(const std::unordered_set<const Clique*>& replaced, double threshold,
-                     DeltaMap* delta, std::unordered_set<Key>* solved_keys = nullptr) const;
+                     DeltaMap* delta, std::vector<Key>* solved_keys = nullptr) const;
   // Full back-substitution of every clique.
   void solveAll(DeltaMap* delta) const;
 

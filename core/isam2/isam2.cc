@@ -655,7 +655,8 @@ void Isam2::commit(Staged* st, Isam2Result* result) {
   }
 
   const auto t_back = Clock::now();
-  std::unordered_set<Key> changed;
+  std::vector<Key>& changed = solved_keys_;
+  changed.clear();
   result->cliques_solved =
       tree_.backSubstitute(replaced,
                            dogleg ? options_.dogleg.wildfire_threshold : options_.wildfire_threshold,
@@ -665,7 +666,7 @@ void Isam2::commit(Staged* st, Isam2Result* result) {
   // rewrites all of δ.
   if (dogleg) {
     doglegStep(result);
-    for (const auto& [key, d] : delta_) changed.insert(key);
+    for (const auto& [key, d] : delta_) changed.push_back(key);
   }
   refreshEstimate(changed);
   result->seconds_backsubstitute = secondsSince(t_back);

@@ -162,6 +162,9 @@ class Isam2 {
   FactorGraph graph_;
   Values theta_;
   Values estimate_;  // θ ⊞ δ (refreshEstimate)
+  // Scratch of commit(): the keys whose δ the back-substitution rewrote (capacity kept, so a
+  // steady-state update does not allocate for it).
+  std::vector<Key> solved_keys_;
   BayesTree::DeltaMap delta_;   // the step: Gauss-Newton, or the dogleg step
   BayesTree::DeltaMap newton_;  // dogleg only: the Gauss-Newton step (wildfire keeps it)
   double dogleg_delta_ = 0.0;
