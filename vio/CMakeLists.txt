@@ -7,6 +7,7 @@ add_library(canopy_vio
   imu/imu_factor.cc
   backend/backend_params.cc
   backend/backend.cc
+  backend/imu_rate.cc
 )
 add_library(canopy::vio ALIAS canopy_vio)
 set_target_properties(canopy_vio PROPERTIES EXPORT_NAME vio)

@@ -43,3 +43,6 @@ if(TARGET canopy_vio_replay AND TARGET canopy_track)
       CANOPY_TRACK_PROGRAM="$<TARGET_FILE:canopy_track>")
   endif()
 endif()
+# The IMU-rate state (issue 17, section 2).
+canopy_add_test(vio_imu_rate_test SOURCES imu_rate_test.cc LABELS vio imu unit
+                LIBS canopy::vio canopy::datasets TIMEOUT 60)

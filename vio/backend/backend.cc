@@ -88,7 +88,9 @@ Backend::Backend(const BackendParams& params, const ImuParams& imu, const Stereo
       imu_(imu),
       camera_(camera),
       smart_params_(params.smartParams()),
-      pim_(imu, ImuBias(), ImuPreintegrator::Mode::kCombined) {
+      pim_(imu, ImuBias(), ImuPreintegrator::Mode::kCombined),
+      rate_(imu, params.imu_interpolation,
+            static_cast<std::int64_t>(params.imu_max_gap_s * 1e9)) {
   FixedLagSmootherOptions& options = smoother_options_;
   options.lag_ns = params.smootherLag();
   options.fix_marginal_linearization = params.fix_marginal_linearization;
@@ -160,6 +162,10 @@ Status Backend::addImu(const ImuSample& sample) {
     }
   }
   imu_buffer_.push_back(sample);
+  if (imu_buffer_.size() >= 2) {
+    // Checked above (finite, increasing): cannot fail.
+    (void)rate_.integrate(imu_buffer_[imu_buffer_.size() - 2], sample);
+  }
   if (!initialized_) {
     // Before initialization only the recent past matters (the static window).
     const auto keep = static_cast<std::int64_t>((params_.static_duration_s + 1.0) * 1e9);
@@ -357,8 +363,7 @@ void Backend::processReadyFrames(std::size_t force) {
     screenObservations(&frame, &screened);
     bool keyframe = startsWindow();
     if (!keyframe) {
-      const auto interval = static_cast<std::int64_t>(params_.keyframe_interval_s * 1e9);
-      keyframe = frame.t_ns - last_kf_t_ >= interval - 1'000'000;
+      keyframe = params_.keyframeIntervalElapsed(frame.t_ns, last_kf_t_);
       if (!keyframe && params_.min_tracked_features > 0) {
         int tracked = 0;
         for (const TrackObservation& o : frame.observations) {
@@ -562,7 +567,7 @@ KeyframeOutput Backend::processKeyframe(const StereoFrame& frame) {
     }
     return out;
   };
-  Status st = predict(frame.t_ns);
+  Status st = predictKeyframe(frame.t_ns);
   out.stats.seconds_preintegrate = secondsSince(t_start);
   if (!st.isOk()) return fail(st);
   const bool zero_motion = isZeroMotion(frame);
@@ -603,7 +608,7 @@ KeyframeOutput Backend::processKeyframe(const StereoFrame& frame) {
   return out;
 }
 
-Status Backend::predict(std::int64_t t_ns) {
+Status Backend::predictKeyframe(std::int64_t t_ns) {
   const bool first = next_index_ == 0;
   const NavState& from_state = first ? init_state_ : last_state_;
   const ImuBias& from_bias = first ? init_bias_ : last_bias_;
@@ -822,6 +827,10 @@ void Backend::advance(const StereoFrame& frame, const KeyframeOutput& out) {
     last_kf_pixels_[o.track_id] = Eigen::Vector2d(o.u_left, o.v_left);
   }
   trimImu(last_kf_t_);
+  rate_.anchor(out.index, last_kf_t_, last_state_, last_bias_, out.covariance);
+  for (std::size_t i = 1; i < imu_buffer_.size(); ++i) {
+    (void)rate_.integrate(imu_buffer_[i - 1], imu_buffer_[i]);  // checked by addImu
+  }
 }
 
 Status Backend::buildBatchProblem(FactorGraph* graph, Values* initial) const {

@@ -56,6 +56,7 @@
 #include "smart_factors/smart_stereo_factor.h"
 #include "smart_factors/stereo_camera.h"
 #include "vio/backend/backend_params.h"
+#include "vio/backend/imu_rate.h"
 #include "vio/imu/imu_params.h"
 #include "vio/imu/preintegration.h"
 
@@ -172,6 +173,12 @@ class Backend {
   Status addFrame(const StereoFrame& frame);
   // Outputs of processed keyframes, oldest first.
   bool popOutput(KeyframeOutput* out);
+  // The IMU-rate state at t_ns (vio/backend/imu_rate.h): the newest keyframe's estimate
+  // propagated incrementally with the samples added since, extrapolated with the newest
+  // sample held up to imu_max_gap_s after it; with the covariance when the keyframe's output
+  // had one. t_ns from the newest sample's time on; errors as ImuRatePropagator::predict.
+  Expected<ImuRateState> predict(std::int64_t t_ns) const { return rate_.predict(t_ns); }
+  const ImuRatePropagator& imuRate() const { return rate_; }
   // End of the streams: processes the frames still waiting for IMU that will not come (each
   // counted in faults().frames_without_imu).
   void finish();
@@ -273,7 +280,7 @@ class Backend {
   // 1. Preintegrates from the previous keyframe (or the initialization) to t_ns into pim_
   // and predicts current_prediction_ / current_bias_; across an IMU gap, predicts at
   // constant velocity instead (interval_).
-  Status predict(std::int64_t t_ns);
+  Status predictKeyframe(std::int64_t t_ns);
   // The reason when the IMU does not cover [t_begin, t_end] without gaps; empty when it does.
   std::string imuGap(std::int64_t t_begin, std::int64_t t_end) const;
   // The first keyframe of a window: its priors.
@@ -296,7 +303,8 @@ class Backend {
   void recordHistory(const StereoFrame& frame, const Plan& p, const KeyframeOutput& out);
   // The factors standing in for the IMU across a gap of `dt_s` from keyframe k-1 to k.
   Status addGapFactors(std::uint64_t k, double dt_s, FactorGraph* graph) const;
-  // The keyframe becomes the newest: index, time, state, pixels, IMU buffer.
+  // The keyframe becomes the newest: index, time, state, pixels, IMU buffer, and the
+  // IMU-rate state's anchor (with the samples after it).
   void advance(const StereoFrame& frame, const KeyframeOutput& out);
   bool tryStaticInit(std::int64_t t_ns);
   // Means of the IMU samples in [t_begin, t_end); false when fewer than two samples or when
@@ -351,6 +359,7 @@ class Backend {
   std::unordered_map<std::int64_t, Track> tracks_;
   std::unordered_map<FactorSlot, std::int64_t> slot_track_;
   ImuPreintegrator pim_;
+  ImuRatePropagator rate_;  // the IMU-rate state from the newest keyframe
   NavState current_prediction_;  // of the keyframe being processed
   ImuBias current_bias_;
   Interval interval_;

@@ -133,6 +133,12 @@ struct BackendParams {
   SmartStereoParams smartParams() const;
   // The window length in smoother time units (ns, or keyframe indices with lag_keyframes).
   std::int64_t smootherLag() const;
+  // The time rule of keyframe selection: keyframe_interval_s (less the 1 ms tolerance) has
+  // passed from the keyframe at last_keyframe_t_ns to t_ns.
+  bool keyframeIntervalElapsed(std::int64_t t_ns, std::int64_t last_keyframe_t_ns) const {
+    return t_ns - last_keyframe_t_ns >=
+           static_cast<std::int64_t>(keyframe_interval_s * 1e9) - 1'000'000;
+  }
 };
 
 // Reads config/backend/*.yaml: sections imu, keyframes, window, smart_factors, smoother,
