@@ -8,6 +8,7 @@ add_library(canopy_vio
   backend/backend_params.cc
   backend/backend.cc
   backend/imu_rate.cc
+  backend/pipeline.cc
 )
 add_library(canopy::vio ALIAS canopy_vio)
 set_target_properties(canopy_vio PROPERTIES EXPORT_NAME vio)

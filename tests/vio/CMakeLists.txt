@@ -46,3 +46,7 @@ endif()
 # The IMU-rate state (issue 17, section 2).
 canopy_add_test(vio_imu_rate_test SOURCES imu_rate_test.cc LABELS vio imu unit
                 LIBS canopy::vio canopy::datasets TIMEOUT 60)
+# The threaded pipeline (issue 17, section 1); also the ThreadSanitizer test (README,
+# "Threading").
+canopy_add_test(vio_pipeline_test SOURCES pipeline_test.cc LABELS vio unit
+                LIBS canopy::vio canopy::datasets TIMEOUT 300)

@@ -1,0 +1,250 @@
+#include "vio/backend/pipeline.h"
+
+#include <string>
+#include <utility>
+
+namespace canopy::vio {
+namespace {
+
+std::string ns(std::int64_t t) { return std::to_string(t) + " ns"; }
+
+}  // namespace
+
+Status PipelineParams::validate() const {
+  if (imu_queue_capacity == 0) {
+    return Status(StatusCode::kInvalidArgument, "PipelineParams: imu_queue_capacity is 0");
+  }
+  if (frame_queue_capacity == 0) {
+    return Status(StatusCode::kInvalidArgument, "PipelineParams: frame_queue_capacity is 0");
+  }
+  return Status::ok();
+}
+
+template <typename T>
+void Pipeline::Ring<T>::erase(std::size_t i) {
+  for (std::size_t j = i; j > 0; --j) std::swap(at(j), at(j - 1));
+  popFront();
+}
+
+Expected<std::unique_ptr<Pipeline>> Pipeline::create(std::unique_ptr<Backend> backend,
+                                                     const PipelineParams& params) {
+  if (backend == nullptr) {
+    return Status(StatusCode::kInvalidArgument, "Pipeline::create: no backend");
+  }
+  CANOPY_RETURN_IF_ERROR(params.validate());
+  return std::unique_ptr<Pipeline>(new Pipeline(std::move(backend), params));
+}
+
+Pipeline::Pipeline(std::unique_ptr<Backend> backend, const PipelineParams& params)
+    : params_(params), backend_(std::move(backend)), published_(backend_->imuRate()) {
+  imu_.slots.resize(params_.imu_queue_capacity);
+  frames_.slots.resize(params_.frame_queue_capacity);
+  for (StereoFrame& f : frames_.slots) f.observations.reserve(params_.observations_per_frame);
+  outputs_.slots.resize(params_.output_queue_capacity);
+  worker_ = std::thread(&Pipeline::run, this);
+}
+
+Pipeline::~Pipeline() { stop(); }
+
+Status Pipeline::addImu(const ImuSample& sample) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (stop_) {
+    return Status(StatusCode::kFailedPrecondition,
+                  "Pipeline::addImu: stopped (sample at " + ns(sample.t_ns) + ")");
+  }
+  if (has_imu_ && sample.t_ns <= last_imu_t_) {
+    return Status(sample.t_ns == last_imu_t_ ? StatusCode::kAlreadyExists
+                                             : StatusCode::kInvalidArgument,
+                  "Pipeline::addImu: IMU sample at " + ns(sample.t_ns) +
+                      " is not after the last queued one, " + ns(last_imu_t_));
+  }
+  if (imu_.full()) {
+    ++stats_.imu_refused_full;
+    return Status(StatusCode::kFailedPrecondition,
+                  "Pipeline::addImu: IMU queue full (" + std::to_string(imu_.slots.size()) +
+                      " samples), sample at " + ns(sample.t_ns) + " refused");
+  }
+  imu_.pushSlot() = sample;
+  has_imu_ = true;
+  last_imu_t_ = sample.t_ns;
+  ++stats_.imu_accepted;
+  if (imu_.count > stats_.max_imu_queued) stats_.max_imu_queued = imu_.count;
+  work_cv_.notify_one();
+  return Status::ok();
+}
+
+std::size_t Pipeline::frameToDrop() {
+  if (params_.frame_overload == FrameOverload::kDropNonKeyframesFirst) {
+    bool has_ref = has_keyframe_ref_;
+    std::int64_t ref = keyframe_ref_t_;
+    for (std::size_t i = 0; i < frames_.count; ++i) {
+      const std::int64_t t = frames_.at(i).t_ns;
+      if (has_ref && !backend_->params().keyframeIntervalElapsed(t, ref)) {
+        ++stats_.frames_dropped_non_keyframe;
+        return i;
+      }
+      has_ref = true;
+      ref = t;
+    }
+  }
+  ++stats_.frames_dropped_oldest;
+  return 0;
+}
+
+Status Pipeline::addFrame(const StereoFrame& frame) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (stop_) {
+    return Status(StatusCode::kFailedPrecondition,
+                  "Pipeline::addFrame: stopped (frame at " + ns(frame.t_ns) + ")");
+  }
+  if (has_frame_ && frame.t_ns <= last_frame_t_) {
+    return Status(frame.t_ns == last_frame_t_ ? StatusCode::kAlreadyExists
+                                              : StatusCode::kInvalidArgument,
+                  "Pipeline::addFrame: frame at " + ns(frame.t_ns) +
+                      " is not after the last queued one, " + ns(last_frame_t_));
+  }
+  if (frames_.full()) frames_.erase(frameToDrop());
+  StereoFrame& slot = frames_.pushSlot();
+  slot.t_ns = frame.t_ns;
+  slot.observations.assign(frame.observations.begin(), frame.observations.end());
+  has_frame_ = true;
+  last_frame_t_ = frame.t_ns;
+  ++stats_.frames_accepted;
+  if (frames_.count > stats_.max_frames_queued) stats_.max_frames_queued = frames_.count;
+  work_cv_.notify_one();
+  return Status::ok();
+}
+
+bool Pipeline::popOutput(KeyframeOutput* out) {
+  std::lock_guard<std::mutex> lock(output_mutex_);
+  if (outputs_.count == 0) return false;
+  *out = std::move(outputs_.at(0));
+  outputs_.popFront();
+  return true;
+}
+
+Expected<ImuRateState> Pipeline::predict(std::int64_t t_ns) const {
+  std::unique_lock<std::mutex> lock(rate_mutex_);
+  const ImuRatePropagator state = published_;
+  lock.unlock();
+  return state.predict(t_ns);
+}
+
+void Pipeline::publishImuRate() {
+  std::lock_guard<std::mutex> lock(rate_mutex_);
+  published_ = backend_->imuRate();
+}
+
+void Pipeline::deliverOutputs() {
+  KeyframeOutput out;
+  while (backend_->popOutput(&out)) {
+    if (params_.on_output) params_.on_output(out);
+    std::uint64_t dropped = 0;
+    if (!outputs_.slots.empty()) {
+      std::lock_guard<std::mutex> lock(output_mutex_);
+      if (outputs_.full()) {
+        outputs_.popFront();
+        dropped = 1;
+      }
+      outputs_.pushSlot() = std::move(out);
+    }
+    std::lock_guard<std::mutex> lock(mutex_);
+    ++stats_.outputs;
+    stats_.outputs_dropped += dropped;
+  }
+}
+
+void Pipeline::run() {
+  // The worker's copy of the frame being processed: swapped with the queue's slot, so both
+  // keep their reserved capacity.
+  StereoFrame frame;
+  frame.observations.reserve(params_.observations_per_frame);
+  std::unique_lock<std::mutex> lock(mutex_);
+  for (;;) {
+    work_cv_.wait(lock, [&] { return stop_ || imu_.count > 0 || frames_.count > 0 || finish_; });
+    if (stop_) break;
+    busy_ = true;
+    const bool imu_first =
+        imu_.count > 0 && (frames_.count == 0 || imu_.at(0).t_ns <= frames_.at(0).t_ns);
+    Status st;
+    enum { kImu, kFrame, kFinish } kind;
+    if (imu_first) {
+      kind = kImu;
+      const ImuSample sample = imu_.at(0);
+      imu_.popFront();
+      lock.unlock();
+      st = backend_->addImu(sample);
+    } else if (frames_.count > 0) {
+      kind = kFrame;
+      std::swap(frame, frames_.at(0));
+      frames_.popFront();
+      if (!has_keyframe_ref_ ||
+          backend_->params().keyframeIntervalElapsed(frame.t_ns, keyframe_ref_t_)) {
+        has_keyframe_ref_ = true;
+        keyframe_ref_t_ = frame.t_ns;
+      }
+      lock.unlock();
+      st = backend_->addFrame(frame);
+    } else {
+      kind = kFinish;
+      lock.unlock();
+      backend_->finish();
+    }
+    deliverOutputs();
+    publishImuRate();
+    lock.lock();
+    busy_ = false;
+    if (kind == kImu) {
+      ++stats_.imu_processed;
+      if (!st.isOk()) ++stats_.imu_rejected;
+    } else if (kind == kFrame) {
+      ++stats_.frames_processed;
+      if (!st.isOk()) ++stats_.frames_rejected;
+    } else {
+      finish_ = false;
+    }
+    if (!st.isOk()) last_error_ = st;
+    if (idle()) idle_cv_.notify_all();
+  }
+  stats_.discarded_at_stop = imu_.count + frames_.count;
+  imu_.count = frames_.count = 0;
+  idle_cv_.notify_all();
+}
+
+Status Pipeline::flush() {
+  std::unique_lock<std::mutex> lock(mutex_);
+  idle_cv_.wait(lock, [&] { return stop_ || idle(); });
+  if (stop_) return Status(StatusCode::kFailedPrecondition, "Pipeline::flush: stopped");
+  return Status::ok();
+}
+
+Status Pipeline::finish() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (stop_) return Status(StatusCode::kFailedPrecondition, "Pipeline::finish: stopped");
+    finish_ = true;
+    work_cv_.notify_one();
+  }
+  return flush();
+}
+
+void Pipeline::stop() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stop_ = true;
+    work_cv_.notify_one();
+  }
+  if (worker_.joinable()) worker_.join();
+}
+
+PipelineStats Pipeline::stats() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return stats_;
+}
+
+Status Pipeline::lastBackendError() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return last_error_;
+}
+
+}  // namespace canopy::vio
