@@ -1,10 +1,14 @@
-// canopy_bench_imu: nanoseconds per ImuPreintegrator::integrate call (both modes) and per
-// factor linearization (CombinedImuFactor, ImuFactor: FixedSizeFactor::linearize into a
-// reused JacobianFactor, i.e. evaluate + whitening; and the bare evaluate with Jacobians).
-// One JSON object per line.
+// canopy_bench_imu: nanoseconds per ImuPreintegrator::integrate call (both modes), per IMU
+// sample of the IMU-rate state (ImuRatePropagator: the sample integrated, then the state at
+// its time, with and without the 15x15 covariance; re-anchored every 40 samples, a 5 Hz
+// keyframe at 200 Hz) and per factor linearization (CombinedImuFactor, ImuFactor:
+// FixedSizeFactor::linearize into a reused JacobianFactor, i.e. evaluate + whitening; and the
+// bare evaluate with Jacobians). One JSON object per line.
 #include <chrono>
 #include <cstdio>
+#include <optional>
 
+#include "vio/backend/imu_rate.h"
 #include "vio/imu/combined_imu_factor.h"
 #include "vio/imu/imu_factor.h"
 #include "vio/imu/preintegration.h"
@@ -40,6 +44,41 @@ void benchIntegrate(ImuPreintegrator::Mode mode, const char* name) {
       name, n, nsPer(t0, t1, n), checksum);
 }
 
+// Per sample: ImuRatePropagator::integrate, then predict() at the sample's time (unless
+// `predict` is false); the anchor carries a covariance when `covariance` is true.
+void benchImuRate(bool predict, bool covariance, const char* name) {
+  using namespace canopy;
+  using namespace canopy::vio;
+  ImuRatePropagator rate(ImuParams::euroc(), ImuInterpolation::kLinear, 50'000'000);
+  const std::optional<Matrix15d> cov =
+      covariance ? std::optional<Matrix15d>(1e-4 * Matrix15d::Identity()) : std::nullopt;
+  const long n = 1000000;
+  ImuSample prev, s;
+  s.acc = Eigen::Vector3d(0.3, -0.2, 9.81);
+  s.gyro = Eigen::Vector3d(0.5, -0.4, 1.2);
+  double checksum = 0.0;
+  const auto t0 = Clock::now();
+  for (long k = 0; k < n; ++k) {
+    s.t_ns = k * 5'000'000;
+    if (k % 40 == 0) {
+      rate.anchor(static_cast<std::uint64_t>(k / 40), s.t_ns, NavState(), ImuBias(), cov);
+    }
+    s.acc.x() = 0.3 + 1e-7 * static_cast<double>(k % 97);
+    if (k > 0 && !rate.integrate(prev, s).isOk()) return;
+    prev = s;
+    if (predict) {
+      const Expected<ImuRateState> x = rate.predict(s.t_ns);
+      if (!x.isOk()) return;
+      checksum += x->T_w_b.translation().x() + (x->covariance ? (*x->covariance)(3, 3) : 0.0);
+    }
+  }
+  const auto t1 = Clock::now();
+  std::printf(
+      "{\"bench\": \"imu_rate_state\", \"per_sample\": \"%s\", \"samples\": %ld, "
+      "\"ns_per_sample\": %.1f, \"checksum\": %.6g}\n",
+      name, n, nsPer(t0, t1, n), checksum);
+}
+
 }  // namespace
 
 int main() {
@@ -47,6 +86,9 @@ int main() {
   using namespace canopy::vio;
   benchIntegrate(ImuPreintegrator::Mode::kCombined, "combined");
   benchIntegrate(ImuPreintegrator::Mode::kConstantBias, "constant_bias");
+  benchImuRate(false, false, "integrate");
+  benchImuRate(true, false, "integrate+predict");
+  benchImuRate(true, true, "integrate+predict+covariance");
 
   const ImuParams params = ImuParams::euroc();
   ImuPreintegrator pim(params), plain(params, ImuBias(), ImuPreintegrator::Mode::kConstantBias);

@@ -47,7 +47,15 @@ Pipeline::Pipeline(std::unique_ptr<Backend> backend, const PipelineParams& param
 Pipeline::~Pipeline() { stop(); }
 
 Status Pipeline::addImu(const ImuSample& sample) {
-  std::lock_guard<std::mutex> lock(mutex_);
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    CANOPY_RETURN_IF_ERROR(queueImu(sample));
+  }
+  work_cv_.notify_one();  // after unlocking: the worker wakes to a free mutex
+  return Status::ok();
+}
+
+Status Pipeline::queueImu(const ImuSample& sample) {
   if (stop_) {
     return Status(StatusCode::kFailedPrecondition,
                   "Pipeline::addImu: stopped (sample at " + ns(sample.t_ns) + ")");
@@ -69,7 +77,6 @@ Status Pipeline::addImu(const ImuSample& sample) {
   last_imu_t_ = sample.t_ns;
   ++stats_.imu_accepted;
   if (imu_.count > stats_.max_imu_queued) stats_.max_imu_queued = imu_.count;
-  work_cv_.notify_one();
   return Status::ok();
 }
 
@@ -92,7 +99,15 @@ std::size_t Pipeline::frameToDrop() {
 }
 
 Status Pipeline::addFrame(const StereoFrame& frame) {
-  std::lock_guard<std::mutex> lock(mutex_);
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    CANOPY_RETURN_IF_ERROR(queueFrame(frame));
+  }
+  work_cv_.notify_one();
+  return Status::ok();
+}
+
+Status Pipeline::queueFrame(const StereoFrame& frame) {
   if (stop_) {
     return Status(StatusCode::kFailedPrecondition,
                   "Pipeline::addFrame: stopped (frame at " + ns(frame.t_ns) + ")");
@@ -111,7 +126,6 @@ Status Pipeline::addFrame(const StereoFrame& frame) {
   last_frame_t_ = frame.t_ns;
   ++stats_.frames_accepted;
   if (frames_.count > stats_.max_frames_queued) stats_.max_frames_queued = frames_.count;
-  work_cv_.notify_one();
   return Status::ok();
 }
 

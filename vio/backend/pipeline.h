@@ -140,6 +140,9 @@ class Pipeline {
 
   Pipeline(std::unique_ptr<Backend> backend, const PipelineParams& params);
   void run();  // the worker
+  // add*() under the mutex: the checks and the copy into the queue.
+  Status queueImu(const ImuSample& sample);
+  Status queueFrame(const StereoFrame& frame);
   // The pending frame to drop for the new one (FrameOverload); counts it.
   std::size_t frameToDrop();
   // After a Backend call on the worker: its outputs to the queue and callback, the
