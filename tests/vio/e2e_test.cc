@@ -149,9 +149,13 @@ TEST(VioReplay, WritesTrajectoriesSummaryAndPlots) {
   EXPECT_TRUE(s->has_groundtruth);
   EXPECT_LT(s->ate_rmse_m, 0.05);
   EXPECT_LT(s->batch_ate_rmse_m, 0.05);
+  // The IMU-rate state: one row per IMU sample from the first keyframe on (200 Hz), about as
+  // good as the keyframes'.
+  EXPECT_GT(s->imu_rate_samples, 2300u);
+  EXPECT_LT(s->imu_rate_ate_rmse_m, 0.06);
   for (const char* f :
        {"trajectory.csv", "trajectory.tum", "trajectory_smoothed.tum", "keyframes.csv",
-        "summary.json", "eval/trajectory_top.svg", "eval/error_over_time.svg",
+        "imu_rate_trajectory.csv", "summary.json", "eval/trajectory_top.svg", "eval/error_over_time.svg",
         "trajectory_batch.csv", "eval_batch/summary.json"}) {
     EXPECT_TRUE(std::filesystem::exists(o.out_dir + "/" + f)) << f;
   }
@@ -161,7 +165,7 @@ TEST(VioReplay, WritesTrajectoriesSummaryAndPlots) {
         "\"phase_ms_p50\": {\"preintegrate\"", "\"phase_ms_p99\": {\"preintegrate\"",
         "\"isam2_relinearize\"", "\"peak_rss_mb\"", "\"start_rss_mb\"", "\"warmup_keyframes\": 50",
         "\"heap_mb_after_warmup\"", "\"heap_mb_end\"", "\"ate_rmse_m\"", "\"rpe_trans_mean_pct\"",
-        "\"batch_ate_rmse_m\""}) {
+        "\"batch_ate_rmse_m\"", "\"imu_rate_ate_rmse_m\""}) {
     EXPECT_NE(json.find(key), std::string::npos) << key << " in " << json;
   }
   // Each phase's p99 is at least its median; the heap figures are there (glibc) and plausible.

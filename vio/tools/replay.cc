@@ -99,6 +99,8 @@ struct RunRecord {
   int refused_imu = 0;
   int frames_before_init = 0;  // frames dropped waiting for the initialization
   BackendFaults faults;
+  // The IMU-rate state (Backend::predict) at every IMU sample after the first keyframe.
+  eval::Trajectory imu_rate;
   double heap_mb_after_warmup = -1.0;
   double heap_mb_end = 0.0;
 };
@@ -384,9 +386,10 @@ Status readImuUpTo(std::int64_t t_ns, ReplayInput* input, ImuCursor* cursor,
 // Hands the back end the samples and the frame; `latency_s` is the time of addFrame (where a
 // keyframe is processed). Samples the back end refuses as corrupt are skipped with a warning
 // for the first few; a frame refused before the initialization (static start) is no error.
+// The IMU-rate state at each accepted sample goes into *imu_rate (reserved by the caller).
 Status feedBackend(const std::vector<ImuSample>& samples, const StereoFrame& frame,
                    const std::string& imu_path, Backend* backend, int* refused_imu,
-                   double* latency_s) {
+                   double* latency_s, eval::Trajectory* imu_rate) {
   constexpr int kMaxImuWarnings = 5;
   for (const ImuSample& s : samples) {
     const Status st = backend->addImu(s);
@@ -395,9 +398,12 @@ Status feedBackend(const std::vector<ImuSample>& samples, const StereoFrame& fra
         std::fprintf(stderr, "canopy replay: %s: sample skipped: %s\n", imu_path.c_str(),
                      st.message().c_str());
       }
+      continue;
     } else if (!st.isOk()) {
       return st;
     }
+    const Expected<ImuRateState> x = backend->predict(s.t_ns);
+    if (x.isOk()) imu_rate->add(s.t_ns, x->T_w_b);
   }
   const Clock::time_point t0 = Clock::now();
   const Status st = backend->addFrame(frame);
@@ -458,10 +464,17 @@ Status runKeyframeLoop(const ReplayOptions& options, const eval::Trajectory& gt,
         backend->numKeyframes() % static_cast<std::uint64_t>(options.nees_every_n) == 0) {
       backend->requestCovariance();
     }
+    // Room for the IMU-rate rows of these samples, before the steady-state accounting starts
+    // (geometric growth, as push_back's).
+    const std::size_t rows = run->imu_rate.size() + samples.size();
+    if (run->imu_rate.t_ns.capacity() < rows) {
+      run->imu_rate.t_ns.reserve(2 * rows);
+      run->imu_rate.T_w_b.reserve(2 * rows);
+    }
     if (options.before_backend) options.before_backend(static_cast<int>(run->rows.size()));
     double latency_s = 0.0;
-    const Status st =
-        feedBackend(samples, *frame, input->imuPath(), backend, &run->refused_imu, &latency_s);
+    const Status st = feedBackend(samples, *frame, input->imuPath(), backend,
+                                  &run->refused_imu, &latency_s, &run->imu_rate);
     if (options.after_backend) options.after_backend();
     CANOPY_RETURN_IF_ERROR(st);
     collectOutputs(options, gt, latency_s, backend, run);
@@ -583,6 +596,7 @@ Status solveBatch(const Backend& backend, const RunRecord& run, ReplaySummary* s
 
 struct Estimates {
   eval::Trajectory fixed_lag, smoothed, batch;
+  eval::Trajectory imu_rate;  // at every IMU sample (RunRecord::imu_rate)
 };
 
 struct Evaluations {
@@ -612,6 +626,11 @@ Status evaluate(const eval::Trajectory& truth, const Estimates& est, ReplaySumma
   Expected<eval::EvaluationResult> es = eval::evaluateTrajectory(truth, est.smoothed);
   if (!es.isOk()) return es.status();
   sum->smoothed_ate_rmse_m = es->ate.translation.rmse;
+  if (est.imu_rate.size() >= 2) {
+    Expected<eval::EvaluationResult> er = eval::evaluateTrajectory(truth, est.imu_rate);
+    if (!er.isOk()) return er.status();
+    sum->imu_rate_ate_rmse_m = er->ate.translation.rmse;
+  }
   if (sum->has_batch) {
     Expected<eval::EvaluationResult> eb = eval::evaluateTrajectory(truth, est.batch);
     if (!eb.isOk()) return eb.status();
@@ -656,6 +675,8 @@ std::string summaryJson(const ReplayOptions& options, const ReplaySummary& sum) 
     js << ", \"align\": \"posyaw\", \"ate_rmse_m\": " << sum.ate_rmse_m
        << ", \"rot_rmse_deg\": " << sum.rot_rmse_deg
        << ", \"smoothed_ate_rmse_m\": " << sum.smoothed_ate_rmse_m
+       << ", \"imu_rate_samples\": " << sum.imu_rate_samples
+       << ", \"imu_rate_ate_rmse_m\": " << sum.imu_rate_ate_rmse_m
        << ", \"rpe_trans_mean_pct\": " << sum.rpe_trans_mean_pct
        << ", \"rpe_rot_mean_deg_per_m\": " << sum.rpe_rot_mean_deg_per_m;
   }
@@ -685,6 +706,8 @@ Status writeOutputs(const std::string& dir, const RunRecord& run, const Estimate
       eval::writeTrajectory(est.fixed_lag, dir + "/trajectory.tum", eval::TrajectoryFormat::kTum));
   CANOPY_RETURN_IF_ERROR(eval::writeTrajectory(est.smoothed, dir + "/trajectory_smoothed.tum",
                                                eval::TrajectoryFormat::kTum));
+  CANOPY_RETURN_IF_ERROR(eval::writeTrajectory(est.imu_rate, dir + "/imu_rate_trajectory.csv",
+                                               eval::TrajectoryFormat::kEurocCsv));
   std::ostringstream kf;
   writeKeyframesCsv(run.rows, kf);
   CANOPY_RETURN_IF_ERROR(writeText(dir + "/keyframes.csv", kf.str()));
@@ -777,6 +800,8 @@ Expected<ReplaySummary> runReplay(const ReplayOptions& options) {
   CANOPY_RETURN_IF_ERROR(summarizeKeyframes(options, run, &sum));
   Estimates est;
   buildEstimates(run, &est.fixed_lag, &est.smoothed);
+  est.imu_rate = std::move(run.imu_rate);
+  sum.imu_rate_samples = est.imu_rate.size();
   sum.sequence_s =
       static_cast<double>(est.fixed_lag.t_ns.back() - est.fixed_lag.t_ns.front()) * 1e-9;
   if (options.batch) CANOPY_RETURN_IF_ERROR(solveBatch(*backend, run, &sum, &est.batch));

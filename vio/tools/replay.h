@@ -7,7 +7,8 @@
 // the IMU and the frames in time order, and writes into `out_dir`:
 //   trajectory.csv (EuRoC: t_ns,px,py,pz,qw,qx,qy,qz), trajectory.tum (the output at each
 //   keyframe, as a front end gets it), trajectory_smoothed.tum (each keyframe's estimate when
-//   it left the window),
+//   it left the window), imu_rate_trajectory.csv (EuRoC format: the IMU-rate state,
+//   Backend::predict, at every IMU sample after the first keyframe),
 //   keyframes.csv (per keyframe: state, velocity, biases, status, statistics, the time of each
 //   phase of the back end),
 //   summary.json (keyframes, latency_ms_p50/p95/p99/max/mean, phase_ms_p50 and phase_ms_p99,
@@ -115,6 +116,9 @@ struct ReplaySummary {
   double ate_rmse_m = 0, rot_rmse_deg = 0;
   // ATE of each keyframe's last estimate before it left the window (trajectory_smoothed.tum).
   double smoothed_ate_rmse_m = 0;
+  // The IMU-rate state at every sample (imu_rate_trajectory.csv) and its ATE (same alignment).
+  std::size_t imu_rate_samples = 0;
+  double imu_rate_ate_rmse_m = 0;
   double rpe_trans_mean_pct = 0, rpe_rot_mean_deg_per_m = 0;
   // Pose NEES (6 dof) averaged over the keyframes where it was computed.
   int nees_samples = 0;
