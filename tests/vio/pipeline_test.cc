@@ -287,6 +287,28 @@ TEST(Pipeline, FullImuQueueRefusesAndStopDiscardsWhatIsQueued) {
   p->stop();  // idempotent
 }
 
+TEST(Pipeline, FinishProcessesTheFramesWaitingForImuAndTheOutputQueueIsBounded) {
+  PipelineParams pp;
+  pp.output_queue_capacity = 1;
+  Gate gate;
+  std::unique_ptr<Pipeline> p = heldPipeline(&gate, BackendParams(), pp);
+  for (std::int64_t t = kT0 + 5 * kMs; t <= kT0 + 400 * kMs; t += 5 * kMs) {
+    ASSERT_TRUE(p->addImu(still(t)).isOk());
+  }
+  ASSERT_TRUE(p->addFrame(StereoFrame{kT0 + 200 * kMs, {}}).isOk());
+  ASSERT_TRUE(p->addFrame(StereoFrame{kT0 + 600 * kMs, {}}).isOk());  // after the last IMU
+  gate.release();
+  ASSERT_TRUE(p->flush().isOk());
+  EXPECT_EQ(p->stats().outputs, 2u);  // 0 and 200 ms; 600 ms waits for the IMU
+  ASSERT_TRUE(p->finish().isOk());
+  PipelineStats st = p->stats();
+  EXPECT_EQ(st.outputs, 3u);
+  EXPECT_EQ(st.outputs_dropped, 2u);  // one slot: only the newest is left to poll
+  EXPECT_EQ(outputTimes(p.get()), (std::vector<std::int64_t>{600 * kMs}));
+  p->stop();
+  EXPECT_EQ(p->backend().faults().frames_without_imu, 1);
+}
+
 TEST(Pipeline, ProducerThreadsAt200HzAnd20HzGiveTheDirectResults) {
   const Sequence s = simulate(4.0);
   const std::vector<KeyframeOutput> expected = direct(s, simParams());
