@@ -92,10 +92,12 @@ ImuRateState ImuRatePropagator::stateFor(const ImuPreintegrator& pim, std::int64
   out.bias = bias_;
   if (!covariance_) return out;
   // A and G of the header; the bias is bias_lin, so the raw deltas are the corrected ones.
+  // Only the first nine rows of A are multiplied (its bias rows are [0 I]), and G, block
+  // diagonal with rotations, rotates the p and v rows and columns of Q.
   const Eigen::Matrix3d R_k = state_.attitude().matrix();
   const Eigen::Matrix3d dRt = pim.deltaR().matrix().transpose();
   const Eigen::Matrix3d Rt = x.attitude().matrix().transpose();
-  Matrix15d A = Matrix15d::Zero();
+  Eigen::Matrix<double, 9, 15> A = Eigen::Matrix<double, 9, 15>::Zero();
   A.block<3, 3>(0, 0) = dRt;
   A.block<3, 3>(0, 12) = pim.dR_dbg();
   A.block<3, 3>(3, 0) = -dRt * Rot3::hat(pim.deltaP());
@@ -107,17 +109,20 @@ ImuRateState ImuRatePropagator::stateFor(const ImuPreintegrator& pim, std::int64
   A.block<3, 3>(6, 6).setIdentity();
   A.block<3, 3>(6, 9) = R_k * pim.dV_dba();
   A.block<3, 3>(6, 12) = R_k * pim.dV_dbg();
-  A.block<6, 6>(9, 9).setIdentity();
-  Matrix15d G = Matrix15d::Identity();
-  G.block<3, 3>(3, 3) = dRt;
-  G.block<3, 3>(6, 6) = R_k;
-  Matrix15d AP;
-  AP.noalias() = A * *covariance_;
-  Matrix15d GQ;
-  GQ.noalias() = G * pim.covariance();
+  const Matrix15d& P_k = *covariance_;
+  Eigen::Matrix<double, 9, 15> AP;
+  AP.noalias() = A * P_k;
   Matrix15d P;
-  P.noalias() = AP * A.transpose();
-  P.noalias() += GQ * G.transpose();
+  P.topLeftCorner<9, 9>().noalias() = AP * A.transpose();
+  P.topRightCorner<9, 6>() = AP.rightCols<6>();
+  P.bottomLeftCorner<6, 9>() = AP.rightCols<6>().transpose();
+  P.bottomRightCorner<6, 6>() = P_k.bottomRightCorner<6, 6>();
+  Matrix15d GQ = pim.covariance();
+  GQ.middleRows<3>(3) = (dRt * GQ.middleRows<3>(3)).eval();
+  GQ.middleRows<3>(6) = (R_k * GQ.middleRows<3>(6)).eval();
+  GQ.middleCols<3>(3) = (GQ.middleCols<3>(3) * dRt.transpose()).eval();
+  GQ.middleCols<3>(6) = (GQ.middleCols<3>(6) * R_k.transpose()).eval();
+  P += GQ;
   out.covariance = 0.5 * (P + P.transpose());
   return out;
 }
