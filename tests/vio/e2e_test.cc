@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -128,6 +129,42 @@ TEST(VioReplay, ImuEndingBeforeTheFramesIsReported) {
     EXPECT_NE(json.find(key), std::string::npos) << key << " in " << json;
   }
   EXPECT_LT(s->ate_rmse_m, 0.05);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(VioReplay, RealtimeThroughThePipelineReportsEndToEndLatency) {
+  const std::string dir =
+      (std::filesystem::temp_directory_path() / "canopy_vio_replay_realtime_test").string();
+  std::filesystem::remove_all(dir);
+  datasets::Simulator sim =
+      test::makeSimulator(test::proceduralWithStill("circle", 6.0, 0.0), 6.0, 31);
+  ASSERT_TRUE(datasets::writeSimulationEuroc(&sim, dir + "/seq").isOk());
+  ReplayOptions o;
+  o.dataset = dir + "/seq";
+  o.out_dir = dir + "/out";
+  o.realtime_speed = 4.0;  // 6 s of data in 1.5 s
+  const auto t0 = std::chrono::steady_clock::now();
+  Expected<ReplaySummary> s = runReplay(o);
+  const double wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ASSERT_TRUE(s.isOk()) << s.status().toString();
+  EXPECT_GE(wall_s, 1.4);  // paced, not as fast as possible
+  // A keyframe per 0.2 s of data unless frames were dropped (a loaded machine).
+  EXPECT_GE(s->keyframes + static_cast<int>(s->dropped_frames), 29);
+  EXPECT_GE(s->keyframes, 15);
+  EXPECT_GT(s->end_to_end_ms_p50, 0.0);
+  EXPECT_GE(s->end_to_end_ms_p99, s->end_to_end_ms_p50);
+  EXPECT_LT(s->ate_rmse_m, 0.1);
+  EXPECT_GT(s->imu_rate_samples, 0u);
+  const std::string json = readFile(o.out_dir + "/summary.json");
+  for (const char* key : {"\"realtime_speed\": 4", "\"end_to_end_ms_p50\"",
+                          "\"end_to_end_ms_p99\"", "\"dropped_frames\"", "\"latency_ms_p99\""}) {
+    EXPECT_NE(json.find(key), std::string::npos) << key << " in " << json;
+  }
+  std::printf("{\"test\": \"replay_realtime\", \"end_to_end_ms_p50\": %.2f, "
+              "\"end_to_end_ms_p99\": %.2f, \"dropped_frames\": %llu, \"ate_rmse_m\": %.4f}\n",
+              s->end_to_end_ms_p50, s->end_to_end_ms_p99,
+              static_cast<unsigned long long>(s->dropped_frames), s->ate_rmse_m);
   std::filesystem::remove_all(dir);
 }
 

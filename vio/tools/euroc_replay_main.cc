@@ -17,6 +17,7 @@ void usage(std::FILE* out) {
                "usage: canopy_euroc_replay --dataset DIR --out DIR [--groundtruth FILE]\n"
                "                           [--config FILE] [--mode fixed-lag|batch]\n"
                "                           [--static-init] [--nees-every N] [--tracker FILE]\n"
+               "                           [--realtime [--speed X]]\n"
                "  --dataset DIR      the mav0 folder (imu0/, tracks0/) or the folder holding it;\n"
                "                     with cam0/ and cam1/ but no tracks0/, canopy_track runs\n"
                "                     first and writes its tracks into <out>/tracks0/\n"
@@ -35,7 +36,11 @@ void usage(std::FILE* out) {
                "  --static-init      initialize from a static start even with ground truth\n"
                "  --nees-every N     pose covariance and NEES every N keyframes\n"
                "  --tracker FILE     the canopy_track to run (default: the one next to this\n"
-               "                     program, else the first on PATH)\n");
+               "                     program, else the first on PATH)\n"
+               "  --realtime         pace the streams by their timestamps through the threaded\n"
+               "                     pipeline (vio::Pipeline); summary.json gets\n"
+               "                     end_to_end_ms_p50/p99 and dropped_frames\n"
+               "  --speed X          with --realtime: X times real time (default 1, 0.01-1000)\n");
 }
 
 int fail(const std::string& message) {
@@ -48,6 +53,8 @@ int fail(const std::string& message) {
 int main(int argc, char** argv) {
   canopy::vio::ReplayOptions options;
   options.progress = true;
+  bool realtime = false;
+  double speed = 0.0;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     if (arg == "--help" || arg == "-h") {
@@ -58,9 +65,13 @@ int main(int argc, char** argv) {
       options.static_init = true;
       continue;
     }
+    if (arg == "--realtime") {
+      realtime = true;
+      continue;
+    }
     const bool takes_value = arg == "--dataset" || arg == "--out" || arg == "--groundtruth" ||
                              arg == "--config" || arg == "--mode" || arg == "--nees-every" ||
-                             arg == "--tracker";
+                             arg == "--tracker" || arg == "--speed";
     if (!takes_value) {
       usage(stderr);
       return fail("unknown option '" + arg + "'");
@@ -86,10 +97,16 @@ int main(int argc, char** argv) {
           canopy::parseInteger(value, arg, 0, std::numeric_limits<int>::max());
       if (!n.isOk()) return fail(n.status().message());
       options.nees_every_n = static_cast<int>(*n);
+    } else if (arg == "--speed") {
+      const canopy::Expected<double> x = canopy::parseDouble(value, arg, 0.01, 1000.0);
+      if (!x.isOk()) return fail(x.status().message());
+      speed = *x;
     } else {
       options.tracker = value;
     }
   }
+  if (speed > 0.0 && !realtime) return fail("--speed needs --realtime");
+  if (realtime) options.realtime_speed = speed > 0.0 ? speed : 1.0;
   if (options.dataset.empty() || options.out_dir.empty()) {
     usage(stderr);
     return fail("--dataset and --out are required");

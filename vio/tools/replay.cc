@@ -12,9 +12,11 @@
 #include <fstream>
 #include <iterator>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <sstream>
 #include <string_view>
+#include <thread>
 #include <unordered_map>
 #include <vector>
 
@@ -31,6 +33,7 @@
 #include "datasets/evaluation/trajectory_io.h"
 #include "datasets/evaluation/trajectory_metrics.h"
 #include "vio/backend/backend.h"
+#include "vio/backend/pipeline.h"
 #include "vio/tools/replay_input.h"
 
 namespace canopy::vio {
@@ -101,6 +104,10 @@ struct RunRecord {
   BackendFaults faults;
   // The IMU-rate state (Backend::predict) at every IMU sample after the first keyframe.
   eval::Trajectory imu_rate;
+  // realtime_speed > 0: frame arrival (addFrame) to its keyframe output [s], per keyframe,
+  // and the frames the pipeline dropped.
+  std::vector<double> end_to_end_s;
+  std::uint64_t dropped_frames = 0;
   double heap_mb_after_warmup = -1.0;
   double heap_mb_end = 0.0;
 };
@@ -412,12 +419,11 @@ Status feedBackend(const std::vector<ImuSample>& samples, const StereoFrame& fra
   return Status::ok();
 }
 
-// The back end's new outputs into run->rows (with the pose NEES where a covariance came out),
-// and the smoothed estimates; the heap once the warm-up is over.
-void collectOutputs(const ReplayOptions& options, const eval::Trajectory& gt, double latency_s,
-                    Backend* backend, RunRecord* run) {
-  KeyframeOutput out;
-  while (backend->popOutput(&out)) {
+// One output into run->rows (with the pose NEES where a covariance came out), and the
+// smoothed estimates; the heap once the warm-up is over.
+void recordOutput(const ReplayOptions& options, const eval::Trajectory& gt, double latency_s,
+                  const KeyframeOutput& out, const Backend& backend, RunRecord* run) {
+  {
     Row row;
     row.t_ns = out.t_ns;
     row.index = out.index;
@@ -434,12 +440,19 @@ void collectOutputs(const ReplayOptions& options, const eval::Trajectory& gt, do
       row.nees = e.dot(P.ldlt().solve(e));
     }
     run->rows.push_back(std::move(row));
-    recordOldest(*backend, &run->smoothed);
+    recordOldest(backend, &run->smoothed);
     if (run->heap_mb_after_warmup < 0.0 &&
         static_cast<int>(run->rows.size()) >= options.warmup_keyframes) {
       run->heap_mb_after_warmup = heapInUseMb();
     }
   }
+}
+
+// The back end's new outputs (recordOutput).
+void collectOutputs(const ReplayOptions& options, const eval::Trajectory& gt, double latency_s,
+                    Backend* backend, RunRecord* run) {
+  KeyframeOutput out;
+  while (backend->popOutput(&out)) recordOutput(options, gt, latency_s, out, *backend, run);
 }
 
 void printProgress(std::uint64_t frames, const std::vector<Row>& rows) {
@@ -490,6 +503,86 @@ Status runKeyframeLoop(const ReplayOptions& options, const eval::Trajectory& gt,
   run->faults = backend->faults();
   run->heap_mb_end = heapInUseMb();
   return Status::ok();
+}
+
+// --realtime: the streams paced by their timestamps (at options.realtime_speed) through a
+// vio::Pipeline, as a front end feeds it. The outputs are recorded in the pipeline's callback
+// (on its worker thread, between Backend calls, so reading the Backend there is safe), with
+// the end-to-end time from the frame's addFrame call; a row's latency is the update time
+// (BackendStats::seconds_total). The IMU-rate rows are Pipeline::predict at each sample (the
+// samples where the worker was too far behind to extrapolate are left out). Ends with the
+// pipeline finished and stopped in *pipeline (which owns the back end).
+Status runRealtimeLoop(const ReplayOptions& options, const eval::Trajectory& gt,
+                       const StereoFrame* frame, ReplayInput* input,
+                       std::unique_ptr<Backend> backend, RunRecord* run,
+                       std::unique_ptr<Pipeline>* pipeline) {
+  const Backend* raw = backend.get();
+  std::mutex arrivals_mutex;
+  std::vector<std::pair<std::int64_t, Clock::time_point>> arrivals;  // frame t_ns, addFrame
+  PipelineParams pp;
+  pp.output_queue_capacity = 0;  // the callback only
+  pp.on_output = [&](const KeyframeOutput& out) {
+    const Clock::time_point now = Clock::now();
+    {
+      std::lock_guard<std::mutex> lock(arrivals_mutex);
+      auto it = std::lower_bound(
+          arrivals.begin(), arrivals.end(), out.t_ns,
+          [](const std::pair<std::int64_t, Clock::time_point>& a, std::int64_t t) {
+            return a.first < t;
+          });
+      if (it != arrivals.end() && it->first == out.t_ns) {
+        run->end_to_end_s.push_back(std::chrono::duration<double>(now - it->second).count());
+      }
+    }
+    recordOutput(options, gt, out.stats.seconds_total, out, *raw, run);
+  };
+  Expected<std::unique_ptr<Pipeline>> created = Pipeline::create(std::move(backend), pp);
+  if (!created.isOk()) return created.status();
+  *pipeline = std::move(created).value();
+  Pipeline& p = **pipeline;
+  const Clock::time_point start = Clock::now();
+  const std::int64_t t0 = frame->t_ns;
+  auto due = [&](std::int64_t t_ns) {
+    return start + std::chrono::nanoseconds(static_cast<std::int64_t>(
+                       static_cast<double>(t_ns - t0) / options.realtime_speed));
+  };
+  ImuCursor cursor;
+  std::vector<ImuSample> samples;
+  Status st;
+  while (frame != nullptr && st.isOk()) {
+    st = readImuUpTo(frame->t_ns, input, &cursor, &samples);
+    if (!st.isOk()) break;
+    for (const ImuSample& s : samples) {
+      std::this_thread::sleep_until(due(s.t_ns));
+      if (!p.addImu(s).isOk()) {  // out of order (the reader refuses that) or queue full
+        ++run->refused_imu;
+        continue;
+      }
+      const Expected<ImuRateState> x = p.predict(s.t_ns);
+      if (x.isOk()) run->imu_rate.add(s.t_ns, x->T_w_b);
+    }
+    std::this_thread::sleep_until(due(frame->t_ns));
+    {
+      std::lock_guard<std::mutex> lock(arrivals_mutex);
+      arrivals.emplace_back(frame->t_ns, Clock::now());
+    }
+    st = p.addFrame(*frame);
+    if (!st.isOk()) break;
+    Expected<const StereoFrame*> next = input->nextFrame();
+    if (!next.isOk()) {
+      st = next.status();
+      break;
+    }
+    frame = *next;
+  }
+  if (st.isOk()) st = p.finish();
+  p.stop();  // no callback after this: the captured locals may go
+  const PipelineStats ps = p.stats();
+  run->refused_imu += static_cast<int>(ps.imu_rejected);
+  run->dropped_frames = ps.frames_dropped_non_keyframe + ps.frames_dropped_oldest;
+  run->faults = raw->faults();
+  run->heap_mb_end = heapInUseMb();
+  return st;
 }
 
 // Keyframe counts, latency and phase percentiles, mean sizes; kFailedPrecondition when no
@@ -671,6 +764,12 @@ std::string summaryJson(const ReplayOptions& options, const ReplaySummary& sum) 
     js << ", \"heap_mb_after_warmup\": " << sum.heap_mb_after_warmup;
   }
   js << ", \"heap_mb_end\": " << sum.heap_mb_end << ", \"wall_s\": " << sum.wall_s;
+  if (sum.realtime_speed > 0.0) {
+    js << ", \"realtime_speed\": " << sum.realtime_speed
+       << ", \"end_to_end_ms_p50\": " << sum.end_to_end_ms_p50
+       << ", \"end_to_end_ms_p99\": " << sum.end_to_end_ms_p99
+       << ", \"dropped_frames\": " << sum.dropped_frames;
+  }
   if (sum.has_groundtruth) {
     js << ", \"align\": \"posyaw\", \"ate_rmse_m\": " << sum.ate_rmse_m
        << ", \"rot_rmse_deg\": " << sum.rot_rmse_deg
@@ -792,9 +891,17 @@ Expected<ReplaySummary> runReplay(const ReplayOptions& options) {
   CANOPY_RETURN_IF_ERROR(initializeBackend(options, *gt, backend.get()));
 
   RunRecord run;
-  CANOPY_RETURN_IF_ERROR(runKeyframeLoop(options, gt->poses, *first, &input, backend.get(), &run));
-  run.frames_before_init = backend->framesBeforeInit();
-  recordWindow(*backend, &run.smoothed);
+  std::unique_ptr<Pipeline> pipeline;  // --realtime: it owns the back end
+  if (options.realtime_speed > 0.0) {
+    CANOPY_RETURN_IF_ERROR(runRealtimeLoop(options, gt->poses, *first, &input, std::move(backend),
+                                           &run, &pipeline));
+  } else {
+    CANOPY_RETURN_IF_ERROR(
+        runKeyframeLoop(options, gt->poses, *first, &input, backend.get(), &run));
+  }
+  const Backend& done = pipeline ? pipeline->backend() : *backend;
+  run.frames_before_init = done.framesBeforeInit();
+  recordWindow(done, &run.smoothed);
 
   ReplaySummary sum;
   CANOPY_RETURN_IF_ERROR(summarizeKeyframes(options, run, &sum));
@@ -804,10 +911,15 @@ Expected<ReplaySummary> runReplay(const ReplayOptions& options) {
   sum.imu_rate_samples = est.imu_rate.size();
   sum.sequence_s =
       static_cast<double>(est.fixed_lag.t_ns.back() - est.fixed_lag.t_ns.front()) * 1e-9;
-  if (options.batch) CANOPY_RETURN_IF_ERROR(solveBatch(*backend, run, &sum, &est.batch));
+  if (options.batch) CANOPY_RETURN_IF_ERROR(solveBatch(done, run, &sum, &est.batch));
+  sum.realtime_speed = options.realtime_speed;
+  sum.end_to_end_ms_p50 = 1e3 * percentile(run.end_to_end_s, 0.5);
+  sum.end_to_end_ms_p99 = 1e3 * percentile(run.end_to_end_s, 0.99);
+  sum.dropped_frames = run.dropped_frames;
   // The back end is done with: its memory goes back before the evaluation reads the ground
   // truth (83 s of it are 2 MB), so that the replay's peak is that of the keyframe loop.
   backend.reset();
+  pipeline.reset();
   releaseFreeHeap();
 
   Expected<eval::Trajectory> truth = evaluationTruth(options, *seq, &gt.value());

@@ -67,6 +67,11 @@ struct ReplayOptions {
   // number of keyframe outputs so far. Either may be empty.
   std::function<void(int keyframes_out)> before_backend;
   std::function<void()> after_backend;
+  // > 0: the streams paced by their timestamps at this speed (1: real time) through a
+  // vio::Pipeline (the back end on its thread, as a front end runs it); summary.json then has
+  // end_to_end_ms_p50/p99 (frame arrival to keyframe output) and dropped_frames, and the
+  // latency_ms_* are the update times. The hooks above are not called.
+  double realtime_speed = 0.0;
 };
 
 // The wall time of each phase of the back end per keyframe [ms] (BackendStats::seconds_*):
@@ -119,6 +124,10 @@ struct ReplaySummary {
   // The IMU-rate state at every sample (imu_rate_trajectory.csv) and its ATE (same alignment).
   std::size_t imu_rate_samples = 0;
   double imu_rate_ate_rmse_m = 0;
+  // ReplayOptions::realtime_speed > 0: end-to-end latency and frames the pipeline dropped.
+  double realtime_speed = 0;
+  double end_to_end_ms_p50 = 0, end_to_end_ms_p99 = 0;
+  std::uint64_t dropped_frames = 0;
   double rpe_trans_mean_pct = 0, rpe_rot_mean_deg_per_m = 0;
   // Pose NEES (6 dof) averaged over the keyframes where it was computed.
   int nees_samples = 0;
