@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -131,6 +132,42 @@ TEST(VioReplay, ImuEndingBeforeTheFramesIsReported) {
   std::filesystem::remove_all(dir);
 }
 
+TEST(VioReplay, RealtimeThroughThePipelineReportsEndToEndLatency) {
+  const std::string dir =
+      (std::filesystem::temp_directory_path() / "canopy_vio_replay_realtime_test").string();
+  std::filesystem::remove_all(dir);
+  datasets::Simulator sim =
+      test::makeSimulator(test::proceduralWithStill("circle", 6.0, 0.0), 6.0, 31);
+  ASSERT_TRUE(datasets::writeSimulationEuroc(&sim, dir + "/seq").isOk());
+  ReplayOptions o;
+  o.dataset = dir + "/seq";
+  o.out_dir = dir + "/out";
+  o.realtime_speed = 4.0;  // 6 s of data in 1.5 s
+  const auto t0 = std::chrono::steady_clock::now();
+  Expected<ReplaySummary> s = runReplay(o);
+  const double wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ASSERT_TRUE(s.isOk()) << s.status().toString();
+  EXPECT_GE(wall_s, 1.4);  // paced, not as fast as possible
+  // A keyframe per 0.2 s of data unless frames were dropped (a loaded machine).
+  EXPECT_GE(s->keyframes + static_cast<int>(s->dropped_frames), 29);
+  EXPECT_GE(s->keyframes, 15);
+  EXPECT_GT(s->end_to_end_ms_p50, 0.0);
+  EXPECT_GE(s->end_to_end_ms_p99, s->end_to_end_ms_p50);
+  EXPECT_LT(s->ate_rmse_m, 0.1);
+  EXPECT_GT(s->imu_rate_samples, 0u);
+  const std::string json = readFile(o.out_dir + "/summary.json");
+  for (const char* key : {"\"realtime_speed\": 4", "\"end_to_end_ms_p50\"",
+                          "\"end_to_end_ms_p99\"", "\"dropped_frames\"", "\"latency_ms_p99\""}) {
+    EXPECT_NE(json.find(key), std::string::npos) << key << " in " << json;
+  }
+  std::printf("{\"test\": \"replay_realtime\", \"end_to_end_ms_p50\": %.2f, "
+              "\"end_to_end_ms_p99\": %.2f, \"dropped_frames\": %llu, \"ate_rmse_m\": %.4f}\n",
+              s->end_to_end_ms_p50, s->end_to_end_ms_p99,
+              static_cast<unsigned long long>(s->dropped_frames), s->ate_rmse_m);
+  std::filesystem::remove_all(dir);
+}
+
 TEST(VioReplay, WritesTrajectoriesSummaryAndPlots) {
   const std::string dir =
       (std::filesystem::temp_directory_path() / "canopy_vio_replay_test").string();
@@ -149,9 +186,13 @@ TEST(VioReplay, WritesTrajectoriesSummaryAndPlots) {
   EXPECT_TRUE(s->has_groundtruth);
   EXPECT_LT(s->ate_rmse_m, 0.05);
   EXPECT_LT(s->batch_ate_rmse_m, 0.05);
+  // The IMU-rate state: one row per IMU sample from the first keyframe on (200 Hz), about as
+  // good as the keyframes'.
+  EXPECT_GT(s->imu_rate_samples, 2300u);
+  EXPECT_LT(s->imu_rate_ate_rmse_m, 0.06);
   for (const char* f :
        {"trajectory.csv", "trajectory.tum", "trajectory_smoothed.tum", "keyframes.csv",
-        "summary.json", "eval/trajectory_top.svg", "eval/error_over_time.svg",
+        "imu_rate_trajectory.csv", "summary.json", "eval/trajectory_top.svg", "eval/error_over_time.svg",
         "trajectory_batch.csv", "eval_batch/summary.json"}) {
     EXPECT_TRUE(std::filesystem::exists(o.out_dir + "/" + f)) << f;
   }
@@ -161,7 +202,7 @@ TEST(VioReplay, WritesTrajectoriesSummaryAndPlots) {
         "\"phase_ms_p50\": {\"preintegrate\"", "\"phase_ms_p99\": {\"preintegrate\"",
         "\"isam2_relinearize\"", "\"peak_rss_mb\"", "\"start_rss_mb\"", "\"warmup_keyframes\": 50",
         "\"heap_mb_after_warmup\"", "\"heap_mb_end\"", "\"ate_rmse_m\"", "\"rpe_trans_mean_pct\"",
-        "\"batch_ate_rmse_m\""}) {
+        "\"batch_ate_rmse_m\"", "\"imu_rate_ate_rmse_m\""}) {
     EXPECT_NE(json.find(key), std::string::npos) << key << " in " << json;
   }
   // Each phase's p99 is at least its median; the heap figures are there (glibc) and plausible.
