@@ -81,23 +81,66 @@ Expected<std::unique_ptr<SmartStereoFactor>> SmartStereoFactor::create(
     return Status(StatusCode::kInvalidArgument, "SmartStereoFactor: no observations");
   }
   for (std::size_t i = 0; i < observations.size(); ++i) {
-    const StereoObservation& o = observations[i];
-    if (!std::isfinite(o.z[0]) || !std::isfinite(o.z[2])) {
-      return Status(StatusCode::kInvalidArgument, "SmartStereoFactor: observation from " +
-                                                      o.pose.toString() +
-                                                      " has a non-finite u_left or v");
-    }
-    for (std::size_t j = 0; j < i; ++j) {
-      if (observations[j].pose == o.pose) {
-        return Status(StatusCode::kAlreadyExists, "SmartStereoFactor: pose " + o.pose.toString() +
-                                                      " is observed twice (observations " +
-                                                      std::to_string(j) + " and " +
-                                                      std::to_string(i) + ")");
-      }
-    }
+    CANOPY_RETURN_IF_ERROR(checkObservation(observations, i, observations[i]));
   }
   return std::unique_ptr<SmartStereoFactor>(
       new SmartStereoFactor(observations, camera, params, std::move(noise).value()));
+}
+
+Status SmartStereoFactor::checkObservation(const std::vector<StereoObservation>& observations,
+                                           std::size_t count, const StereoObservation& o) {
+  if (!std::isfinite(o.z[0]) || !std::isfinite(o.z[2])) {
+    return Status(StatusCode::kInvalidArgument, "SmartStereoFactor: observation from " +
+                                                    o.pose.toString() +
+                                                    " has a non-finite u_left or v");
+  }
+  for (std::size_t j = 0; j < count; ++j) {
+    if (observations[j].pose == o.pose) {
+      return Status(StatusCode::kAlreadyExists, "SmartStereoFactor: pose " + o.pose.toString() +
+                                                    " is observed twice (observations " +
+                                                    std::to_string(j) + " and " +
+                                                    std::to_string(count) + ")");
+    }
+  }
+  return Status::ok();
+}
+
+Status SmartStereoFactor::addObservation(const StereoObservation& observation) {
+  CANOPY_RETURN_IF_ERROR(checkObservation(observations_, observations_.size(), observation));
+  saved_.state = state_;
+  saved_.triangulation_state = triangulation_state_;
+  saved_.point = point_;
+  saved_.has_seed = has_seed_;
+  saved_.T_w_c_triangulated.assign(T_w_c_triangulated_.begin(), T_w_c_triangulated_.end());
+  saved_.valid = true;
+  observations_.push_back(observation);
+  appendKey(observation.pose);
+  z_.push_back(usedMeasurement(observation));
+  rows_ += isMono(z_.back()) ? 2 : 3;
+  dims_.push_back(6);
+  resizeScratch();
+  // The landmark seen once more barely moves: its next triangulation starts from here.
+  has_seed_ = triangulation_state_ == State::kValid;
+  state_ = State::kUntriangulated;
+  triangulation_state_ = State::kUntriangulated;
+  return Status::ok();
+}
+
+void SmartStereoFactor::undoAddObservation() {
+  if (!saved_.valid) return;
+  saved_.valid = false;
+  observations_.pop_back();
+  popKey();
+  rows_ -= isMono(z_.back()) ? 2 : 3;
+  z_.pop_back();
+  dims_.pop_back();
+  resizeScratch();
+  state_ = saved_.state;
+  triangulation_state_ = saved_.triangulation_state;
+  point_ = saved_.point;
+  has_seed_ = saved_.has_seed;
+  std::copy(saved_.T_w_c_triangulated.begin(), saved_.T_w_c_triangulated.end(),
+            T_w_c_triangulated_.begin());
 }
 
 Expected<std::unique_ptr<SmartStereoFactor>> SmartStereoFactor::withObservation(
@@ -131,23 +174,39 @@ SmartStereoFactor::SmartStereoFactor(const std::vector<StereoObservation>& obser
       camera_(camera),
       params_(params),
       inv_sigma_(1.0 / params.pixel_sigma) {
-  const std::size_t m = observations.size();
-  int rows = 0;
-  z_.reserve(m);
+  const std::size_t capacity =
+      std::max(observations.size(), static_cast<std::size_t>(std::max(params.view_capacity, 0)));
+  reserveKeys(capacity);
+  observations_.reserve(capacity);
+  dims_.reserve(capacity);
+  z_.reserve(capacity);
+  T_w_b_.reserve(capacity);
+  T_w_c_.reserve(capacity);
+  T_w_c_triangulated_.reserve(capacity);
+  blocks_.reserve(capacity);
+  saved_.T_w_c_triangulated.reserve(capacity);
   for (const StereoObservation& o : observations) {
-    StereoMeasurement z = o.z;
-    // The same rule as the triangulation: a right pixel of too small a disparity is unused.
-    if (isMono(z) || !(z[0] - z[1] >= params.triangulation.min_disparity)) {
-      z[1] = std::numeric_limits<double>::quiet_NaN();
-    }
-    rows += isMono(z) ? 2 : 3;
-    z_.push_back(z);
+    z_.push_back(usedMeasurement(o));
+    rows_ += isMono(z_.back()) ? 2 : 3;
   }
+  resizeScratch();
+}
+
+StereoMeasurement SmartStereoFactor::usedMeasurement(const StereoObservation& o) const {
+  StereoMeasurement z = o.z;
+  // The same rule as the triangulation: a right pixel of too small a disparity is unused.
+  if (isMono(z) || !(z[0] - z[1] >= params_.triangulation.min_disparity)) {
+    z[1] = std::numeric_limits<double>::quiet_NaN();
+  }
+  return z;
+}
+
+void SmartStereoFactor::resizeScratch() {
+  const std::size_t m = observations_.size();
   T_w_b_.resize(m);
   T_w_c_.resize(m);
   T_w_c_triangulated_.resize(m);
   blocks_.resize(m);
-  workspace_.resize(rows, 3 + 6 * static_cast<int>(m) + 1);
 }
 
 bool SmartStereoFactor::hasSchurForm() const {
@@ -316,9 +375,10 @@ Status SmartStereoFactor::linearize(const Values& values, JacobianFactor* out) c
     return Status::ok();
   }
   const int m = numViews();
-  const int rows = static_cast<int>(workspace_.rows());
-  const int cols = static_cast<int>(workspace_.cols());
+  const int rows = rows_;
+  const int cols = 3 + 6 * m + 1;
   Eigen::MatrixXd& W = workspace_;
+  W.resize(rows, cols);  // no allocation while the views do not change
   W.setZero();
   // [E F b], the u_right row left out of mono views.
   int row = 0;

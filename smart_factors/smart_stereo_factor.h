@@ -17,9 +17,11 @@
 // before the elimination (iteratively reweighted least squares).
 //
 // Mono observations (u_right missing, or a disparity below the triangulation's
-// min_disparity) use only u_left and v. A factor's observations are fixed at creation:
-// withObservation() makes the factor with one more (the back end swaps it in through the
-// smoother's remove/add).
+// min_disparity) use only u_left and v. withObservation() makes the factor with one more
+// observation; addObservation() adds it in place (a solver holding the factor is told of
+// the new key through Isam2UpdateParams::extended_factor_keys), within the capacity reserved
+// at creation (SmartStereoParams::view_capacity) without allocating, and
+// undoAddObservation() takes it back when that update fails.
 //
 // The triangulated point is cached: it is recomputed only when some camera pose moved by
 // more than triangulation.retriangulation_threshold since the last triangulation, and then
@@ -60,6 +62,10 @@ struct SmartStereoParams {
   double pixel_sigma = 1.0;                // isotropic pixel noise [px], every coordinate
   RobustLoss robust = RobustLoss::none();  // on the whitened error of each observation
   TriangulationParams triangulation;
+  // Views reserved at creation: extending a factor in place (addObservation) up to this many
+  // views allocates nothing (e.g. the keyframes of a fixed-lag window). 0: only the views
+  // given to create().
+  int view_capacity = 0;
 };
 
 struct StereoObservation {
@@ -90,6 +96,15 @@ class SmartStereoFactor final : public NonlinearFactor {
   // observed.
   Expected<std::unique_ptr<SmartStereoFactor>> withObservation(
       const StereoObservation& observation) const;
+
+  // Adds `observation` to this factor in place (its pose key goes at the end of keys()). The
+  // first triangulation afterwards starts from the current point, as for withObservation().
+  // Errors as create(); on error nothing changes.
+  Status addObservation(const StereoObservation& observation);
+  // Restores the factor (observations, keys and triangulation cache) to what it was before
+  // the last successful addObservation(): for a solver update with the extension that
+  // failed. One level only: without an addObservation() since the last undo, nothing.
+  void undoAddObservation();
 
   Status error(const Values& values, double* error) const override;
   // Null-space projected JacobianFactor on the pose keys, 3m - 3 rows for m stereo views
@@ -133,6 +148,14 @@ class SmartStereoFactor final : public NonlinearFactor {
   // (and blocks F, E, b when `jacobians`); *error gets the factor's error.
   Status evaluate(const Values& values, bool jacobians, double* error) const;
   Status updateTriangulation(const Values& values) const;
+  // Checks a new observation: kInvalidArgument for a non-finite u_left or v, kAlreadyExists
+  // when `observations` already has its pose.
+  static Status checkObservation(const std::vector<StereoObservation>& observations,
+                                 std::size_t count, const StereoObservation& o);
+  // o.z with the right pixel unused (NaN) by the triangulation's disparity rule.
+  StereoMeasurement usedMeasurement(const StereoObservation& o) const;
+  // Sizes the per-view scratch for numViews() views.
+  void resizeScratch();
   void degenerateSchur(SchurFactor* out) const;
   void degenerateJacobian(JacobianFactor* out) const;
 
@@ -142,6 +165,7 @@ class SmartStereoFactor final : public NonlinearFactor {
   StereoCamera camera_;
   SmartStereoParams params_;
   double inv_sigma_;
+  int rows_ = 0;  // whitened rows: 3 per stereo view, 2 per mono view
 
   // Cache (see the header comment).
   mutable State state_ = State::kUntriangulated;
@@ -156,6 +180,16 @@ class SmartStereoFactor final : public NonlinearFactor {
   mutable std::vector<ViewBlock> blocks_;
   mutable Eigen::MatrixXd workspace_;  // [E F b] for the null-space projection
   mutable SchurFactor schur_;          // linearizeHessian() forms the matrix from it
+  // The cache as it was before the last addObservation() (for undoAddObservation()).
+  struct SavedCache {
+    bool valid = false;  // an addObservation() to undo
+    State state = State::kUntriangulated;
+    State triangulation_state = State::kUntriangulated;
+    Eigen::Vector3d point = Eigen::Vector3d::Zero();
+    bool has_seed = false;
+    std::vector<Pose3> T_w_c_triangulated;
+  };
+  SavedCache saved_;
 };
 
 const char* toString(SmartStereoFactor::State state);

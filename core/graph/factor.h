@@ -65,6 +65,12 @@ class NonlinearFactor {
  protected:
   // For constructors: records why the arguments are unusable (see construction()).
   void refuse(Status status) { construction_ = std::move(status); }
+  // For factors extended in place (SmartStereoFactor::addObservation): one more key at the
+  // end, and taking it back. A solver holding the factor must be told of the new key
+  // (Isam2UpdateParams::extended_factor_keys).
+  void appendKey(Key key) { keys_.push_back(key); }
+  void popKey() { keys_.pop_back(); }
+  void reserveKeys(std::size_t n) { keys_.reserve(n); }
 
  private:
   std::vector<Key> keys_;

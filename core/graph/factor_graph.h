@@ -35,6 +35,9 @@ class FactorGraph {
   const NonlinearFactor* at(FactorSlot slot) const {
     return slot < slots_.size() ? slots_[slot].get() : nullptr;
   }
+  NonlinearFactor* mutableAt(FactorSlot slot) {
+    return slot < slots_.size() ? slots_[slot].get() : nullptr;
+  }
   // Number of slots, empty ones included: valid slots are [0, numSlots()).
   std::size_t numSlots() const { return slots_.size(); }
   // Number of factors (non-empty slots).

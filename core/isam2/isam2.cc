@@ -112,6 +112,44 @@ Status Isam2::validate(const FactorGraph& new_factors, const Values& new_values,
       }
     }
   }
+  std::unordered_set<Key> marg;
+  for (Key k : params.marginalize_keys) {
+    if (!theta_.exists(k) && !new_values.exists(k)) {
+      return Status(StatusCode::kNotFound, "cannot marginalize " + k.toString() +
+                                               ": it is neither in the solver nor new");
+    }
+    if (!marg.insert(k).second) {
+      return Status(StatusCode::kInvalidArgument,
+                    "cannot marginalize " + k.toString() + " twice in one update");
+    }
+  }
+  for (const auto& [s, k] : params.extended_factor_keys) {
+    auto refuse = [&, s = s, k = k](StatusCode code, const char* why) {
+      return Status(code, "extended factor slot " + std::to_string(s) + ", key " + k.toString() +
+                              ": " + why);
+    };
+    const NonlinearFactor* f = graph_.at(s);
+    if (f == nullptr) return refuse(StatusCode::kNotFound, "the slot is empty");
+    if (std::find(f->keys().begin(), f->keys().end(), k) == f->keys().end()) {
+      return refuse(StatusCode::kInvalidArgument, "the factor has no such key");
+    }
+    const std::vector<FactorSlot>& indexed = factorsOf(k);
+    if (std::find(indexed.begin(), indexed.end(), s) != indexed.end()) {
+      return refuse(StatusCode::kInvalidArgument, "the key is not new to the factor");
+    }
+    if (std::find(params.remove_factor_slots.begin(), params.remove_factor_slots.end(), s) !=
+        params.remove_factor_slots.end()) {
+      return refuse(StatusCode::kInvalidArgument, "the slot is also removed");
+    }
+    if (marg.count(k) != 0) {
+      return refuse(StatusCode::kInvalidArgument, "the key is also marginalized");
+    }
+    if (new_values.exists(k)) {
+      used_new.insert(k);
+    } else if (!theta_.exists(k)) {
+      return refuse(StatusCode::kNotFound, "the key has no value");
+    }
+  }
   for (const auto& [key, value] : new_values) {
     if (used_new.count(key) == 0) {
       return Status(StatusCode::kInvalidArgument,
@@ -141,17 +179,6 @@ Status Isam2::validate(const FactorGraph& new_factors, const Values& new_values,
           "constrained key " + key.toString() + " has negative group " + std::to_string(group));
     }
   }
-  std::unordered_set<Key> marg;
-  for (Key k : params.marginalize_keys) {
-    if (!theta_.exists(k) && !new_values.exists(k)) {
-      return Status(StatusCode::kNotFound, "cannot marginalize " + k.toString() +
-                                               ": it is neither in the solver nor new");
-    }
-    if (!marg.insert(k).second) {
-      return Status(StatusCode::kInvalidArgument,
-                    "cannot marginalize " + k.toString() + " twice in one update");
-    }
-  }
   // The thresholds are fixed options: the keys already in θ passed this check when new.
   for (const auto& [key, value] : new_values) {
     CANOPY_RETURN_IF_ERROR(checkThreshold(key, tangentDim(value)));
@@ -179,6 +206,10 @@ Isam2Result Isam2::update(FactorGraph&& new_factors, const Values& new_values,
   }
   for (const auto& [key, value] : new_values) staged.new_keys.push_back(key);
   staged.removed.insert(params.remove_factor_slots.begin(), params.remove_factor_slots.end());
+  for (const auto& [s, k] : params.extended_factor_keys) staged.extended.push_back(s);
+  std::sort(staged.extended.begin(), staged.extended.end());
+  staged.extended.erase(std::unique(staged.extended.begin(), staged.extended.end()),
+                        staged.extended.end());
 
   // Fluid relinearization (§C.9): variables whose δ is over the threshold.
   const auto t_relin = Clock::now();
@@ -207,9 +238,11 @@ Isam2Result Isam2::update(FactorGraph&& new_factors, const Values& new_values,
   }
   if (!result.status.isOk()) {
     rollback(&staged);
+    recycleLinear(&staged);
     return result;
   }
   commit(&staged, &result);
+  recycleLinear(&staged);
   ++update_count_;
   if (options_.evaluate_nonlinear_error) {
     double e = 0.0;
@@ -217,6 +250,26 @@ Isam2Result Isam2::update(FactorGraph&& new_factors, const Values& new_values,
   }
   result.seconds_total = secondsSince(t0);
   return result;
+}
+
+void Isam2::takeSpareLinear(std::size_t n, std::vector<CachedLinearization>* buffers) {
+  buffers->clear();
+  buffers->reserve(n);
+  while (buffers->size() < n) {
+    if (linear_spare_.empty()) {
+      buffers->emplace_back();
+    } else {
+      buffers->push_back(std::move(linear_spare_.back()));
+      linear_spare_.pop_back();
+    }
+  }
+}
+
+void Isam2::recycleLinear(Staged* staged) {
+  for (auto* buffers : {&staged->top_slot_linear, &staged->new_linear}) {
+    for (CachedLinearization& l : *buffers) linear_spare_.push_back(std::move(l));
+    buffers->clear();
+  }
 }
 
 void Isam2::rollback(Staged* staged) {
@@ -232,6 +285,12 @@ Status Isam2::stageAndEliminate(Staged* st) {
   ws.observed.clear(2 * theta_.size());
   for (const auto& f : st->new_factors) {
     for (Key k : f->keys()) {
+      if (ws.observed.insert(k, 0).second) st->observed.push_back(k);
+    }
+  }
+  // An extended factor is as if removed and added anew: all its keys are observed.
+  for (FactorSlot s : st->extended) {
+    for (Key k : graph_.at(s)->keys()) {
       if (ws.observed.insert(k, 0).second) st->observed.push_back(k);
     }
   }
@@ -309,7 +368,7 @@ Status Isam2::stageAndEliminate(Staged* st) {
     }
   }
   std::sort(st->top_slots.begin(), st->top_slots.end());  // deterministic order
-  st->top_slot_linear.resize(st->top_slots.size());
+  takeSpareLinear(st->top_slots.size(), &st->top_slot_linear);
   st->top_slot_fresh.assign(st->top_slots.size(), 0);
   // The factors to linearize: stale top slots (their variables moved, or no cache), then the
   // new factors (at θ, which now holds the new values). Independent of each other, so they
@@ -318,15 +377,16 @@ Status Isam2::stageAndEliminate(Staged* st) {
   work.clear();
   for (std::size_t i = 0; i < st->top_slots.size(); ++i) {
     const FactorSlot s = st->top_slots[i];
-    bool stale =
-        !options_.cache_linearized_factors || s >= linear_valid_.size() || !linear_valid_[s];
+    bool stale = !options_.cache_linearized_factors || s >= linear_valid_.size() ||
+                 !linear_valid_[s] ||
+                 std::binary_search(st->extended.begin(), st->extended.end(), s);
     for (Key k : graph_.at(s)->keys()) stale = stale || st->relin.count(k) != 0;
     if (!stale) continue;
     st->top_slot_fresh[i] = 1;
     work.push_back(static_cast<int>(i));
   }
   const int num_stale = static_cast<int>(work.size());
-  st->new_linear.resize(st->new_factors.size());
+  takeSpareLinear(st->new_factors.size(), &st->new_linear);
   for (std::size_t i = 0; i < st->new_factors.size(); ++i) work.push_back(static_cast<int>(i));
   ws.linearize_status.assign(work.size(), Status::ok());
   auto linearizeOne = [&](int w) {
@@ -564,8 +624,8 @@ Status Isam2::eliminateTop(Staged* st) {
 
 void Isam2::removeFromVariableIndex(const std::unordered_set<FactorSlot>& slots,
                                     std::vector<Key>* keys) {
-  // One pass over each key's slot list, however many of its factors go (a smart factor
-  // swapped for its extension leaves every pose of its track each keyframe).
+  // One pass over each key's slot list, however many of its factors go (a removed smart
+  // factor leaves every pose of its track at once).
   std::vector<char>& gone = top_ws_.slot_removed;
   if (gone.size() < graph_.numSlots()) gone.resize(graph_.numSlots(), 0);
   KeyTable& seen = top_ws_.removed_keys;
@@ -593,8 +653,10 @@ void Isam2::commit(Staged* st, Isam2Result* result) {
     linear_valid_[s] = 0;
     (void)graph_.remove(s);
   }
+  for (const auto& [s, k] : st->params->extended_factor_keys) variable_index_[k].push_back(s);
   for (std::size_t i = 0; i < st->top_slots.size(); ++i) {
-    if (st->top_slot_fresh[i]) linear_cache_[st->top_slots[i]] = std::move(st->top_slot_linear[i]);
+    // Swapped: the replaced linearization's storage goes back to the spare buffers.
+    if (st->top_slot_fresh[i]) std::swap(linear_cache_[st->top_slots[i]], st->top_slot_linear[i]);
     linear_valid_[st->top_slots[i]] = 1;
   }
   for (std::size_t i = 0; i < st->new_factors.size(); ++i) {
@@ -604,7 +666,7 @@ void Isam2::commit(Staged* st, Isam2Result* result) {
       linear_cache_.resize(s + 1);
       linear_valid_.resize(s + 1, 0);
     }
-    linear_cache_[s] = std::move(st->new_linear[i]);
+    std::swap(linear_cache_[s], st->new_linear[i]);
     linear_valid_[s] = 1;
     result->new_factor_slots.push_back(s);
   }

@@ -114,6 +114,10 @@ class Isam2 {
   const Values& linearizationPoint() const { return theta_; }
   const BayesTree::DeltaMap& delta() const { return delta_; }
   const FactorGraph& factors() const { return graph_; }
+  // The factor in `slot` (null when empty), for extending it in place: a factor given new
+  // keys must be named in the next update's Isam2UpdateParams::extended_factor_keys, and
+  // nothing else about it may change (until then the solver's state does not match it).
+  NonlinearFactor* mutableFactor(FactorSlot slot) { return graph_.mutableAt(slot); }
   const BayesTree& bayesTree() const { return tree_; }
   const Isam2Options& options() const { return options_; }
   // Slots of the factors on `key` (empty when the key is unknown).
@@ -143,6 +147,9 @@ class Isam2 {
   // Drops `slots` from the variable index; *keys gets the keys they were on, sorted.
   void removeFromVariableIndex(const std::unordered_set<FactorSlot>& slots, std::vector<Key>* keys);
   void rollback(Staged* staged);
+  // *buffers = n buffers from linear_spare_ (new ones when it runs out), and back.
+  void takeSpareLinear(std::size_t n, std::vector<CachedLinearization>* buffers);
+  void recycleLinear(Staged* staged);
   // The marginalization of staged->marg on the tree the staged update will leave (with
   // nothing staged: on the current tree): the tops of the subtrees to prune, their marginal
   // factors and the factors' linearizations. Changes nothing. Fails when a key is not a
@@ -170,6 +177,10 @@ class Isam2 {
   double dogleg_delta_ = 0.0;
   std::unordered_map<Key, std::vector<FactorSlot>> variable_index_;
   std::vector<CachedLinearization> linear_cache_;  // by slot
+  // Linearization buffers between updates: an update linearizes into buffers taken from
+  // here and swaps them with the cache on commit, so the storage circulates instead of
+  // being allocated for every relinearized factor.
+  std::vector<CachedLinearization> linear_spare_;
   std::vector<char> linear_valid_;                 // by slot
   BayesTree tree_;
   long update_count_ = 0;

@@ -71,6 +71,13 @@ struct Isam2Options {
 
 struct Isam2UpdateParams {
   std::vector<FactorSlot> remove_factor_slots;
+  // Factors of the solver that gained keys in place since the last update (through
+  // Isam2::mutableFactor, e.g. SmartStereoFactor::addObservation): (slot, new key), one entry
+  // per new key, each key at the end of the factor's keys() and in θ or new. The update
+  // treats such a factor as removed and added again in its slot (relinearized, its keys
+  // re-eliminated), without a new factor. On failure the solver is unchanged, and the
+  // caller takes the extension back.
+  std::vector<std::pair<FactorSlot, Key>> extended_factor_keys;
   // key → group ≥ 0: inside the re-eliminated top, variables of a group are eliminated
   // before those of any higher group (higher groups end up nearer the root).
   std::unordered_map<Key, int> constrained_keys;

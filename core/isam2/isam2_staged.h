@@ -20,6 +20,7 @@ struct Isam2::Staged {
   std::vector<std::unique_ptr<NonlinearFactor>> new_factors;
   std::vector<Key> new_keys;
   std::unordered_set<FactorSlot> removed;
+  std::vector<FactorSlot> extended;  // params->extended_factor_keys' slots, sorted, unique
   std::unordered_set<Key> relin;
   std::vector<std::pair<Key, Value>> theta_undo;
   std::vector<Key> observed;  // keys of new factors

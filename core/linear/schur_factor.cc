@@ -17,23 +17,25 @@ void SchurFactor::reset(const std::vector<Key>& keys, const std::vector<int>& di
     offsets_[i + 1] = offsets_[i] + dims[i];
     max_dim = std::max(max_dim, dims[i]);
   }
-  D_.resize(cols(), max_dim);
-  d_.resize(cols());
-  U_.resize(cols() + 1, kRank);
+  if (D_.rows() < cols() || D_.cols() < max_dim) {
+    D_.resize(std::max<Eigen::Index>(D_.rows(), cols()), std::max<Eigen::Index>(D_.cols(), max_dim));
+  }
+  if (d_.size() < cols()) d_.resize(cols());
+  if (U_.rows() < cols() + 1) U_.resize(cols() + 1, kRank);
 }
 
 void SchurFactor::setZero() {
-  D_.setZero();
-  d_.setZero();
+  D_.topRows(cols()).setZero();
+  d_.head(cols()).setZero();
   c_ = 0.0;
-  U_.setZero();
+  U_.topRows(cols() + 1).setZero();
 }
 
 void SchurFactor::toHessian(HessianFactor* out) const {
   out->reset(keys_, dims_);
   Eigen::MatrixXd& info = out->augmentedInformation();
   const int n = cols();
-  info.noalias() = -U_ * U_.transpose();
+  info.noalias() = -U() * U().transpose();
   for (int i = 0; i < numKeys(); ++i) {
     info.block(offsets_[i], offsets_[i], dim(i), dim(i)) += D(i);
     info.block(offsets_[i], n, dim(i), 1) += d(i);

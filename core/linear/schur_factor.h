@@ -29,8 +29,9 @@ class SchurFactor {
   using UMatrix = Eigen::Matrix<double, Eigen::Dynamic, kRank, Eigen::RowMajor>;
 
   SchurFactor() = default;
-  // Shape the factor for keys of tangent dimensions `dims`; contents unspecified, storage
-  // reused when the shape is unchanged (factors that relinearize in place allocate nothing).
+  // Shape the factor for keys of tangent dimensions `dims`; contents unspecified. Storage
+  // only grows: it is reused for any shape up to the largest one so far (factors that
+  // relinearize in place, or gain a key in place, allocate nothing).
   void reset(const std::vector<Key>& keys, const std::vector<int>& dims);
   // Sets every entry to zero (a factor that carries no information on its keys).
   void setZero();
@@ -61,7 +62,9 @@ class SchurFactor {
   }
   Eigen::Block<UMatrix, 1, kRank, true> ub() { return U_.row(cols()); }
   Eigen::Block<const UMatrix, 1, kRank, true> ub() const { return U_.row(cols()); }
-  const UMatrix& U() const { return U_; }
+  Eigen::Block<const UMatrix, Eigen::Dynamic, kRank, true> U() const {
+    return U_.topRows(cols() + 1);
+  }
 
   // The same quadratic as a dense HessianFactor (for QR, generic callers and tests).
   void toHessian(HessianFactor* out) const;
@@ -70,6 +73,8 @@ class SchurFactor {
   std::vector<Key> keys_;
   std::vector<int> dims_;
   std::vector<int> offsets_;
+  // At least cols() x max dim, cols() and cols() + 1 rows; the blocks sit from row 0 (the
+  // rows and columns beyond are unused capacity).
   Eigen::MatrixXd D_;
   Eigen::VectorXd d_;
   double c_ = 0.0;

@@ -99,7 +99,8 @@ void FixedLagSmoother::eraseMarginalSlot(FactorSlot slot) {
 
 FixedLagResult FixedLagSmoother::update(FactorGraph&& new_factors, const Values& new_values,
                                         const KeyTimestamps& timestamps,
-                                        const std::vector<FactorSlot>& remove_slots) {
+                                        const std::vector<FactorSlot>& remove_slots,
+                                        const std::vector<std::pair<FactorSlot, Key>>& extended_factor_keys) {
   const auto t0 = Clock::now();
   FixedLagResult result;
   result.status = validate(new_values, timestamps);
@@ -126,6 +127,7 @@ FixedLagResult FixedLagSmoother::update(FactorGraph&& new_factors, const Values&
   // whatever the new factors touch (GTSAM #1638), so that they end up in leaf cliques.
   Isam2UpdateParams params;
   params.remove_factor_slots = remove_slots;
+  params.extended_factor_keys = extended_factor_keys;
   params.order_by_time = &timestamps_;
   std::vector<Key> below;
   if (!leaving.empty() && !isam_.leafSubtreeKeys(leaving, &below)) {

@@ -66,10 +66,13 @@ class FixedLagSmoother {
 
   // Adds `new_factors` and `new_values`, records `timestamps` (new keys, or updates of
   // existing ones), removes `remove_slots`, then marginalizes the keys that fell out of the
-  // window. On failure the status says why and nothing changed.
+  // window. `extended_factor_keys` names the factors extended in place since the last
+  // update (mutableFactor; Isam2UpdateParams::extended_factor_keys). On failure the status
+  // says why and nothing changed (the caller takes back its extensions).
   FixedLagResult update(FactorGraph&& new_factors, const Values& new_values,
                         const KeyTimestamps& timestamps,
-                        const std::vector<FactorSlot>& remove_slots = {});
+                        const std::vector<FactorSlot>& remove_slots = {},
+                        const std::vector<std::pair<FactorSlot, Key>>& extended_factor_keys = {});
 
   // The keys that an update with `new_timestamps` (new keys, or re-stamps of existing
   // ones) will marginalize: those older than (newest - lag), the newest over the recorded
@@ -98,6 +101,8 @@ class FixedLagSmoother {
 
   // The live factors by slot (user factors and marginal factors).
   const FactorGraph& factors() const { return isam_.factors(); }
+  // See Isam2::mutableFactor.
+  NonlinearFactor* mutableFactor(FactorSlot slot) { return isam_.mutableFactor(slot); }
   const Isam2& isam2() const { return isam_; }
   const Isam2Result& lastIsam2Result() const { return last_isam2_; }
   // An exact text image of the whole state (Isam2::writeState, then the timestamps and their

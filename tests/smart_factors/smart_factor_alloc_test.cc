@@ -82,6 +82,58 @@ TEST(SmartStereoFactorAllocation, SchurRelinearizationDoesNotAllocate) {
   EXPECT_EQ(factor->state(), SmartStereoFactor::State::kValid);
 }
 
+// A SchurFactor's storage only grows: shaped once for its largest key set, it takes any
+// smaller one and back without the heap (Isam2's linearization buffers circulate between
+// factors of different sizes, and a smart factor gains a view per keyframe).
+TEST(SmartStereoFactorAllocation, SchurFactorKeepsItsStorageAcrossShapes) {
+  auto keysOf = [](int n) {
+    std::vector<Key> keys;
+    for (int i = 0; i < n; ++i) keys.push_back(X(i));
+    return keys;
+  };
+  const std::vector<Key> k8 = keysOf(8), k5 = keysOf(5), k6 = keysOf(6);
+  const std::vector<int> d8(8, 6), d5(5, 6), d6(6, 6);
+  SchurFactor sf;
+  sf.reset(k8, d8);
+  const long before = g_allocations.load();
+  sf.reset(k5, d5);
+  sf.setZero();
+  sf.reset(k8, d8);
+  sf.setZero();
+  sf.reset(k6, d6);
+  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_EQ(sf.cols(), 36);
+  EXPECT_EQ(sf.U().rows(), 37);
+}
+
+// A track seen once more per keyframe: the factor extended in place (within the views
+// reserved at creation) and relinearized into a SchurFactor that has held as many views
+// allocates nothing, the re-triangulation included.
+TEST(SmartStereoFactorAllocation, InPlaceExtensionDoesNotAllocate) {
+  std::mt19937 rng(41);
+  const test::Scene s = test::makeScene(rng, 8, 0.5);
+  const std::vector<StereoObservation> all = test::observationsOf(s);
+  SmartStereoParams params;
+  params.view_capacity = 8;
+  const Values a = test::poseValues(rng, s, 0.01);
+  SchurFactor sf;
+  // sf has held 8 views (as an Isam2 buffer that has served longer tracks).
+  ASSERT_TRUE(SmartStereoFactor::create(all, s.camera, params).value()->linearizeSchur(a, &sf).isOk());
+  const auto factor = SmartStereoFactor::create({all.begin(), all.begin() + 3}, s.camera, params).value();
+  ASSERT_TRUE(factor->linearizeSchur(a, &sf).isOk());
+  const long before = g_allocations.load();
+  for (std::size_t i = 3; i < all.size(); ++i) {
+    if (!factor->addObservation(all[i]).isOk() || !factor->linearizeSchur(a, &sf).isOk()) break;
+    if (i == 5) {
+      factor->undoAddObservation();  // a failed update: taken back and extended again
+      if (!factor->addObservation(all[i]).isOk()) break;
+    }
+  }
+  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_EQ(factor->numViews(), 8);
+  EXPECT_EQ(factor->state(), SmartStereoFactor::State::kValid);
+}
+
 // The counter itself works (so the tests above can fail).
 TEST(SmartStereoFactorAllocation, CounterSeesAllocations) {
   const long before = g_allocations.load();

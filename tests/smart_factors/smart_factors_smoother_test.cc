@@ -9,6 +9,7 @@
 #include <map>
 #include <memory>
 #include <random>
+#include <sstream>
 #include <string>
 #include <unordered_set>
 #include <vector>
@@ -186,6 +187,119 @@ TEST(SmartFactorsSmoother, SmartFactorsLeaveWithTheWindow) {
 // is refused at creation; ones with a single observation (mono: degenerate; stereo: no pose
 // information) carry no information, so the update must succeed and every marginal
 // covariance must be computed, and equal what it was before they were added.
+std::string stateOf(const FixedLagSmoother& smoother) {
+  std::ostringstream out;
+  smoother.writeState(&out);
+  return out.str();
+}
+
+// A track extended in place each keyframe (SmartStereoFactor::addObservation, named in the
+// update's extended_factor_keys) gives what swapping in the extended factor through
+// remove/add gives, up to the order of floating-point sums (slots differ); a failed update
+// with an extension, taken back, leaves the smoother bit for bit as it was, and so does a
+// refused extension.
+TEST(SmartFactorsSmoother, ExtensionInPlaceEqualsRemoveAndAdd) {
+  std::mt19937 rng(53);
+  constexpr int kN = 10;
+  const test::Scene scene = test::makeScene(rng, kN, 0.5);
+  const Values initial = test::poseValues(rng, scene, 0.01);
+  const NoiseModel odo_noise = NoiseModel::isotropic(6, 0.01).value();
+  std::vector<Pose3> odometry;
+  for (int k = 1; k < kN; ++k) {
+    odometry.push_back(Pose3::between(scene.T_w_b[k - 1], scene.T_w_b[k])
+                           .boxplus(test::randomVector<6>(rng, 0.005)));
+  }
+  FixedLagSmootherOptions options;
+  options.lag_ns = 100 * kSecond;  // the track never leaves
+  FixedLagSmoother swapped(options), in_place(options);
+  FactorSlot swapped_slot = 0, in_place_slot = 0;
+  for (int k = 0; k < kN; ++k) {
+    const KeyTimestamps stamp = {{X(k), k * kSecond}};
+    const StereoObservation obs{X(k), scene.measured[k]};
+    auto common = [&](FactorGraph* g, Values* v, const FixedLagSmoother& sm) {
+      Pose3 predicted = initial.at<Pose3>(X(0));
+      if (k == 0) {
+        g->emplace<PriorFactor<Pose3>>(X(0), predicted, odo_noise);
+      } else {
+        g->emplace<BetweenFactor<Pose3>>(X(k - 1), X(k), odometry[k - 1], odo_noise);
+        predicted = sm.estimate().at<Pose3>(X(k - 1)) * odometry[k - 1];
+      }
+      ASSERT_TRUE(v->insert(X(k), predicted).isOk());
+    };
+    // The reference: the extended factor swapped in.
+    FactorGraph g1;
+    Values v1;
+    common(&g1, &v1, swapped);
+    std::vector<FactorSlot> remove;
+    if (k == 0) {
+      g1.add(SmartStereoFactor::create({obs}, scene.camera).value());
+    } else {
+      const auto* f = static_cast<const SmartStereoFactor*>(swapped.factors().at(swapped_slot));
+      g1.add(f->withObservation(obs).value());
+      remove.push_back(swapped_slot);
+    }
+    const FixedLagResult r1 = swapped.update(std::move(g1), v1, stamp, remove);
+    ASSERT_TRUE(r1.status.isOk()) << "keyframe " << k << ": " << r1.status.toString();
+    swapped_slot = r1.new_factor_slots[1];
+
+    // In place.
+    if (k == 0) {
+      FactorGraph g2;
+      Values v2;
+      common(&g2, &v2, in_place);
+      g2.add(SmartStereoFactor::create({obs}, scene.camera).value());
+      const FixedLagResult r2 = in_place.update(std::move(g2), v2, stamp);
+      ASSERT_TRUE(r2.status.isOk()) << r2.status.toString();
+      in_place_slot = r2.new_factor_slots[1];
+      continue;
+    }
+    auto* f = static_cast<SmartStereoFactor*>(in_place.mutableFactor(in_place_slot));
+    const std::vector<std::pair<FactorSlot, Key>> extended = {{in_place_slot, X(k)}};
+    if (k == 5) {
+      // A failing update (a new factor on a key without a value) with the extension.
+      const std::string before = stateOf(in_place);
+      FactorGraph bad;
+      Values v2;
+      common(&bad, &v2, in_place);
+      bad.emplace<BetweenFactor<Pose3>>(X(k), X(99), odometry[0], odo_noise);
+      ASSERT_TRUE(f->addObservation(obs).isOk());
+      const FixedLagResult r = in_place.update(std::move(bad), v2, stamp, {}, extended);
+      EXPECT_EQ(r.status.code(), StatusCode::kNotFound) << r.status.toString();
+      f->undoAddObservation();
+      EXPECT_EQ(stateOf(in_place), before);
+      // Refused extensions: a key the factor already had, and one it does not have.
+      FactorGraph g3;
+      Values v3;
+      common(&g3, &v3, in_place);
+      const FixedLagResult r3 =
+          in_place.update(std::move(g3), v3, stamp, {}, {{in_place_slot, X(0)}});
+      EXPECT_EQ(r3.status.code(), StatusCode::kInvalidArgument) << r3.status.toString();
+      FactorGraph g4;
+      Values v4;
+      common(&g4, &v4, in_place);
+      const FixedLagResult r4 = in_place.update(std::move(g4), v4, stamp, {}, extended);
+      EXPECT_EQ(r4.status.code(), StatusCode::kInvalidArgument) << r4.status.toString();
+      EXPECT_EQ(stateOf(in_place), before);
+    }
+    FactorGraph g2;
+    Values v2;
+    common(&g2, &v2, in_place);
+    ASSERT_TRUE(f->addObservation(obs).isOk());
+    const FixedLagResult r2 = in_place.update(std::move(g2), v2, stamp, {}, extended);
+    ASSERT_TRUE(r2.status.isOk()) << "keyframe " << k << ": " << r2.status.toString();
+    EXPECT_EQ(in_place.factors().at(in_place_slot)->keys(),
+              swapped.factors().at(swapped_slot)->keys());
+    for (int j = 0; j <= k; ++j) {
+      const Pose3& a = swapped.estimate().at<Pose3>(X(j));
+      const Pose3& b = in_place.estimate().at<Pose3>(X(j));
+      EXPECT_LT(a.boxminus(b).norm(), 1e-9) << "keyframe " << k << ", pose " << j;
+    }
+    EXPECT_EQ(r2.isam2.variables_reeliminated, r1.isam2.variables_reeliminated) << k;
+    EXPECT_EQ(r2.isam2.factors_recalculated, r1.isam2.factors_recalculated) << k;
+  }
+  EXPECT_EQ(in_place.factors().at(in_place_slot)->keys().size(), static_cast<std::size_t>(kN));
+}
+
 TEST(SmartFactorsSmoother, EmptyAndSingleObservationSmartFactors) {
   for (auto degeneracy : {SmartStereoParams::Degeneracy::kZeroFactor,
                           SmartStereoParams::Degeneracy::kNoInformation}) {

@@ -252,6 +252,55 @@ TEST(SmartStereoFactor, DuplicatePoseIsAnError) {
   EXPECT_EQ(more.value()->keys().back(), X(7));
 }
 
+// addObservation() extends the factor in place into exactly the factor withObservation()
+// makes, and undoAddObservation() gives back exactly the factor it was, its cached
+// triangulation included (what a failed smoother update relies on).
+TEST(SmartStereoFactor, AddObservationInPlaceEqualsWithObservationAndUndoRestoresIt) {
+  std::mt19937 rng(32);
+  const test::Scene s = test::makeScene(rng, 6, 0.5);
+  std::vector<StereoObservation> obs = test::observationsOf(s);
+  const StereoObservation extra = obs.back();
+  obs.pop_back();
+  const Values a = test::poseValues(rng, s, 0.01);
+  SmartStereoParams params;
+  params.view_capacity = 8;
+  auto in_place = SmartStereoFactor::create(obs, s.camera, params).value();
+  const auto twin = SmartStereoFactor::create(obs, s.camera, params).value();
+  HessianFactor h_in_place, h_twin, h_copy;
+  ASSERT_TRUE(in_place->linearizeHessian(a, &h_in_place).isOk());
+  ASSERT_TRUE(twin->linearizeHessian(a, &h_twin).isOk());
+  ASSERT_EQ(in_place->state(), SmartStereoFactor::State::kValid);
+
+  const auto copy = in_place->withObservation(extra).value();
+  ASSERT_TRUE(in_place->addObservation(extra).isOk());
+  EXPECT_EQ(in_place->keys(), copy->keys());
+  EXPECT_EQ(in_place->numViews(), 6);
+  ASSERT_TRUE(in_place->linearizeHessian(a, &h_in_place).isOk());
+  ASSERT_TRUE(copy->linearizeHessian(a, &h_copy).isOk());
+  EXPECT_EQ(h_in_place.augmentedInformation(), h_copy.augmentedInformation());
+  EXPECT_EQ(in_place->point(), copy->point());
+  // A second observation of the same pose is refused and changes nothing.
+  EXPECT_EQ(in_place->addObservation(extra).code(), StatusCode::kAlreadyExists);
+  EXPECT_EQ(in_place->numViews(), 6);
+
+  in_place->undoAddObservation();
+  EXPECT_EQ(in_place->keys(), twin->keys());
+  EXPECT_EQ(in_place->point(), twin->point());
+  EXPECT_EQ(in_place->state(), twin->state());
+  // Poses moved by less than the re-triangulation threshold: both use their cached point,
+  // which must be the one of before the extension.
+  Values b = a;
+  for (const StereoObservation& o : obs) {
+    b.insertOrAssign(o.pose, a.at<Pose3>(o.pose).boxplus(test::randomVector<6>(rng, 1e-9)));
+  }
+  ASSERT_TRUE(in_place->linearizeHessian(b, &h_in_place).isOk());
+  ASSERT_TRUE(twin->linearizeHessian(b, &h_twin).isOk());
+  EXPECT_EQ(h_in_place.augmentedInformation(), h_twin.augmentedInformation());
+  // Undo only takes back an extension once.
+  in_place->undoAddObservation();
+  EXPECT_EQ(in_place->numViews(), 5);
+}
+
 TEST(SmartStereoFactor, InvalidInputIsAnError) {
   std::mt19937 rng(27);
   const test::Scene s = test::makeScene(rng, 2);

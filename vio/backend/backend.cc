@@ -314,13 +314,20 @@ bool Backend::tryStaticInit(std::int64_t t_ns) {
   return true;
 }
 
+const Eigen::Vector2d* Backend::lastKeyframePixel(std::int64_t track) const {
+  const auto it = std::lower_bound(
+      last_kf_pixels_.begin(), last_kf_pixels_.end(), track,
+      [](const std::pair<std::int64_t, Eigen::Vector2d>& p, std::int64_t id) { return p.first < id; });
+  return it != last_kf_pixels_.end() && it->first == track ? &it->second : nullptr;
+}
+
 double Backend::medianPixelMotion(const StereoFrame& frame) const {
   std::vector<double> motion;
   motion.reserve(frame.observations.size());
   for (const TrackObservation& o : frame.observations) {
-    auto it = last_kf_pixels_.find(o.track_id);
-    if (it == last_kf_pixels_.end()) continue;
-    motion.push_back((Eigen::Vector2d(o.u_left, o.v_left) - it->second).norm());
+    const Eigen::Vector2d* last = lastKeyframePixel(o.track_id);
+    if (last == nullptr) continue;
+    motion.push_back((Eigen::Vector2d(o.u_left, o.v_left) - *last).norm());
   }
   if (motion.empty()) return std::nan("");
   auto mid = motion.begin() + static_cast<std::ptrdiff_t>(motion.size() / 2);
@@ -362,7 +369,7 @@ void Backend::processReadyFrames(std::size_t force) {
       if (!keyframe && params_.min_tracked_features > 0) {
         int tracked = 0;
         for (const TrackObservation& o : frame.observations) {
-          tracked += last_kf_pixels_.count(o.track_id) != 0 ? 1 : 0;
+          tracked += lastKeyframePixel(o.track_id) != nullptr ? 1 : 0;
         }
         keyframe = tracked < params_.min_tracked_features;
       }
@@ -477,10 +484,7 @@ Status Backend::plan(const StereoFrame& frame, bool recovery, Plan* p) const {
           continue;
         }
       }
-      Expected<std::unique_ptr<SmartStereoFactor>> extended = f->withObservation(obs);
-      if (!extended.isOk()) continue;
-      p->remove.push_back(*track->slot);
-      p->added.push_back({o.track_id, p->graph.add(std::move(extended).value()), false, {obs}});
+      p->extended.push_back({o.track_id, *track->slot, obs});
       continue;
     }
     std::vector<StereoObservation> pending;
@@ -506,7 +510,7 @@ Status Backend::plan(const StereoFrame& frame, bool recovery, Plan* p) const {
         }
         Expected<SmartStereoFactor::State> state = (*f)->triangulate(poses);
         if (state.isOk() && *state == SmartStereoFactor::State::kValid) {
-          p->added.push_back({o.track_id, p->graph.add(std::move(f).value()), true, pending});
+          p->added.push_back({o.track_id, p->graph.add(std::move(f).value()), pending});
           continue;
         }
         if (state.isOk() && *state != SmartStereoFactor::State::kDegenerate) {
@@ -593,7 +597,7 @@ KeyframeOutput Backend::processKeyframe(const StereoFrame& frame) {
     out.reason = interval_.gap_reason;
   } else if (zero_motion) {
     out.keyframe_status = KeyframeStatus::kZeroMotion;
-  } else if (p.added.empty()) {
+  } else if (p.added.empty() && p.extended.empty()) {
     out.keyframe_status = KeyframeStatus::kImuOnly;
   }
   if (params_.keep_history) recordHistory(frame, p, out);
@@ -689,22 +693,43 @@ Status Backend::planAndUpdate(const StereoFrame& frame, Plan* p, FixedLagResult*
     stats->seconds_tracks += secondsSince(t_plan);
     if (!st.isOk()) return st;
     const Clock::time_point t_update = Clock::now();
-    *result = smoother_->update(std::move(p->graph), p->values, p->timestamps, p->remove);
+    applyExtensions(p);
+    *result = smoother_->update(std::move(p->graph), p->values, p->timestamps, {},
+                                p->extended_keys);
     stats->seconds_update += secondsSince(t_update);
     if (result->status.isOk()) {
       *recovered = attempt == 1;
       return Status::ok();
     }
+    undoExtensions(*p);
     if (attempt == 1 || startsWindow()) break;
   }
   return Status(result->status.code(), "keyframe " + std::to_string(k) + " at " +
                                            ns(frame.t_ns) + ": " + result->status.message());
 }
 
+void Backend::applyExtensions(Plan* p) {
+  p->extended_keys.clear();
+  auto kept = p->extended.begin();
+  for (const Extended& e : p->extended) {
+    // The slot holds the track's smart factor (plan() checked it).
+    auto* f = static_cast<SmartStereoFactor*>(smoother_->mutableFactor(e.slot));
+    if (!f->addObservation(e.observation).isOk()) continue;
+    p->extended_keys.emplace_back(e.slot, e.observation.pose);
+    *kept++ = e;
+  }
+  p->extended.erase(kept, p->extended.end());
+}
+
+void Backend::undoExtensions(const Plan& p) {
+  for (const Extended& e : p.extended) {
+    static_cast<SmartStereoFactor*>(smoother_->mutableFactor(e.slot))->undoAddObservation();
+  }
+}
+
 void Backend::commitTracks(const StereoFrame& frame, const Plan& p, const FixedLagResult& result,
                            BackendStats* stats) {
   const std::uint64_t k = next_index_;
-  for (FactorSlot s : p.remove) slot_track_.erase(s);
   for (FactorSlot s : result.removed_factor_slots) stats->frozen_tracks += slot_track_.erase(s);
   for (std::int64_t id : p.frozen) {
     auto it = tracks_.find(id);
@@ -721,7 +746,12 @@ void Backend::commitTracks(const StereoFrame& frame, const Plan& p, const FixedL
       std::vector<StereoObservation>& h = history_tracks_[a.track];
       h.insert(h.end(), a.observations.begin(), a.observations.end());
     }
-    ++(a.created ? stats->new_tracks : stats->extended_tracks);
+    ++stats->new_tracks;
+  }
+  for (const Extended& e : p.extended) {
+    tracks_[e.track].last_keyframe = k;
+    if (params_.keep_history) history_tracks_[e.track].push_back(e.observation);
+    ++stats->extended_tracks;
   }
   for (const auto& [id, pending] : p.pending) {
     Track& t = tracks_[id];
@@ -819,8 +849,11 @@ void Backend::advance(const StereoFrame& frame, const KeyframeOutput& out) {
   last_bias_ = out.bias;
   last_kf_pixels_.clear();
   for (const TrackObservation& o : frame.observations) {
-    last_kf_pixels_[o.track_id] = Eigen::Vector2d(o.u_left, o.v_left);
+    last_kf_pixels_.emplace_back(o.track_id, Eigen::Vector2d(o.u_left, o.v_left));
   }
+  // Sorted by id (ids are unique in a frame: validateFrame refuses repeats).
+  std::sort(last_kf_pixels_.begin(), last_kf_pixels_.end(),
+                   [](const auto& a, const auto& b) { return a.first < b.first; });
   trimImu(last_kf_t_);
 }
 

@@ -223,22 +223,29 @@ class Backend {
     NavState state;
     ImuBias bias;
   };
-  // A smart factor of this keyframe's update: track, index in Plan::graph, created (or
-  // extended), and the observations it adds.
+  // A smart factor created by this keyframe's update: track, index in Plan::graph, and its
+  // observations.
   struct Added {
     std::int64_t track = 0;
     FactorSlot index = 0;
-    bool created = false;
     std::vector<StereoObservation> observations;
   };
+  // A live smart factor this keyframe's update extends in place by one observation.
+  struct Extended {
+    std::int64_t track = 0;
+    FactorSlot slot = 0;
+    StereoObservation observation;
+  };
   // Everything one keyframe changes, built without touching the state (committed only when
-  // the smoother accepted the update).
+  // the smoother accepted the update). The extensions alone are applied to their factors
+  // just before the update (applyExtensions) and taken back when it fails.
   struct Plan {
     FactorGraph graph;
     Values values;
     KeyTimestamps timestamps;
-    std::vector<FactorSlot> remove;
     std::vector<Added> added;
+    std::vector<Extended> extended;
+    std::vector<std::pair<FactorSlot, Key>> extended_keys;  // of the applied extensions
     std::vector<std::pair<std::int64_t, std::vector<StereoObservation>>> pending;
     std::vector<std::int64_t> frozen;    // observed tracks whose factor leaves with the window
     std::vector<std::int64_t> rejected;  // tracks rejected in this update
@@ -283,8 +290,13 @@ class Backend {
   void pushOutput(KeyframeOutput out);
   // 2. IMU still and tracks not moving since the previous keyframe.
   bool isZeroMotion(const StereoFrame& frame) const;
-  // 3.-4. The factors, values and removals of the keyframe (recovery: with the weak priors).
+  // 3.-4. The factors, values and smart-factor extensions of the keyframe (recovery: with
+  // the weak priors).
   Status plan(const StereoFrame& frame, bool recovery, Plan* p) const;
+  // Adds the observations of p->extended to their factors (those that refuse one are left
+  // out) and lists them in p->extended_keys; undoExtensions takes them back.
+  void applyExtensions(Plan* p);
+  void undoExtensions(const Plan& p);
   // 5. plan + FixedLagSmoother::update, once more with the recovery priors on failure.
   Status planAndUpdate(const StereoFrame& frame, Plan* p, FixedLagResult* result,
                        bool* recovered, BackendStats* stats);
@@ -347,7 +359,10 @@ class Backend {
   Rot3 previous_kf_R_;
   double previous_kf_dt_s_ = 0.0;
   ImuBias last_bias_;
-  std::unordered_map<std::int64_t, Eigen::Vector2d> last_kf_pixels_;  // track -> (u, v)
+  // The previous keyframe's left pixel (u, v) of each track, sorted by track id (a vector
+  // refilled in place: no allocation per keyframe); lastKeyframePixel finds one.
+  std::vector<std::pair<std::int64_t, Eigen::Vector2d>> last_kf_pixels_;
+  const Eigen::Vector2d* lastKeyframePixel(std::int64_t track) const;
   std::unordered_map<std::int64_t, Track> tracks_;
   std::unordered_map<FactorSlot, std::int64_t> slot_track_;
   ImuPreintegrator pim_;

@@ -1,5 +1,6 @@
 #include "vio/backend/backend_params.h"
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <limits>
@@ -224,6 +225,12 @@ SmartStereoParams BackendParams::smartParams() const {
   p.triangulation.landmark_distance_threshold = max_landmark_distance_m;
   p.triangulation.min_disparity = min_disparity_px;
   p.triangulation.retriangulation_threshold = retriangulation_threshold;
+  // A factor sees at most the window's keyframes (it leaves whole with its oldest pose):
+  // lag_keyframes + 1 of them, or one per keyframe_interval_s over lag_s (early keyframes,
+  // min_tracked_features, can make more: the factor's storage then grows).
+  const double per_lag = keyframe_interval_s > 0.0 ? std::ceil(lag_s / keyframe_interval_s) : 0.0;
+  p.view_capacity = lag_keyframes > 0 ? lag_keyframes + 1
+                                      : static_cast<int>(std::min(per_lag, 1000.0)) + 1;
   return p;
 }
 
