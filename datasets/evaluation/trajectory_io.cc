@@ -126,8 +126,9 @@ bool parseSecondsToNs(const char* begin, const char* end, std::int64_t* t_ns) {
       plain = false;
       break;
     }
-    if (whole > std::numeric_limits<std::int64_t>::max() / 10) return false;
-    whole = whole * 10 + (s[i] - '0');
+    const int digit = s[i] - '0';
+    if (whole > (std::numeric_limits<std::int64_t>::max() - digit) / 10) return false;
+    whole = whole * 10 + digit;
     ++digits;
   }
   std::int64_t frac = 0;

@@ -70,7 +70,11 @@ TEST(TrajectoryIo, ParsesSecondsToNanosecondsExactly) {
   EXPECT_EQ(ns("0.0000000014"), 1);
   EXPECT_EQ(ns("1e-3"), 1'000'000);
   std::int64_t v = 0;
-  for (const std::string bad : {"", "-", ".", "1.2.3", "abc", "1e400", "99999999999999999999"}) {
+  // The int64 limits: whole seconds that do not fit (the last digit overflowing, found by
+  // fuzz_euroc_csv under UBSan; its input is in tests/fuzz/corpus/fuzz_euroc_csv/).
+  for (const std::string bad : {"", "-", ".", "1.2.3", "abc", "1e400", "99999999999999999999",
+                                "-9223372036854775808", "9223372036854775808",
+                                "9223372036854775807"}) {
     EXPECT_FALSE(detail::parseSecondsToNs(bad.data(), bad.data() + bad.size(), &v)) << bad;
   }
 }
