@@ -99,6 +99,12 @@ Expected<bool> ImuCsvReader::next(ImuSample* sample) {
 
 // ---- state_groundtruth_estimate0 -----------------------------------------------------------
 
+bool isGroundTruthStateCsv(const std::string& path) {
+  Expected<CsvLineReader> reader = CsvLineReader::open(path, CsvLineReader::Separator::kComma);
+  std::vector<std::string_view> fields;
+  return reader.isOk() && reader.value().nextRow(&fields) && fields.size() == 17;
+}
+
 Expected<GroundTruthCsvReader> GroundTruthCsvReader::open(const std::string& path) {
   Expected<CsvLineReader> r = CsvLineReader::open(path, CsvLineReader::Separator::kComma);
   if (!r.isOk()) return r.status();

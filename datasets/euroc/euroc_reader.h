@@ -64,6 +64,10 @@ class GroundTruthCsvReader {
   bool has_last_ = false;
 };
 
+// Whether the first data row of `path` has the 17 comma-separated columns of a state csv (a
+// file that cannot be read is not one: its reader reports why).
+bool isGroundTruthStateCsv(const std::string& path);
+
 // `cam0/data.csv`: timestamp [ns], filename. The entry's path is <csv folder>/data/<filename>;
 // whether that image exists is not checked here (EuRoC excerpts list images they lack).
 class ImageListReader {

@@ -16,6 +16,7 @@
 
 #include "core/common/parse_number.h"
 #include "datasets/euroc/csv.h"
+#include "datasets/euroc/euroc_types.h"
 #include "datasets/euroc/sensor_yaml.h"
 #include "datasets/simulator/procedural_trajectory.h"
 #include "datasets/simulator/room_renderer.h"
@@ -50,6 +51,7 @@ void usage(std::FILE* out) {
   std::fprintf(out,
                "usage: canopy_simulate (--trajectory FILE | --procedural NAME) --out DIR\n"
                "                       [--config FILE] [--seed N] [--duration SECONDS] [--render]\n"
+               "                       [--imu RECORDED_IMU_CSV]\n"
                "  --trajectory FILE  EuRoC state csv (.csv) or TUM text (t tx ty tz qx qy qz qw)\n"
                "  --procedural NAME  built-in trajectory:");
   for (const std::string& n : proceduralTrajectoryNames()) std::fprintf(out, " %s", n.c_str());
@@ -59,6 +61,12 @@ void usage(std::FILE* out) {
                "  --config FILE      simulator yaml (default: the EuRoC-like values of\n"
                "                     config/simulator/euroc_like.yaml)\n"
                "  --seed N           random seed (default 1)\n"
+               "  --imu FILE         a recorded IMU (ASL imu0/data.csv, same clock as --trajectory):\n"
+               "                     written as recorded instead of a simulated one, the frames at\n"
+               "                     its timestamps (samples outside the trajectory are clipped,\n"
+               "                     and counted); imu0/sensor.yaml gets the ADIS16448 datasheet\n"
+               "                     values, the ground truth the biases of a state csv trajectory;\n"
+               "                     the spline's knots at most 0.02 s apart (kRecordedKnotSpacingS)\n"
                "  --duration S       seconds to simulate, in [0.001, 3600] (default: the whole\n"
                "                     trajectory file, at most 3600 s, or %.0f s procedural)\n"
                "  limits: at most 3600 s, 2e6 landmarks (density x room surface), a room of 10 km\n"
@@ -132,7 +140,7 @@ canopy::Expected<long long> renderCameras(Simulator sim, const std::string& out_
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string trajectory_file, procedural, out_dir, config_file;
+  std::string trajectory_file, procedural, out_dir, config_file, imu_file;
   std::uint64_t seed = 1;
   double duration = 0.0;
   bool render = false;
@@ -147,7 +155,7 @@ int main(int argc, char** argv) {
       continue;
     }
     if (arg != "--trajectory" && arg != "--procedural" && arg != "--out" && arg != "--config" &&
-        arg != "--seed" && arg != "--duration") {
+        arg != "--seed" && arg != "--duration" && arg != "--imu") {
       usage(stderr);
       return fail("unknown option '" + arg + "'");
     }
@@ -164,6 +172,8 @@ int main(int argc, char** argv) {
       out_dir = value;
     } else if (arg == "--config") {
       config_file = value;
+    } else if (arg == "--imu") {
+      imu_file = value;
     } else if (arg == "--seed") {
       const canopy::Expected<std::int64_t> n = canopy::parseInteger(value, arg, 0);
       if (!n.isOk()) return fail(n.status().message());
@@ -183,6 +193,14 @@ int main(int argc, char** argv) {
     usage(stderr);
     return fail("--out is required");
   }
+  if (!imu_file.empty() && trajectory_file.empty()) {
+    usage(stderr);
+    return fail("--imu needs --trajectory (the recording's ground truth, on the IMU's clock)");
+  }
+  if (!imu_file.empty() && insideWrittenFolders(imu_file, out_dir)) {
+    return fail("--imu " + imu_file + " is inside " + out_dir +
+                "/mav0, which --out overwrites; copy it elsewhere or choose another --out");
+  }
 #ifndef CANOPY_SIMULATE_PNG
   if (render) {
     return fail(
@@ -199,26 +217,44 @@ int main(int argc, char** argv) {
     config = *loaded;
   }
   const auto spacing_ns = static_cast<std::int64_t>(config.knot_spacing_s * 1e9 + 0.5);
-  canopy::Expected<SplineTrajectory> trajectory = canopy::Status(canopy::StatusCode::kNotFound, "");
-  if (!procedural.empty()) {
-    if (duration <= 0) duration = kDefaultProceduralDuration;
-    // A little beyond the duration: the last IMU interval needs the spline past its start.
-    trajectory = proceduralTrajectory(procedural, duration + 1.0, spacing_ns);
-  } else {
-    if (insideWrittenFolders(trajectory_file, out_dir)) {
-      return fail("--trajectory " + trajectory_file + " is inside " + out_dir +
-                  "/mav0, which --out overwrites; copy it elsewhere or choose another --out");
-    }
-    canopy::Expected<std::vector<StampedPose>> poses = readTrajectoryFile(trajectory_file);
-    if (!poses.isOk()) return fail(poses.status().toString());
-    trajectory = SplineTrajectory::fit(*poses, spacing_ns,
-                                       static_cast<std::int64_t>(config.max_gap_s * 1e9));
+  if (!trajectory_file.empty() && insideWrittenFolders(trajectory_file, out_dir)) {
+    return fail("--trajectory " + trajectory_file + " is inside " + out_dir +
+                "/mav0, which --out overwrites; copy it elsewhere or choose another --out");
   }
-  if (!trajectory.isOk()) return fail(trajectory.status().toString());
-  canopy::Expected<Simulator> sim =
-      Simulator::create(std::move(trajectory).value(), config, seed, duration);
+  canopy::Expected<Simulator> sim = canopy::Status(canopy::StatusCode::kNotFound, "");
+  if (!imu_file.empty()) {
+    bool poses_only = false;
+    sim = simulateRecording(trajectory_file, imu_file, config, seed, duration, &poses_only);
+    if (sim.isOk() && poses_only) {
+      std::fprintf(stderr,
+                   "canopy_simulate: %s has poses only: the ground truth's biases are zero\n",
+                   trajectory_file.c_str());
+    }
+  } else {
+    canopy::Expected<SplineTrajectory> trajectory =
+        canopy::Status(canopy::StatusCode::kNotFound, "");
+    if (!procedural.empty()) {
+      if (duration <= 0) duration = kDefaultProceduralDuration;
+      // A little beyond the duration: the last IMU interval needs the spline past its start.
+      trajectory = proceduralTrajectory(procedural, duration + 1.0, spacing_ns);
+    } else {
+      canopy::Expected<std::vector<StampedPose>> poses = readTrajectoryFile(trajectory_file);
+      if (!poses.isOk()) return fail(poses.status().toString());
+      trajectory = SplineTrajectory::fit(*poses, spacing_ns,
+                                         static_cast<std::int64_t>(config.max_gap_s * 1e9));
+    }
+    if (!trajectory.isOk()) return fail(trajectory.status().toString());
+    sim = Simulator::create(std::move(trajectory).value(), config, seed, duration);
+  }
   if (!sim.isOk()) return fail(sim.status().toString());
   Simulator simulator = std::move(sim).value();
+  if (simulator.stats().imu_clipped_before + simulator.stats().imu_clipped_after > 0) {
+    std::fprintf(stderr,
+                 "canopy_simulate: %s: %lld samples before the trajectory's start and %lld after "
+                 "its end (or the duration) left out\n",
+                 imu_file.c_str(), static_cast<long long>(simulator.stats().imu_clipped_before),
+                 static_cast<long long>(simulator.stats().imu_clipped_after));
+  }
 #ifdef CANOPY_SIMULATE_PNG
   // The renderer replays a copy from the start: same frames, same poses.
   const Simulator replay = simulator;
@@ -241,13 +277,16 @@ int main(int argc, char** argv) {
       "\"frames\": %lld, \"empty_frames\": %lld, \"landmarks\": %d, \"observations\": %lld, "
       "\"mean_features_per_frame\": %.2f, \"max_features_per_frame\": %d, "
       "\"mono_observations\": %lld, \"outliers\": %lld, \"tracks\": %lld, "
-      "\"mean_track_length_frames\": %.2f, \"rendered_frames\": %lld, \"wall_s\": %.3f}\n",
+      "\"mean_track_length_frames\": %.2f, \"rendered_frames\": %lld, \"imu\": \"%s\", "
+      "\"imu_clipped_before\": %lld, \"imu_clipped_after\": %lld, \"wall_s\": %.3f}\n",
       out_dir.c_str(), static_cast<unsigned long long>(seed),
       static_cast<double>(s.imu_samples * simulator.imuPeriodNs()) * 1e-9,
       static_cast<long long>(s.imu_samples), static_cast<long long>(s.frames),
       static_cast<long long>(s.empty_frames), s.landmarks, static_cast<long long>(s.observations),
       s.meanObservationsPerFrame(), s.max_observations_in_frame,
       static_cast<long long>(s.mono_observations), static_cast<long long>(s.outliers),
-      static_cast<long long>(s.tracks), s.meanEndedTrackLength(), rendered_frames, seconds);
+      static_cast<long long>(s.tracks), s.meanEndedTrackLength(), rendered_frames,
+      imu_file.empty() ? "simulated" : "recorded", static_cast<long long>(s.imu_clipped_before),
+      static_cast<long long>(s.imu_clipped_after), seconds);
   return 0;
 }

@@ -1,5 +1,7 @@
 #include "datasets/simulator/simulation_writer.h"
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 
 #include "datasets/euroc/csv.h"
@@ -38,6 +40,59 @@ Expected<std::vector<StampedPose>> readTrajectoryFile(const std::string& path) {
   return poses;
 }
 
+Expected<std::vector<ImuSample>> readImuFile(const std::string& path) {
+  Expected<ImuCsvReader> reader = ImuCsvReader::open(path);
+  if (!reader.isOk()) return reader.status();
+  std::vector<ImuSample> samples;
+  ImuSample s;
+  for (;;) {
+    Expected<bool> got = reader.value().next(&s);
+    if (!got.isOk()) return got.status();
+    if (!*got) break;
+    if (samples.size() >= kMaxImuFileSamples) {
+      return Status(StatusCode::kInvalidArgument,
+                    path + ": more than " + std::to_string(kMaxImuFileSamples) +
+                        " IMU samples (over 3600 s at 200 Hz): not a file to simulate with");
+    }
+    samples.push_back(s);
+  }
+  return samples;
+}
+
+Expected<std::vector<GroundTruthState>> readReferenceStates(const std::string& path) {
+  std::vector<GroundTruthState> states;
+  if (!isGroundTruthStateCsv(path)) return states;
+  Expected<GroundTruthCsvReader> reader = GroundTruthCsvReader::open(path);
+  if (!reader.isOk()) return reader.status();
+  GroundTruthState s;
+  for (;;) {
+    Expected<bool> got = reader.value().next(&s);
+    if (!got.isOk()) return got.status();
+    if (!*got) break;
+    states.push_back(s);
+  }
+  return states;
+}
+
+Expected<Simulator> simulateRecording(const std::string& truth_file, const std::string& imu_file,
+                                      const SimulatorConfig& config, std::uint64_t seed,
+                                      double duration_s, bool* poses_only) {
+  Expected<std::vector<StampedPose>> poses = readTrajectoryFile(truth_file);
+  if (!poses.isOk()) return poses.status();
+  const double spacing_s = std::min(config.knot_spacing_s, kRecordedKnotSpacingS);
+  Expected<SplineTrajectory> traj =
+      SplineTrajectory::fit(*poses, static_cast<std::int64_t>(std::llround(spacing_s * 1e9)),
+                            static_cast<std::int64_t>(config.max_gap_s * 1e9));
+  if (!traj.isOk()) return Status(traj.status().code(), truth_file + ": " + traj.status().message());
+  Expected<std::vector<ImuSample>> imu = readImuFile(imu_file);
+  if (!imu.isOk()) return imu.status();
+  Expected<std::vector<GroundTruthState>> biases = readReferenceStates(truth_file);
+  if (!biases.isOk()) return biases.status();
+  if (poses_only != nullptr) *poses_only = biases->empty();
+  return Simulator::createRecorded(std::move(traj).value(), config, seed, duration_s,
+                                   std::move(imu).value(), imu_file, std::move(biases).value());
+}
+
 Expected<SimulationStats> writeSimulationEuroc(Simulator* sim, const std::string& out_dir) {
   const std::string mav0 = out_dir + "/mav0";
   const std::string imu_dir = mav0 + "/imu0";
@@ -48,10 +103,8 @@ Expected<SimulationStats> writeSimulationEuroc(Simulator* sim, const std::string
   CANOPY_RETURN_IF_ERROR(writeImuSensorYaml(sim->imuSensorInfo(), imu_dir + "/sensor.yaml"));
   CANOPY_RETURN_IF_ERROR(
       writeStereoTracksYaml(sim->tracksCalibration(), tracks_dir + "/sensor.yaml"));
-  CANOPY_RETURN_IF_ERROR(writeGroundTruthSensorYaml(
-      "canopy_simulate ground truth: the spline state at every IMU timestamp, with the "
-      "simulated biases",
-      gt_dir + "/sensor.yaml"));
+  CANOPY_RETURN_IF_ERROR(
+      writeGroundTruthSensorYaml(sim->groundTruthComment(), gt_dir + "/sensor.yaml"));
 
   // Landmarks, written once.
   {

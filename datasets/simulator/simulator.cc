@@ -24,6 +24,29 @@ Simulator::Simulator(SplineTrajectory trajectory, const SimulatorConfig& config,
       bias_gyro_(config.initial_gyro_bias),
       bias_acc_(config.initial_acc_bias) {}
 
+Expected<std::int64_t> Simulator::samplesFor(double duration_s, std::int64_t period_ns,
+                                             std::int64_t available) {
+  if (!std::isfinite(duration_s)) {
+    return Status(StatusCode::kInvalidArgument, "the duration must be finite");
+  }
+  if (duration_s > kMaxDurationS) {
+    return Status(StatusCode::kInvalidArgument, "a duration of " + std::to_string(duration_s) +
+                                                    " s: at most 3600 s are simulated");
+  }
+  std::int64_t count = available;
+  if (duration_s > 0) {
+    const auto wanted = static_cast<std::int64_t>(std::ceil(duration_s * 1e9 / period_ns));
+    count = std::min(count, wanted);
+  }
+  const double simulated_s = static_cast<double>(count * period_ns) * 1e-9;
+  if (simulated_s > kMaxDurationS + 1.0) {
+    return Status(StatusCode::kInvalidArgument,
+                  "the trajectory is " + std::to_string(simulated_s) +
+                      " s long: at most 3600 s are simulated (give a duration)");
+  }
+  return count;
+}
+
 Expected<Simulator> Simulator::create(SplineTrajectory trajectory, const SimulatorConfig& config,
                                       std::uint64_t seed, double duration_s) {
   CANOPY_RETURN_IF_ERROR(config.validate());
@@ -37,33 +60,84 @@ Expected<Simulator> Simulator::create(SplineTrajectory trajectory, const Simulat
   if (usable < 0) {
     return Status(StatusCode::kInvalidArgument, "the trajectory is shorter than one IMU period");
   }
-  sim.sample_count_ = usable / sim.period_ns_ + 1;
-  if (!std::isfinite(duration_s)) {
-    return Status(StatusCode::kInvalidArgument, "the duration must be finite");
-  }
-  if (duration_s > kMaxDurationS) {
-    return Status(StatusCode::kInvalidArgument, "a duration of " + std::to_string(duration_s) +
-                                                    " s: at most 3600 s are simulated");
-  }
-  if (duration_s > 0) {
-    const auto wanted = static_cast<std::int64_t>(std::ceil(duration_s * 1e9 / sim.period_ns_));
-    sim.sample_count_ = std::min(sim.sample_count_, wanted);
-  }
-  const double simulated_s = static_cast<double>(sim.sample_count_ * sim.period_ns_) * 1e-9;
-  if (simulated_s > kMaxDurationS + 1.0) {
-    return Status(StatusCode::kInvalidArgument,
-                  "the trajectory is " + std::to_string(simulated_s) +
-                      " s long: at most 3600 s are simulated (give a duration)");
-  }
+  Expected<std::int64_t> count = samplesFor(duration_s, sim.period_ns_, usable / sim.period_ns_ + 1);
+  if (!count.isOk()) return count.status();
+  sim.sample_count_ = *count;
   CANOPY_RETURN_IF_ERROR(sim.placeLandmarks());
   return sim;
+}
+
+Expected<Simulator> Simulator::createRecorded(SplineTrajectory trajectory,
+                                              const SimulatorConfig& config, std::uint64_t seed,
+                                              double duration_s, std::vector<ImuSample> recorded,
+                                              const std::string& recorded_path,
+                                              std::vector<GroundTruthState> bias_reference) {
+  CANOPY_RETURN_IF_ERROR(config.validate());
+  Simulator sim(std::move(trajectory), config, seed);
+  sim.period_ns_ = static_cast<std::int64_t>(std::llround(1e9 / config.imu_rate_hz));
+  sim.frame_stride_ =
+      static_cast<std::int64_t>(std::llround(config.imu_rate_hz / config.camera_rate_hz));
+  // A step at t needs the spline up to t + Δt (the midpoint of its interval, as simulated).
+  const std::int64_t first_ns = sim.trajectory_.startNs();
+  const std::int64_t last_ns = sim.trajectory_.endNs() - sim.period_ns_;
+  const auto begin = std::lower_bound(
+      recorded.begin(), recorded.end(), first_ns,
+      [](const ImuSample& s, std::int64_t t) { return s.t_ns < t; });
+  const auto end = std::upper_bound(
+      begin, recorded.end(), last_ns, [](std::int64_t t, const ImuSample& s) { return t < s.t_ns; });
+  const auto overlap = static_cast<std::int64_t>(end - begin);
+  if (overlap < sim.frame_stride_ + 1) {
+    const std::string span =
+        recorded.empty() ? std::string("no samples")
+                         : std::to_string(recorded.front().t_ns) + ".." +
+                               std::to_string(recorded.back().t_ns) + " ns";
+    return Status(StatusCode::kInvalidArgument,
+                  recorded_path + ": the recorded IMU (" + span +
+                      ") does not overlap the trajectory (" + std::to_string(first_ns) + ".." +
+                      std::to_string(sim.trajectory_.endNs()) +
+                      " ns) by one frame period: not the same recording or clock");
+  }
+  Expected<std::int64_t> count = samplesFor(duration_s, sim.period_ns_, overlap);
+  if (!count.isOk()) return count.status();
+  sim.stats_.imu_clipped_before = begin - recorded.begin();
+  sim.stats_.imu_clipped_after = static_cast<std::int64_t>(recorded.size()) -
+                                 sim.stats_.imu_clipped_before - *count;
+  sim.recorded_.assign(begin, begin + *count);
+  sim.recorded_path_ = recorded_path;
+  sim.bias_reference_ = std::move(bias_reference);
+  sim.sample_count_ = *count;
+  sim.start_ns_ = sim.recorded_.front().t_ns;
+  CANOPY_RETURN_IF_ERROR(sim.placeLandmarks());
+  return sim;
+}
+
+void Simulator::referenceBiases(std::int64_t t_ns, Eigen::Vector3d* gyro, Eigen::Vector3d* acc) {
+  const std::vector<GroundTruthState>& ref = bias_reference_;
+  if (ref.empty()) {
+    gyro->setZero();
+    acc->setZero();
+    return;
+  }
+  // The steps come in time order: the cursor only moves forward.
+  while (bias_cursor_ + 1 < ref.size() && ref[bias_cursor_ + 1].t_ns <= t_ns) ++bias_cursor_;
+  const GroundTruthState& a = ref[bias_cursor_];
+  if (bias_cursor_ + 1 == ref.size() || t_ns <= a.t_ns) {
+    *gyro = a.bias_gyro;
+    *acc = a.bias_acc;
+    return;
+  }
+  const GroundTruthState& b = ref[bias_cursor_ + 1];
+  const double f = static_cast<double>(t_ns - a.t_ns) / static_cast<double>(b.t_ns - a.t_ns);
+  *gyro = a.bias_gyro + f * (b.bias_gyro - a.bias_gyro);
+  *acc = a.bias_acc + f * (b.bias_acc - a.bias_acc);
 }
 
 Status Simulator::placeLandmarks() {
   // The room: the bounding box of the simulated part of the trajectory, grown by the margin.
   room_min_ = Eigen::Vector3d::Constant(1e300);
   room_max_ = Eigen::Vector3d::Constant(-1e300);
-  const std::int64_t end = start_ns_ + sample_count_ * period_ns_;
+  const std::int64_t end =
+      recorded_.empty() ? start_ns_ + sample_count_ * period_ns_ : recorded_.back().t_ns;
   const std::int64_t step = std::max<std::int64_t>(period_ns_, 50000000);
   for (std::int64_t t = start_ns_; t <= end; t += step) {
     const Eigen::Vector3d p =
@@ -120,7 +194,9 @@ Status Simulator::placeLandmarks() {
 
 bool Simulator::next(SimulationStep* step) {
   if (k_ >= sample_count_) return false;
-  const std::int64_t t = start_ns_ + k_ * period_ns_;
+  const bool recorded = !recorded_.empty();
+  const std::int64_t t =
+      recorded ? recorded_[static_cast<std::size_t>(k_)].t_ns : start_ns_ + k_ * period_ns_;
   const double dt = static_cast<double>(period_ns_) * 1e-9;
   const TrajectoryPoint mid = trajectory_.evaluate(t + period_ns_ / 2);
   const TrajectoryPoint now = trajectory_.evaluate(t);
@@ -130,27 +206,15 @@ bool Simulator::next(SimulationStep* step) {
   step->imu_true.acc = mid.T_w_b.rotation().matrix().transpose() *
                        (mid.a_w + Eigen::Vector3d(0, 0, config_.gravity));
 
-  const double sigma_g = config_.gyro_noise_density / std::sqrt(dt);
-  const double sigma_a = config_.acc_noise_density / std::sqrt(dt);
-  step->imu.t_ns = t;
-  for (int i = 0; i < 3; ++i) {
-    step->imu.gyro[i] =
-        step->imu_true.gyro[i] + bias_gyro_[i] + sigma_g * rng_imu_noise_.gaussian();
-  }
-  for (int i = 0; i < 3; ++i) {
-    step->imu.acc[i] = step->imu_true.acc[i] + bias_acc_[i] + sigma_a * rng_imu_noise_.gaussian();
-  }
-
   step->state.t_ns = t;
   step->state.T_w_b = now.T_w_b;
   step->state.v_w = now.v_w;
-  step->state.bias_gyro = bias_gyro_;
-  step->state.bias_acc = bias_acc_;
-
-  const double walk_g = config_.gyro_random_walk * std::sqrt(dt);
-  const double walk_a = config_.acc_random_walk * std::sqrt(dt);
-  for (int i = 0; i < 3; ++i) bias_gyro_[i] += walk_g * rng_bias_.gaussian();
-  for (int i = 0; i < 3; ++i) bias_acc_[i] += walk_a * rng_bias_.gaussian();
+  if (recorded) {
+    step->imu = recorded_[static_cast<std::size_t>(k_)];
+    referenceBiases(t, &step->state.bias_gyro, &step->state.bias_acc);
+  } else {
+    simulateImu(dt, step);
+  }
 
   step->has_frame = k_ % frame_stride_ == 0;
   step->new_tracks.clear();
@@ -164,6 +228,26 @@ bool Simulator::next(SimulationStep* step) {
   ++stats_.imu_samples;
   ++k_;
   return true;
+}
+
+void Simulator::simulateImu(double dt, SimulationStep* step) {
+  const double sigma_g = config_.gyro_noise_density / std::sqrt(dt);
+  const double sigma_a = config_.acc_noise_density / std::sqrt(dt);
+  step->imu.t_ns = step->imu_true.t_ns;
+  for (int i = 0; i < 3; ++i) {
+    step->imu.gyro[i] =
+        step->imu_true.gyro[i] + bias_gyro_[i] + sigma_g * rng_imu_noise_.gaussian();
+  }
+  for (int i = 0; i < 3; ++i) {
+    step->imu.acc[i] = step->imu_true.acc[i] + bias_acc_[i] + sigma_a * rng_imu_noise_.gaussian();
+  }
+  step->state.bias_gyro = bias_gyro_;
+  step->state.bias_acc = bias_acc_;
+
+  const double walk_g = config_.gyro_random_walk * std::sqrt(dt);
+  const double walk_a = config_.acc_random_walk * std::sqrt(dt);
+  for (int i = 0; i < 3; ++i) bias_gyro_[i] += walk_g * rng_bias_.gaussian();
+  for (int i = 0; i < 3; ++i) bias_acc_[i] += walk_a * rng_bias_.gaussian();
 }
 
 void Simulator::endTrack(int landmark, std::int64_t frame_index) {
@@ -298,6 +382,18 @@ StereoTracksCalibration Simulator::tracksCalibration() const {
 ImuSensorInfo Simulator::imuSensorInfo() const {
   ImuSensorInfo info;
   info.rate_hz = config_.imu_rate_hz;
+  if (!recorded_.empty()) {
+    const SimulatorConfig datasheet;  // its defaults are the ADIS16448 datasheet values
+    info.gyro_noise_density = datasheet.gyro_noise_density;
+    info.gyro_random_walk = datasheet.gyro_random_walk;
+    info.acc_noise_density = datasheet.acc_noise_density;
+    info.acc_random_walk = datasheet.acc_random_walk;
+    info.comment = "recorded IMU (ADIS16448), the samples of " + recorded_path_ +
+                   " within the trajectory's span, as recorded; noise values: the ADIS16448 " +
+                   "datasheet, as in EuRoC's imu0/sensor.yaml (the real sensor on the MAV is " +
+                   "noisier: see canopy_imu_noise)";
+    return info;
+  }
   info.gyro_noise_density = config_.gyro_noise_density;
   info.gyro_random_walk = config_.gyro_random_walk;
   info.acc_noise_density = config_.acc_noise_density;
@@ -307,6 +403,18 @@ ImuSensorInfo Simulator::imuSensorInfo() const {
                  "spline derivative at the middle of that interval; gravity " +
                  std::to_string(config_.gravity) + " m/s^2 along -z of the world frame";
   return info;
+}
+
+std::string Simulator::groundTruthComment() const {
+  if (recorded_.empty()) {
+    return "canopy_simulate ground truth: the spline state at every IMU timestamp, with the "
+           "simulated biases";
+  }
+  return "canopy_simulate ground truth: the spline state at every recorded IMU timestamp, " +
+         std::string(bias_reference_.empty()
+                         ? "with zero biases (the trajectory file has none)"
+                         : "with the biases of the trajectory file (ASL batch estimates), "
+                           "interpolated in time");
 }
 
 }  // namespace canopy::datasets

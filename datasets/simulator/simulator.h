@@ -22,11 +22,20 @@
 // outlier_min..outlier_max px in a random direction (both images, the right with its own
 // extra disparity error of up to ±outlier_min px).
 //
+// Recorded IMU (createRecorded): the IMU samples are a real sensor's, taken as recorded, and
+// the steps are at their timestamps: only the samples within the trajectory's span (and the
+// duration) are used, a frame is made at every IMU-rate/camera-rate-th of them, from the
+// spline pose at that time, so the back end meets a real IMU's noise, bias drift and vibration
+// along the real trajectory. `imu_true` is then the spline's value (not what the sensor saw),
+// and the ground-truth biases are those of the given reference states (ASL's batch estimates,
+// interpolated linearly in time), zero when there are none.
+//
 // Deterministic: the same trajectory, config and seed give the same output bit for bit.
 #pragma once
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -67,6 +76,10 @@ struct SimulationStats {
   std::int64_t ended_track_frames = 0;  // summed length of the finished tracks
   int max_observations_in_frame = 0;
   int landmarks = 0;
+  // Recorded IMU: samples left out because they lie before the trajectory's start, or after
+  // its end (or the duration).
+  std::int64_t imu_clipped_before = 0;
+  std::int64_t imu_clipped_after = 0;
 
   double meanObservationsPerFrame() const {
     return frames > 0 ? static_cast<double>(observations) / static_cast<double>(frames) : 0.0;
@@ -94,6 +107,17 @@ class Simulator {
   static Expected<Simulator> create(SplineTrajectory trajectory, const SimulatorConfig& config,
                                     std::uint64_t seed, double duration_s);
 
+  // The same with the IMU samples `recorded` (strictly increasing stamps) of the file
+  // `recorded_path` (for messages and sensor.yaml) instead of simulated ones; see the top
+  // comment. `bias_reference` (increasing stamps, may be empty) gives the ground-truth biases.
+  // kInvalidArgument as create(), and naming `recorded_path` when its samples do not overlap
+  // the trajectory (or fewer than one frame's worth of them do).
+  static Expected<Simulator> createRecorded(SplineTrajectory trajectory,
+                                            const SimulatorConfig& config, std::uint64_t seed,
+                                            double duration_s, std::vector<ImuSample> recorded,
+                                            const std::string& recorded_path,
+                                            std::vector<GroundTruthState> bias_reference);
+
   // Fills the next step; false after the last one.
   bool next(SimulationStep* step);
 
@@ -109,8 +133,13 @@ class Simulator {
   const SimulationStats& stats() const { return stats_; }
   std::uint64_t seed() const { return seed_; }
 
+  bool recordedImu() const { return !recorded_.empty(); }
   StereoTracksCalibration tracksCalibration() const;
+  // Simulated IMU: the configured densities. Recorded IMU: the ADIS16448 datasheet values of
+  // EuRoC's imu0/sensor.yaml (SimulatorConfig's defaults), as EuRoC ships them.
   ImuSensorInfo imuSensorInfo() const;
+  // What the ground-truth folder holds (its sensor.yaml comment).
+  std::string groundTruthComment() const;
 
  private:
   struct Projection {
@@ -120,7 +149,14 @@ class Simulator {
   };
 
   Simulator(SplineTrajectory trajectory, const SimulatorConfig& config, std::uint64_t seed);
+  // The sample count of a duration (≤ 0: all `available`) and the duration checks of create().
+  static Expected<std::int64_t> samplesFor(double duration_s, std::int64_t period_ns,
+                                           std::int64_t available);
   Status placeLandmarks();
+  // Simulated IMU: step->imu from step->imu_true, the biases into step->state, then the walk.
+  void simulateImu(double dt, SimulationStep* step);
+  // Recorded IMU: the reference biases at t (linear interpolation, clamped at the ends).
+  void referenceBiases(std::int64_t t_ns, Eigen::Vector3d* gyro, Eigen::Vector3d* acc);
   void makeFrame(std::int64_t frame_index, const Pose3& T_w_b, SimulationStep* step);
   void endTrack(int landmark, std::int64_t frame_index);
 
@@ -148,6 +184,12 @@ class Simulator {
   std::vector<Projection> projections_;
   std::int64_t next_track_id_ = 0;
   SimulationStats stats_;
+
+  // Recorded IMU (empty: simulated), its file, and the reference states for the biases.
+  std::vector<ImuSample> recorded_;
+  std::string recorded_path_;
+  std::vector<GroundTruthState> bias_reference_;
+  std::size_t bias_cursor_ = 0;
 };
 
 }  // namespace canopy::datasets

@@ -9,6 +9,8 @@ if(TARGET canopy_test_simulator)  # not built when the labels leave it out
   target_compile_definitions(canopy_test_simulator PRIVATE
                              CANOPY_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 endif()
+canopy_add_test(canopy_test_simulator_recorded SOURCES simulator_recorded_test.cc
+                LABELS datasets unit LIBS canopy::datasets)
 canopy_add_test(canopy_test_euroc_io SOURCES euroc_io_test.cc LABELS datasets unit
                 LIBS canopy::datasets)
 canopy_add_test(canopy_test_bad_inputs SOURCES bad_inputs_test.cc LABELS datasets faults unit
