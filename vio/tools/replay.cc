@@ -90,6 +90,9 @@ struct Row {
   BackendStats stats;
   double latency_s = 0.0;
   double nees = -1.0;  // pose NEES where a covariance came out, else negative
+  // (b_est - b_true) / σ per component (acc xyz, gyro xyz), where a covariance came out and the
+  // ground truth has biases.
+  std::optional<Eigen::Matrix<double, 6, 1>> bias_z;
 };
 
 // What the keyframe loop records.
@@ -108,6 +111,8 @@ struct RunRecord {
 struct GroundTruth {
   std::optional<datasets::GroundTruthState> init;
   eval::Trajectory poses;
+  // With the poses of a state csv: its biases at the same times (poses.t_ns).
+  std::vector<ImuBias> biases;
 };
 
 void writeKeyframesCsv(const std::vector<Row>& rows, std::ostream& os) {
@@ -243,7 +248,10 @@ Expected<eval::Trajectory> readTruthFile(const std::string& path) {
 // Keeps in `gt` the state nearest in time to the first frame (and all poses with keep_poses).
 void addTruth(const datasets::GroundTruthState& s, std::int64_t t_first_frame, bool keep_poses,
               GroundTruth* gt) {
-  if (keep_poses) gt->poses.add(s.t_ns, s.T_w_b);
+  if (keep_poses) {
+    gt->poses.add(s.t_ns, s.T_w_b);
+    gt->biases.emplace_back(s.bias_acc, s.bias_gyro);
+  }
   if (!gt->init ||
       std::llabs(s.t_ns - t_first_frame) < std::llabs(gt->init->t_ns - t_first_frame)) {
     gt->init = s;
@@ -303,15 +311,6 @@ Expected<GroundTruth> readPoseFile(const std::string& path, std::int64_t t_first
   return gt;
 }
 
-// Whether the first data row of `path` has the 17 comma-separated columns of an EuRoC state
-// csv (a file that cannot be read is left to the trajectory reader's error).
-bool isStateCsv(const std::string& path) {
-  Expected<datasets::detail::CsvLineReader> reader = datasets::detail::CsvLineReader::open(
-      path, datasets::detail::CsvLineReader::Separator::kComma);
-  std::vector<std::string_view> fields;
-  return reader.isOk() && reader.value().nextRow(&fields) && fields.size() == 17;
-}
-
 std::string sequenceTruthPath(const datasets::EurocSequence& seq) {
   return seq.sensorDir("state_groundtruth_estimate0") + "/data.csv";
 }
@@ -326,7 +325,7 @@ Expected<GroundTruth> readGroundTruth(const ReplayOptions& options,
                                       const datasets::EurocSequence& seq,
                                       std::int64_t t_first_frame, bool keep_poses) {
   if (!options.groundtruth.empty()) {
-    if (isStateCsv(options.groundtruth)) {
+    if (datasets::isGroundTruthStateCsv(options.groundtruth)) {
       return readStateFile(options.groundtruth, t_first_frame, keep_poses);
     }
     return readPoseFile(options.groundtruth, t_first_frame, keep_poses);
@@ -408,8 +407,9 @@ Status feedBackend(const std::vector<ImuSample>& samples, const StereoFrame& fra
 
 // The back end's new outputs into run->rows (with the pose NEES where a covariance came out),
 // and the smoothed estimates; the heap once the warm-up is over.
-void collectOutputs(const ReplayOptions& options, const eval::Trajectory& gt, double latency_s,
+void collectOutputs(const ReplayOptions& options, const GroundTruth& truth, double latency_s,
                     Backend* backend, RunRecord* run) {
+  const eval::Trajectory& gt = truth.poses;
   KeyframeOutput out;
   while (backend->popOutput(&out)) {
     Row row;
@@ -422,10 +422,18 @@ void collectOutputs(const ReplayOptions& options, const eval::Trajectory& gt, do
     row.stats = out.stats;
     row.latency_s = latency_s;
     if (out.covariance && !gt.empty()) {
-      const Pose3& T_gt = gt.T_w_b[nearestIndex(gt, out.t_ns)];
-      const Eigen::Matrix<double, 6, 1> e = T_gt.boxminus(out.T_w_b);
+      const std::size_t i = nearestIndex(gt, out.t_ns);
+      const Eigen::Matrix<double, 6, 1> e = gt.T_w_b[i].boxminus(out.T_w_b);
       const Eigen::Matrix<double, 6, 6> P = out.covariance->topLeftCorner<6, 6>();
       row.nees = e.dot(P.ldlt().solve(e));
+      if (i < truth.biases.size()) {
+        const ImuBias& b = truth.biases[i];
+        Eigen::Matrix<double, 6, 1> d;
+        d << out.bias.acc - b.acc, out.bias.gyro - b.gyro;
+        const Eigen::Matrix<double, 6, 1> sigma =
+            out.covariance->bottomRightCorner<6, 6>().diagonal().cwiseSqrt();
+        row.bias_z = d.cwiseQuotient(sigma);
+      }
     }
     run->rows.push_back(std::move(row));
     recordOldest(*backend, &run->smoothed);
@@ -444,9 +452,10 @@ void printProgress(std::uint64_t frames, const std::vector<Row>& rows) {
 }
 
 // Every frame from `frame` (the first) on, with the IMU in time order.
-Status runKeyframeLoop(const ReplayOptions& options, const eval::Trajectory& gt,
+Status runKeyframeLoop(const ReplayOptions& options, const GroundTruth& truth,
                        const StereoFrame* frame, ReplayInput* input, Backend* backend,
                        RunRecord* run) {
+  const eval::Trajectory& gt = truth.poses;
   const bool progress = options.progress && isatty(fileno(stderr)) != 0;
   ImuCursor cursor;
   std::vector<ImuSample> samples;
@@ -464,7 +473,7 @@ Status runKeyframeLoop(const ReplayOptions& options, const eval::Trajectory& gt,
         feedBackend(samples, *frame, input->imuPath(), backend, &run->refused_imu, &latency_s);
     if (options.after_backend) options.after_backend();
     CANOPY_RETURN_IF_ERROR(st);
-    collectOutputs(options, gt, latency_s, backend, run);
+    collectOutputs(options, truth, latency_s, backend, run);
     if (progress && frames % 20 == 0) printProgress(frames, run->rows);
     Expected<const StereoFrame*> next = input->nextFrame();
     if (!next.isOk()) return next.status();
@@ -473,7 +482,7 @@ Status runKeyframeLoop(const ReplayOptions& options, const eval::Trajectory& gt,
   if (progress) std::fprintf(stderr, "\n");
   // Frames the IMU never covered (it ended first) are processed now, on vision, and counted.
   backend->finish();
-  collectOutputs(options, gt, 0.0, backend, run);
+  collectOutputs(options, truth, 0.0, backend, run);
   run->faults = backend->faults();
   run->heap_mb_end = heapInUseMb();
   return Status::ok();
@@ -485,6 +494,11 @@ Status summarizeKeyframes(const ReplayOptions& options, const RunRecord& run, Re
   std::vector<double> lat;
   std::vector<std::vector<double>> phases(std::size(kPhases));
   double nees_sum = 0.0;
+  int acc_within = 0, gyro_within = 0;
+  const std::int64_t bias_from_ns =
+      run.rows.empty() ? 0
+                       : run.rows.front().t_ns +
+                             static_cast<std::int64_t>(options.bias_check_after_s * 1e9);
   for (const Row& o : run.rows) {
     if (o.keyframe_status == KeyframeStatus::kFailed) {
       ++sum->failed_keyframes;
@@ -509,6 +523,22 @@ Status summarizeKeyframes(const ReplayOptions& options, const RunRecord& run, Re
       nees_sum += o.nees;
       ++sum->nees_samples;
     }
+    if (o.bias_z && o.t_ns >= bias_from_ns) {
+      ++sum->bias_samples;
+      for (int a = 0; a < 3; ++a) {
+        acc_within += std::abs((*o.bias_z)[a]) <= 2.0 ? 1 : 0;
+        gyro_within += std::abs((*o.bias_z)[3 + a]) <= 2.0 ? 1 : 0;
+      }
+      sum->bias_acc_z_rms += o.bias_z->head<3>().squaredNorm() / 3.0;
+      sum->bias_gyro_z_rms += o.bias_z->tail<3>().squaredNorm() / 3.0;
+    }
+  }
+  if (sum->bias_samples > 0) {
+    const double n_components = 3.0 * sum->bias_samples;
+    sum->bias_acc_within_2sigma = acc_within / n_components;
+    sum->bias_gyro_within_2sigma = gyro_within / n_components;
+    sum->bias_acc_z_rms = std::sqrt(sum->bias_acc_z_rms / sum->bias_samples);
+    sum->bias_gyro_z_rms = std::sqrt(sum->bias_gyro_z_rms / sum->bias_samples);
   }
   if (sum->keyframes == 0) {
     std::string why;
@@ -662,6 +692,13 @@ std::string summaryJson(const ReplayOptions& options, const ReplaySummary& sum) 
   if (sum.nees_samples > 0) {
     js << ", \"pose_nees_mean\": " << sum.nees_mean << ", \"nees_samples\": " << sum.nees_samples;
   }
+  if (sum.bias_samples > 0) {
+    js << ", \"bias_samples\": " << sum.bias_samples
+       << ", \"bias_acc_within_2sigma\": " << sum.bias_acc_within_2sigma
+       << ", \"bias_gyro_within_2sigma\": " << sum.bias_gyro_within_2sigma
+       << ", \"bias_acc_z_rms\": " << sum.bias_acc_z_rms
+       << ", \"bias_gyro_z_rms\": " << sum.bias_gyro_z_rms;
+  }
   if (sum.has_batch) {
     js << ", \"batch_seconds\": " << sum.batch_seconds
        << ", \"batch_iterations\": " << sum.batch_iterations;
@@ -769,7 +806,7 @@ Expected<ReplaySummary> runReplay(const ReplayOptions& options) {
   CANOPY_RETURN_IF_ERROR(initializeBackend(options, *gt, backend.get()));
 
   RunRecord run;
-  CANOPY_RETURN_IF_ERROR(runKeyframeLoop(options, gt->poses, *first, &input, backend.get(), &run));
+  CANOPY_RETURN_IF_ERROR(runKeyframeLoop(options, *gt, *first, &input, backend.get(), &run));
   run.frames_before_init = backend->framesBeforeInit();
   recordWindow(*backend, &run.smoothed);
 

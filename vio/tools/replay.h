@@ -50,6 +50,9 @@ struct ReplayOptions {
   // Every n-th keyframe: the marginal covariance of the pose, and its NEES against the ground
   // truth (0: off).
   int nees_every_n = 0;
+  // With NEES on and ground-truth biases (a state csv): the estimated biases are compared with
+  // them (in σ of the marginal covariance) from this many seconds after the first keyframe on.
+  double bias_check_after_s = 10.0;
   // The tracker run when the dataset has images but no tracks0 (empty: canopy_track next to
   // this program's executable, else on PATH).
   std::string tracker;
@@ -119,6 +122,12 @@ struct ReplaySummary {
   // Pose NEES (6 dof) averaged over the keyframes where it was computed.
   int nees_samples = 0;
   double nees_mean = 0;
+  // The estimated biases against the ground truth's where NEES was computed, after
+  // bias_check_after_s: the keyframes compared, the fraction of components within 2σ, and the
+  // RMS of (b_est - b_true)/σ, for the accelerometer and the gyroscope.
+  int bias_samples = 0;
+  double bias_acc_within_2sigma = 0, bias_gyro_within_2sigma = 0;
+  double bias_acc_z_rms = 0, bias_gyro_z_rms = 0;
   bool has_batch = false;
   double batch_ate_rmse_m = 0, batch_rot_rmse_deg = 0, batch_seconds = 0;
   int batch_iterations = 0;
