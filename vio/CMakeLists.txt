@@ -27,12 +27,17 @@ endif()
 # (ARM, sanitizers) have no use for it.
 if(TARGET canopy_datasets)
   add_library(canopy_vio_replay STATIC EXCLUDE_FROM_ALL
-              tools/replay.cc tools/replay_input.cc tools/subprocess.cc tools/fault_scenarios.cc)
+              tools/replay.cc tools/replay_input.cc tools/subprocess.cc tools/fault_scenarios.cc
+              tools/imu_noise.cc)
   target_link_libraries(canopy_vio_replay PUBLIC canopy::vio canopy::datasets
                         PRIVATE canopy_warnings)
   if(CANOPY_BUILD_TOOLS)
     add_executable(canopy_euroc_replay tools/euroc_replay_main.cc)
     target_link_libraries(canopy_euroc_replay PRIVATE canopy_vio_replay canopy_warnings)
     install(TARGETS canopy_euroc_replay RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+    # canopy_imu_noise: a recorded IMU's noise densities measured against its ground truth.
+    add_executable(canopy_imu_noise tools/imu_noise_main.cc)
+    target_link_libraries(canopy_imu_noise PRIVATE canopy_vio_replay canopy_warnings)
+    install(TARGETS canopy_imu_noise RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
   endif()
 endif()

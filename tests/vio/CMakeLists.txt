@@ -16,6 +16,9 @@ canopy_add_test(vio_replay_test SOURCES replay_tracking_test.cc subprocess_test.
                 LABELS vio e2e LIBS canopy_vio_replay canopy::datasets TIMEOUT 300)
 canopy_add_test(vio_e2e_realdata_test SOURCES e2e_realdata_test.cc LABELS vio e2e realdata
                 LIBS canopy_vio_replay canopy::datasets TIMEOUT 300)
+# canopy_imu_noise's estimator on simulated IMUs of known noise.
+canopy_add_test(vio_imu_noise_test SOURCES imu_noise_test.cc LABELS vio imu
+                LIBS canopy_vio_replay canopy::datasets TIMEOUT 120)
 # Fault injection: sensor faults a drone really has, on simulated sequences (issue 15).
 canopy_add_test(vio_faults_test SOURCES faults_test.cc LABELS vio faults e2e
                 LIBS canopy_vio_replay canopy::datasets TIMEOUT 600)
