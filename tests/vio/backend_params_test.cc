@@ -80,13 +80,16 @@ TEST(BackendParams, DefaultsFileEqualsBuiltInDefaults) {
 TEST(BackendParams, RealDataFileInflatesTheImuNoise) {
   Expected<BackendParams> loaded = loadBackendParams(config("euroc_real.yaml"));
   ASSERT_TRUE(loaded.isOk()) << loaded.status().toString();
-  EXPECT_EQ(loaded->accel_noise_inflation, 13.0);
-  EXPECT_EQ(loaded->gyro_noise_inflation, 5.5);
+  // The values canopy_imu_noise measured (see the file's comment).
+  EXPECT_EQ(loaded->accel_noise_inflation, 8.98);
+  EXPECT_EQ(loaded->gyro_noise_inflation, 3.36);
+  EXPECT_EQ(loaded->bias_random_walk_inflation, 13.6);
   EXPECT_EQ(loaded->imu_interpolation, ImuInterpolation::kLinear);
   const ImuParams imu = loaded->inflate(ImuParams::euroc());
-  EXPECT_DOUBLE_EQ(imu.accel_noise_density, 13.0 * ImuParams::euroc().accel_noise_density);
-  EXPECT_DOUBLE_EQ(imu.gyro_noise_density, 5.5 * ImuParams::euroc().gyro_noise_density);
-  EXPECT_DOUBLE_EQ(imu.gyro_random_walk, ImuParams::euroc().gyro_random_walk);
+  EXPECT_DOUBLE_EQ(imu.accel_noise_density, 8.98 * ImuParams::euroc().accel_noise_density);
+  EXPECT_DOUBLE_EQ(imu.gyro_noise_density, 3.36 * ImuParams::euroc().gyro_noise_density);
+  EXPECT_DOUBLE_EQ(imu.gyro_random_walk, 13.6 * ImuParams::euroc().gyro_random_walk);
+  EXPECT_DOUBLE_EQ(imu.accel_random_walk, 13.6 * ImuParams::euroc().accel_random_walk);
 }
 
 TEST(BackendParams, ErrorsNameTheFileAndKey) {

@@ -18,8 +18,8 @@ namespace canopy::vio {
 struct BackendParams {
   // --- imu: multiplies the dataset's densities (ImuParams). 1 is right for simulated data
   // (the simulators draw their noise from the datasheet values). On real EuRoC the ADIS16448
-  // datasheet densities are too optimistic (accel ~13x, gyro ~5.5x on V1_02, measured by the
-  // IMU author): use config/backend/euroc_real.yaml (accel 13, gyro 5.5).
+  // datasheet densities are too optimistic: use config/backend/euroc_real.yaml (accel 8.98,
+  // gyro 3.36, random walks 13.6, measured by canopy_imu_noise).
   double accel_noise_inflation = 1.0;
   double gyro_noise_inflation = 1.0;
   double bias_random_walk_inflation = 1.0;  // both random walks
