@@ -16,6 +16,14 @@ canopy_add_test(vio_replay_test SOURCES replay_tracking_test.cc subprocess_test.
                 LABELS vio e2e LIBS canopy_vio_replay canopy::datasets TIMEOUT 300)
 canopy_add_test(vio_e2e_realdata_test SOURCES e2e_realdata_test.cc LABELS vio e2e realdata
                 LIBS canopy_vio_replay canopy::datasets TIMEOUT 300)
+# A real IMU along real trajectories (issue 16, section 3): the recorded EuRoC IMU with stereo
+# tracks simulated from the ground truth, fixed-lag against batch, NEES, biases.
+canopy_add_test(vio_e2e_realimu_test SOURCES e2e_realimu_test.cc LABELS vio imu e2e realdata
+                LIBS canopy_vio_replay canopy::datasets TIMEOUT 300)
+if(TARGET vio_e2e_realimu_test)
+  target_compile_definitions(vio_e2e_realimu_test PRIVATE
+    CANOPY_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
+endif()
 # canopy_imu_noise's estimator on simulated IMUs of known noise.
 canopy_add_test(vio_imu_noise_test SOURCES imu_noise_test.cc LABELS vio imu
                 LIBS canopy_vio_replay canopy::datasets TIMEOUT 120)
