@@ -83,7 +83,9 @@ Expected<Simulator> simulateRecording(const std::string& truth_file, const std::
   Expected<SplineTrajectory> traj =
       SplineTrajectory::fit(*poses, static_cast<std::int64_t>(std::llround(spacing_s * 1e9)),
                             static_cast<std::int64_t>(config.max_gap_s * 1e9));
-  if (!traj.isOk()) return Status(traj.status().code(), truth_file + ": " + traj.status().message());
+  if (!traj.isOk()) {
+    return Status(traj.status().code(), truth_file + ": " + traj.status().message());
+  }
   Expected<std::vector<ImuSample>> imu = readImuFile(imu_file);
   if (!imu.isOk()) return imu.status();
   Expected<std::vector<GroundTruthState>> biases = readReferenceStates(truth_file);

@@ -60,7 +60,8 @@ Expected<Simulator> Simulator::create(SplineTrajectory trajectory, const Simulat
   if (usable < 0) {
     return Status(StatusCode::kInvalidArgument, "the trajectory is shorter than one IMU period");
   }
-  Expected<std::int64_t> count = samplesFor(duration_s, sim.period_ns_, usable / sim.period_ns_ + 1);
+  Expected<std::int64_t> count =
+      samplesFor(duration_s, sim.period_ns_, usable / sim.period_ns_ + 1);
   if (!count.isOk()) return count.status();
   sim.sample_count_ = *count;
   CANOPY_RETURN_IF_ERROR(sim.placeLandmarks());
@@ -80,17 +81,16 @@ Expected<Simulator> Simulator::createRecorded(SplineTrajectory trajectory,
   // A step at t needs the spline up to t + Δt (the midpoint of its interval, as simulated).
   const std::int64_t first_ns = sim.trajectory_.startNs();
   const std::int64_t last_ns = sim.trajectory_.endNs() - sim.period_ns_;
-  const auto begin = std::lower_bound(
-      recorded.begin(), recorded.end(), first_ns,
-      [](const ImuSample& s, std::int64_t t) { return s.t_ns < t; });
-  const auto end = std::upper_bound(
-      begin, recorded.end(), last_ns, [](std::int64_t t, const ImuSample& s) { return t < s.t_ns; });
+  const auto begin =
+      std::lower_bound(recorded.begin(), recorded.end(), first_ns,
+                       [](const ImuSample& s, std::int64_t t) { return s.t_ns < t; });
+  const auto end = std::upper_bound(begin, recorded.end(), last_ns,
+                                    [](std::int64_t t, const ImuSample& s) { return t < s.t_ns; });
   const auto overlap = static_cast<std::int64_t>(end - begin);
   if (overlap < sim.frame_stride_ + 1) {
-    const std::string span =
-        recorded.empty() ? std::string("no samples")
-                         : std::to_string(recorded.front().t_ns) + ".." +
-                               std::to_string(recorded.back().t_ns) + " ns";
+    const std::string span = recorded.empty() ? std::string("no samples")
+                                              : std::to_string(recorded.front().t_ns) + ".." +
+                                                    std::to_string(recorded.back().t_ns) + " ns";
     return Status(StatusCode::kInvalidArgument,
                   recorded_path + ": the recorded IMU (" + span +
                       ") does not overlap the trajectory (" + std::to_string(first_ns) + ".." +
@@ -100,8 +100,8 @@ Expected<Simulator> Simulator::createRecorded(SplineTrajectory trajectory,
   Expected<std::int64_t> count = samplesFor(duration_s, sim.period_ns_, overlap);
   if (!count.isOk()) return count.status();
   sim.stats_.imu_clipped_before = begin - recorded.begin();
-  sim.stats_.imu_clipped_after = static_cast<std::int64_t>(recorded.size()) -
-                                 sim.stats_.imu_clipped_before - *count;
+  sim.stats_.imu_clipped_after =
+      static_cast<std::int64_t>(recorded.size()) - sim.stats_.imu_clipped_before - *count;
   sim.recorded_.assign(begin, begin + *count);
   sim.recorded_path_ = recorded_path;
   sim.bias_reference_ = std::move(bias_reference);

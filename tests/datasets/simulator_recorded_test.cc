@@ -33,8 +33,8 @@ std::string imuCsv(std::int64_t offset_ns, std::vector<ImuSample>* samples) {
     s.t_ns = kStart - 1000000000 + offset_ns + k * kImuPeriod + (k % 3) * 300;
     s.gyro = Eigen::Vector3d(0.001 * k, -0.5, 0.25);
     s.acc = Eigen::Vector3d(9.5, 0.01 * (k % 7), -0.125 * k);
-    os << s.t_ns << "," << s.gyro.x() << "," << s.gyro.y() << "," << s.gyro.z() << ","
-       << s.acc.x() << "," << s.acc.y() << "," << s.acc.z() << "\r\n";
+    os << s.t_ns << "," << s.gyro.x() << "," << s.gyro.y() << "," << s.gyro.z() << "," << s.acc.x()
+       << "," << s.acc.y() << "," << s.acc.z() << "\r\n";
     samples->push_back(s);
   }
   return os.str();
@@ -98,10 +98,10 @@ TEST_F(SimulatorRecorded, ClipsToTheTrajectoryAndTakesTheSamplesAsRecorded) {
   EXPECT_GE(first, 200u);
   EXPECT_LT(first, 210u);
   EXPECT_EQ(sim.stats().imu_clipped_before, static_cast<std::int64_t>(first));
-  EXPECT_EQ(sim.stats().imu_clipped_after,
-            static_cast<std::int64_t>(recorded.size() -
-                                      firstAtOrAfter(recorded, sim.trajectory().endNs() -
-                                                                   kImuPeriod + 1)));
+  EXPECT_EQ(
+      sim.stats().imu_clipped_after,
+      static_cast<std::int64_t>(
+          recorded.size() - firstAtOrAfter(recorded, sim.trajectory().endNs() - kImuPeriod + 1)));
   EXPECT_EQ(sim.stats().imu_clipped_before + sim.sampleCount() + sim.stats().imu_clipped_after,
             static_cast<std::int64_t>(recorded.size()));
   const ImuSensorInfo info = sim.imuSensorInfo();

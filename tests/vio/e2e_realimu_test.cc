@@ -26,7 +26,7 @@ struct RealImuRun {
 };
 
 RealImuRun simulateAndReplay(const std::string& imu_file, const std::string& truth_file,
-                      std::uint64_t seed) {
+                             std::uint64_t seed) {
   RealImuRun run;
   const std::string imu_rel = "euroc_real_imu/" + imu_file;
   const std::string truth_rel = "openvins_euroc_mav/" + truth_file;
@@ -70,8 +70,8 @@ RealImuRun simulateAndReplay(const std::string& imu_file, const std::string& tru
   return run;
 }
 
-#define CANOPY_SKIP_IF_NO_REAL_IMU(imu_file, truth_file)       \
-  CANOPY_SKIP_IF_NO_DATA("euroc_real_imu/" imu_file);          \
+#define CANOPY_SKIP_IF_NO_REAL_IMU(imu_file, truth_file) \
+  CANOPY_SKIP_IF_NO_DATA("euroc_real_imu/" imu_file);    \
   CANOPY_SKIP_IF_NO_DATA("openvins_euroc_mav/" truth_file)
 
 // What holds on every sequence.
@@ -127,8 +127,7 @@ TEST(VioE2eRealImu, V1_02) {
 // Measured: ATE 0.0277 / 0.0292 (0.95x), NEES per dof 1.27, bias z RMS 0.86 / 1.40.
 TEST(VioE2eRealImu, V1_03) {
   CANOPY_SKIP_IF_NO_REAL_IMU("V1_03_difficult_imu0.csv", "V1_03_difficult.csv");
-  expectTargets(simulateAndReplay("V1_03_difficult_imu0.csv", "V1_03_difficult.csv", 23),
-                Bounds());
+  expectTargets(simulateAndReplay("V1_03_difficult_imu0.csv", "V1_03_difficult.csv", 23), Bounds());
 }
 // Measured: ATE 0.0156 / 0.0143 (1.09x), NEES per dof 0.78, bias z RMS 1.54 / 1.70.
 TEST(VioE2eRealImu, V2_01) {

@@ -1,12 +1,13 @@
 // canopy_imu_noise's estimator (vio/tools/imu_noise.h) on simulated IMUs whose densities are
 // known: it must recover them.
+#include "vio/tools/imu_noise.h"
+
 #include <gtest/gtest.h>
 
 #include <vector>
 
 #include "datasets/simulator/procedural_trajectory.h"
 #include "datasets/simulator/simulator.h"
-#include "vio/tools/imu_noise.h"
 
 namespace canopy::vio {
 namespace {
@@ -57,8 +58,8 @@ TEST(ImuNoise, RecoversDensitiesAndRandomWalksOnAMovingTrajectory) {
   Expected<ImuNoiseEstimate> e = estimateImuNoise(rec.imu, rec.truth, options);
   ASSERT_TRUE(e.isOk()) << e.status().toString();
   std::printf("gyro %.4e / %.4e, acc %.4e / %.4e, floors %.2e %.2e\n", e->gyro_noise_density,
-              e->gyro_random_walk, e->accel_noise_density, e->accel_random_walk,
-              e->rot_truth_floor, e->vel_truth_floor);
+              e->gyro_random_walk, e->accel_noise_density, e->accel_random_walk, e->rot_truth_floor,
+              e->vel_truth_floor);
   // White-noise densities within 10 %, random walks within 25 % (the 2 s windows are few:
   // 150 of them give the walk's variance to about ±12 %, its square root to ±6 %, one σ).
   EXPECT_NEAR(e->gyro_noise_density, config.gyro_noise_density, 0.10 * config.gyro_noise_density);
@@ -120,8 +121,7 @@ TEST(ImuNoise, RefusesTooShortARecording) {
   Expected<ImuNoiseEstimate> e = estimateImuNoise(rec.imu, rec.truth, options);
   ASSERT_FALSE(e.isOk());
   EXPECT_EQ(e.status().code(), StatusCode::kInvalidArgument);
-  EXPECT_NE(e.status().message().find("windows of 1.0"), std::string::npos)
-      << e.status().message();
+  EXPECT_NE(e.status().message().find("windows of 1.0"), std::string::npos) << e.status().message();
 }
 
 }  // namespace

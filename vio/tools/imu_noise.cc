@@ -2,6 +2,7 @@
 
 #include <Eigen/Cholesky>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -75,9 +76,8 @@ Expected<ImuNoiseWindows> windowsOfLength(const std::vector<ImuSample>& imu,
   const auto length_ns = static_cast<std::int64_t>(std::llround(length_s * 1e9));
   const auto max_gap_ns = static_cast<std::int64_t>(options.max_sample_gap_s * 1e9);
   const std::array<ImuParams, 4> params = unitParams(options);
-  std::array<ImuPreintegrator, 4> pre = {
-      ImuPreintegrator(params[0]), ImuPreintegrator(params[1]), ImuPreintegrator(params[2]),
-      ImuPreintegrator(params[3])};
+  std::array<ImuPreintegrator, 4> pre = {ImuPreintegrator(params[0]), ImuPreintegrator(params[1]),
+                                         ImuPreintegrator(params[2]), ImuPreintegrator(params[3])};
   const auto by_time = [](const datasets::GroundTruthState& s, std::int64_t t) {
     return s.t_ns < t;
   };
@@ -96,9 +96,8 @@ Expected<ImuNoiseWindows> windowsOfLength(const std::vector<ImuSample>& imu,
       const ImuBias bias(i->bias_acc, i->bias_gyro);
       for (ImuPreintegrator& p : pre) {
         p.reset(bias);
-        const Status st =
-            p.integrateInterval(&*a, static_cast<std::size_t>(b - a) + 1, i->t_ns, j->t_ns,
-                                options.interpolation);
+        const Status st = p.integrateInterval(&*a, static_cast<std::size_t>(b - a) + 1, i->t_ns,
+                                              j->t_ns, options.interpolation);
         if (!st.isOk()) return st;
       }
       Vector9d r;
@@ -181,9 +180,8 @@ double allanDensity(const std::vector<double>& theta, double dt, const ImuNoiseO
 
 void allanDeviation(const std::vector<ImuSample>& imu, const ImuNoiseOptions& options,
                     AllanResult* allan) {
-  const auto from = std::lower_bound(
-      imu.begin(), imu.end(), allan->begin_ns,
-      [](const ImuSample& s, std::int64_t t) { return s.t_ns < t; });
+  const auto from = std::lower_bound(imu.begin(), imu.end(), allan->begin_ns,
+                                     [](const ImuSample& s, std::int64_t t) { return s.t_ns < t; });
   const auto to = std::upper_bound(from, imu.end(), allan->end_ns,
                                    [](std::int64_t t, const ImuSample& s) { return t < s.t_ns; });
   allan->samples = static_cast<int>(to - from);
@@ -191,8 +189,7 @@ void allanDeviation(const std::vector<ImuSample>& imu, const ImuNoiseOptions& op
     allan->found = false;
     return;
   }
-  const double dt =
-      static_cast<double>((to - 1)->t_ns - from->t_ns) * 1e-9 / (allan->samples - 1);
+  const double dt = static_cast<double>((to - 1)->t_ns - from->t_ns) * 1e-9 / (allan->samples - 1);
   std::vector<double> theta(static_cast<std::size_t>(allan->samples) + 1);
   for (int axis = 0; axis < 6; ++axis) {
     theta[0] = 0.0;
@@ -280,8 +277,8 @@ std::string sensorYamlFragment(const ImuNoiseEstimate& e, const std::string& com
   int windows = 0;
   for (const ImuNoiseWindows& w : e.lengths) windows += w.windows;
   os << std::defaultfloat << windows << " windows); ground-truth floor: rotation "
-     << std::sqrt(e.rot_truth_floor / 3.0) << " rad, velocity " << std::sqrt(e.vel_truth_floor / 3.0)
-     << " m/s per axis\n"
+     << std::sqrt(e.rot_truth_floor / 3.0) << " rad, velocity "
+     << std::sqrt(e.vel_truth_floor / 3.0) << " m/s per axis\n"
      << std::scientific;
   if (e.allan.found) {
     os << "# Allan deviation on the static segment " << e.allan.begin_ns << ".." << e.allan.end_ns
@@ -292,8 +289,7 @@ std::string sensorYamlFragment(const ImuNoiseEstimate& e, const std::string& com
   }
   os << "gyroscope_noise_density: " << e.gyro_noise_density << "     # [ rad / s / sqrt(Hz) ]\n"
      << "gyroscope_random_walk: " << e.gyro_random_walk << "       # [ rad / s^2 / sqrt(Hz) ]\n"
-     << "accelerometer_noise_density: " << e.accel_noise_density
-     << " # [ m / s^2 / sqrt(Hz) ]\n"
+     << "accelerometer_noise_density: " << e.accel_noise_density << " # [ m / s^2 / sqrt(Hz) ]\n"
      << "accelerometer_random_walk: " << e.accel_random_walk << "   # [ m / s^3 / sqrt(Hz) ]\n";
   return os.str();
 }

@@ -14,12 +14,13 @@
 namespace {
 
 void usage(std::FILE* out) {
-  std::fprintf(out,
-               "usage: canopy_imu_noise --imu FILE --groundtruth FILE [--windows S,S,...]\n"
-               "  --imu FILE          recorded IMU, ASL imu0/data.csv (LF or CRLF)\n"
-               "  --groundtruth FILE  ASL state csv on the IMU's clock (17 columns: pose,\n"
-               "                      velocity, biases), e.g. state_groundtruth_estimate0/data.csv\n"
-               "  --windows S,...     preintegration window lengths [s] (default 0.1,0.2,0.5,1,2)\n");
+  std::fprintf(
+      out,
+      "usage: canopy_imu_noise --imu FILE --groundtruth FILE [--windows S,S,...]\n"
+      "  --imu FILE          recorded IMU, ASL imu0/data.csv (LF or CRLF)\n"
+      "  --groundtruth FILE  ASL state csv on the IMU's clock (17 columns: pose,\n"
+      "                      velocity, biases), e.g. state_groundtruth_estimate0/data.csv\n"
+      "  --windows S,...     preintegration window lengths [s] (default 0.1,0.2,0.5,1,2)\n");
 }
 
 int fail(const std::string& message) {

@@ -496,9 +496,9 @@ Status summarizeKeyframes(const ReplayOptions& options, const RunRecord& run, Re
   double nees_sum = 0.0;
   int acc_within = 0, gyro_within = 0;
   const std::int64_t bias_from_ns =
-      run.rows.empty() ? 0
-                       : run.rows.front().t_ns +
-                             static_cast<std::int64_t>(options.bias_check_after_s * 1e9);
+      run.rows.empty()
+          ? 0
+          : run.rows.front().t_ns + static_cast<std::int64_t>(options.bias_check_after_s * 1e9);
   for (const Row& o : run.rows) {
     if (o.keyframe_status == KeyframeStatus::kFailed) {
       ++sum->failed_keyframes;
