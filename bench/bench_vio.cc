@@ -13,9 +13,14 @@
 //     the files and the evaluation included: the figure this bench printed before).
 //
 //   canopy_bench_vio [--duration S] [--seed N] [--trajectory NAME] [--config FILE]
-//                    [--max-track-length N]
+//                    [--max-track-length N] [--groundtruth FILE [--imu FILE]]
+//                    [--mode fixed-lag|batch] [--nees-every N]
 // --max-track-length sets the simulator's SimulatorConfig::max_track_length_frames (0: tracks
 // live until lost or out of view, as real front-end tracks do; default 40).
+// --groundtruth simulates along a recorded trajectory (EuRoC state csv or TUM) instead of the
+// procedural one, --imu with the recorded IMU of that recording (Simulator::createRecorded)
+// instead of a simulated one; --mode batch also solves the batch optimum of the same factors
+// (batch_ate_rmse_m), --nees-every the pose NEES and the bias check (vio/tools/replay.h).
 #include <algorithm>
 #include <atomic>
 #include <cstdio>
@@ -26,6 +31,7 @@
 #include <string>
 
 #include "core/common/parse_number.h"
+#include "datasets/euroc/euroc_types.h"
 #include "datasets/simulator/procedural_trajectory.h"
 #include "datasets/simulator/simulation_writer.h"
 #include "datasets/simulator/simulator.h"
@@ -112,7 +118,9 @@ int main(int argc, char** argv) {
   double duration = 100.0;
   std::uint64_t seed = 7;
   std::string name = "lissajous";
-  std::string config_file;
+  std::string config_file, truth_file, imu_file;
+  bool batch = false;
+  int nees_every = 0;
   datasets::SimulatorConfig config;
   for (int a = 1; a < argc; a += 2) {
     if (a + 1 >= argc) {
@@ -132,6 +140,19 @@ int main(int argc, char** argv) {
       name = argv[a + 1];
     } else if (std::strcmp(argv[a], "--config") == 0) {
       config_file = argv[a + 1];
+    } else if (std::strcmp(argv[a], "--groundtruth") == 0) {
+      truth_file = argv[a + 1];
+    } else if (std::strcmp(argv[a], "--imu") == 0) {
+      imu_file = argv[a + 1];
+    } else if (std::strcmp(argv[a], "--mode") == 0) {
+      if (std::strcmp(argv[a + 1], "batch") != 0 && std::strcmp(argv[a + 1], "fixed-lag") != 0) {
+        return badUsage(Status(StatusCode::kInvalidArgument, "--mode: fixed-lag or batch"));
+      }
+      batch = std::strcmp(argv[a + 1], "batch") == 0;
+    } else if (std::strcmp(argv[a], "--nees-every") == 0) {
+      const Expected<std::int64_t> n = parseInteger(argv[a + 1], argv[a], 0, 1000000);
+      if (!n.isOk()) return badUsage(n.status());
+      nees_every = static_cast<int>(*n);
     } else if (std::strcmp(argv[a], "--max-track-length") == 0) {
       const Expected<std::int64_t> n = parseInteger(argv[a + 1], argv[a], 0, 1000000);
       if (!n.isOk()) return badUsage(n.status());
@@ -146,11 +167,29 @@ int main(int argc, char** argv) {
           .string();
   std::error_code ec;
   std::filesystem::remove_all(dir, ec);
-  Expected<datasets::SplineTrajectory> traj = datasets::proceduralTrajectory(
-      name, duration + 1.0, static_cast<std::int64_t>(config.knot_spacing_s * 1e9));
-  if (!traj.isOk()) return fail(traj.status());
-  Expected<datasets::Simulator> sim =
-      datasets::Simulator::create(std::move(traj).value(), config, seed, duration);
+  if (!imu_file.empty() && truth_file.empty()) {
+    return badUsage(Status(StatusCode::kInvalidArgument, "--imu needs --groundtruth"));
+  }
+  Expected<datasets::Simulator> sim = Status(StatusCode::kNotFound, "");
+  if (truth_file.empty()) {
+    Expected<datasets::SplineTrajectory> traj = datasets::proceduralTrajectory(
+        name, duration + 1.0, static_cast<std::int64_t>(config.knot_spacing_s * 1e9));
+    if (!traj.isOk()) return fail(traj.status());
+    sim = datasets::Simulator::create(std::move(traj).value(), config, seed, duration);
+  } else {
+    name = std::filesystem::path(truth_file).stem().string();
+    if (imu_file.empty()) {
+      Expected<std::vector<datasets::StampedPose>> poses = datasets::readTrajectoryFile(truth_file);
+      if (!poses.isOk()) return fail(poses.status());
+      Expected<datasets::SplineTrajectory> traj = datasets::SplineTrajectory::fit(
+          *poses, static_cast<std::int64_t>(config.knot_spacing_s * 1e9),
+          static_cast<std::int64_t>(config.max_gap_s * 1e9));
+      if (!traj.isOk()) return fail(traj.status());
+      sim = datasets::Simulator::create(std::move(traj).value(), config, seed, duration);
+    } else {
+      sim = datasets::simulateRecording(truth_file, imu_file, config, seed, duration);
+    }
+  }
   if (!sim.isOk()) return fail(sim.status());
   datasets::Simulator simulator = std::move(sim).value();
   Expected<datasets::SimulationStats> stats = datasets::writeSimulationEuroc(&simulator, dir);
@@ -160,6 +199,8 @@ int main(int argc, char** argv) {
   options.dataset = dir;
   options.config = config_file;
   options.preload = true;
+  options.batch = batch;
+  options.nees_every_n = nees_every;
   const int warmup = options.warmup_keyframes;
   options.before_backend = [warmup](int keyframes_out) {
     g_steady.store(keyframes_out >= warmup, std::memory_order_relaxed);
@@ -178,12 +219,17 @@ int main(int argc, char** argv) {
       "\"keyframe_ms_p95\": %.3f, \"keyframe_ms_p99\": %.3f, \"keyframe_ms_max\": %.3f, "
       "\"keyframes_per_s\": %.1f, \"peak_rss_mb\": %.1f, \"start_rss_mb\": %.1f, "
       "\"heap_mb_after_warmup\": %.2f, \"heap_mb_end\": %.2f, \"ate_rmse_m\": %.4f, "
-      "\"rot_rmse_deg\": %.3f}\n",
+      "\"rot_rmse_deg\": %.3f, \"imu\": \"%s\", \"batch_ate_rmse_m\": %.4f, "
+      "\"pose_nees_per_dof\": %.3f, \"nees_samples\": %d, \"bias_acc_within_2sigma\": %.3f, "
+      "\"bias_gyro_within_2sigma\": %.3f}\n",
       name.c_str(), duration, static_cast<unsigned long long>(seed), config.max_track_length_frames,
       s->keyframes, s->mean_smart_factors, s->mean_landmarks, stats->meanObservationsPerFrame(),
       s->latency_ms_p50, s->latency_ms_p95, s->latency_ms_p99, s->latency_ms_max,
       1e3 / s->latency_ms_mean, s->peak_rss_mb, s->start_rss_mb, s->heap_mb_after_warmup,
-      s->heap_mb_end, s->ate_rmse_m, s->rot_rmse_deg);
+      s->heap_mb_end, s->ate_rmse_m, s->rot_rmse_deg, imu_file.empty() ? "simulated" : "recorded",
+      s->has_batch ? s->batch_ate_rmse_m : -1.0, s->nees_samples > 0 ? s->nees_mean / 6.0 : -1.0,
+      s->nees_samples, s->bias_samples > 0 ? s->bias_acc_within_2sigma : -1.0,
+      s->bias_samples > 0 ? s->bias_gyro_within_2sigma : -1.0);
   std::printf("{\"bench\": \"vio_phases_ms_p50\", %s}\n",
               vio::phaseJsonFields(s->phase_ms_p50).c_str());
   std::printf("{\"bench\": \"vio_phases_ms_p99\", %s}\n",
