@@ -56,6 +56,7 @@
 #include "smart_factors/smart_stereo_factor.h"
 #include "smart_factors/stereo_camera.h"
 #include "vio/backend/backend_params.h"
+#include "vio/backend/imu_rate.h"
 #include "vio/imu/imu_params.h"
 #include "vio/imu/preintegration.h"
 
@@ -172,6 +173,12 @@ class Backend {
   Status addFrame(const StereoFrame& frame);
   // Outputs of processed keyframes, oldest first.
   bool popOutput(KeyframeOutput* out);
+  // The IMU-rate state at t_ns (vio/backend/imu_rate.h): the newest keyframe's estimate
+  // propagated incrementally with the samples added since, extrapolated with the newest
+  // sample held up to imu_max_gap_s after it; with the covariance when the keyframe's output
+  // had one. t_ns from the newest sample's time on; errors as ImuRatePropagator::predict.
+  Expected<ImuRateState> predict(std::int64_t t_ns) const { return rate_.predict(t_ns); }
+  const ImuRatePropagator& imuRate() const { return rate_; }
   // End of the streams: processes the frames still waiting for IMU that will not come (each
   // counted in faults().frames_without_imu).
   void finish();
@@ -223,22 +230,29 @@ class Backend {
     NavState state;
     ImuBias bias;
   };
-  // A smart factor of this keyframe's update: track, index in Plan::graph, created (or
-  // extended), and the observations it adds.
+  // A smart factor created by this keyframe's update: track, index in Plan::graph, and its
+  // observations.
   struct Added {
     std::int64_t track = 0;
     FactorSlot index = 0;
-    bool created = false;
     std::vector<StereoObservation> observations;
   };
+  // A live smart factor this keyframe's update extends in place by one observation.
+  struct Extended {
+    std::int64_t track = 0;
+    FactorSlot slot = 0;
+    StereoObservation observation;
+  };
   // Everything one keyframe changes, built without touching the state (committed only when
-  // the smoother accepted the update).
+  // the smoother accepted the update). The extensions alone are applied to their factors
+  // just before the update (applyExtensions) and taken back when it fails.
   struct Plan {
     FactorGraph graph;
     Values values;
     KeyTimestamps timestamps;
-    std::vector<FactorSlot> remove;
     std::vector<Added> added;
+    std::vector<Extended> extended;
+    std::vector<std::pair<FactorSlot, Key>> extended_keys;  // of the applied extensions
     std::vector<std::pair<std::int64_t, std::vector<StereoObservation>>> pending;
     std::vector<std::int64_t> frozen;    // observed tracks whose factor leaves with the window
     std::vector<std::int64_t> rejected;  // tracks rejected in this update
@@ -273,7 +287,7 @@ class Backend {
   // 1. Preintegrates from the previous keyframe (or the initialization) to t_ns into pim_
   // and predicts current_prediction_ / current_bias_; across an IMU gap, predicts at
   // constant velocity instead (interval_).
-  Status predict(std::int64_t t_ns);
+  Status predictKeyframe(std::int64_t t_ns);
   // The reason when the IMU does not cover [t_begin, t_end] without gaps; empty when it does.
   std::string imuGap(std::int64_t t_begin, std::int64_t t_end) const;
   // The first keyframe of a window: its priors.
@@ -283,8 +297,13 @@ class Backend {
   void pushOutput(KeyframeOutput out);
   // 2. IMU still and tracks not moving since the previous keyframe.
   bool isZeroMotion(const StereoFrame& frame) const;
-  // 3.-4. The factors, values and removals of the keyframe (recovery: with the weak priors).
+  // 3.-4. The factors, values and smart-factor extensions of the keyframe (recovery: with
+  // the weak priors).
   Status plan(const StereoFrame& frame, bool recovery, Plan* p) const;
+  // Adds the observations of p->extended to their factors (those that refuse one are left
+  // out) and lists them in p->extended_keys; undoExtensions takes them back.
+  void applyExtensions(Plan* p);
+  void undoExtensions(const Plan& p);
   // 5. plan + FixedLagSmoother::update, once more with the recovery priors on failure.
   Status planAndUpdate(const StereoFrame& frame, Plan* p, FixedLagResult* result,
                        bool* recovered, BackendStats* stats);
@@ -296,7 +315,8 @@ class Backend {
   void recordHistory(const StereoFrame& frame, const Plan& p, const KeyframeOutput& out);
   // The factors standing in for the IMU across a gap of `dt_s` from keyframe k-1 to k.
   Status addGapFactors(std::uint64_t k, double dt_s, FactorGraph* graph) const;
-  // The keyframe becomes the newest: index, time, state, pixels, IMU buffer.
+  // The keyframe becomes the newest: index, time, state, pixels, IMU buffer, and the
+  // IMU-rate state's anchor (with the samples after it).
   void advance(const StereoFrame& frame, const KeyframeOutput& out);
   bool tryStaticInit(std::int64_t t_ns);
   // Means of the IMU samples in [t_begin, t_end); false when fewer than two samples or when
@@ -347,10 +367,14 @@ class Backend {
   Rot3 previous_kf_R_;
   double previous_kf_dt_s_ = 0.0;
   ImuBias last_bias_;
-  std::unordered_map<std::int64_t, Eigen::Vector2d> last_kf_pixels_;  // track -> (u, v)
+  // The previous keyframe's left pixel (u, v) of each track, sorted by track id (a vector
+  // refilled in place: no allocation per keyframe); lastKeyframePixel finds one.
+  std::vector<std::pair<std::int64_t, Eigen::Vector2d>> last_kf_pixels_;
+  const Eigen::Vector2d* lastKeyframePixel(std::int64_t track) const;
   std::unordered_map<std::int64_t, Track> tracks_;
   std::unordered_map<FactorSlot, std::int64_t> slot_track_;
   ImuPreintegrator pim_;
+  ImuRatePropagator rate_;  // the IMU-rate state from the newest keyframe
   NavState current_prediction_;  // of the keyframe being processed
   ImuBias current_bias_;
   Interval interval_;
