@@ -224,10 +224,12 @@ TEST(Backend, CovarianceOnRequestIsConsistent) {
   }
   EXPECT_EQ(with, static_cast<int>((run.outputs.size() + 2) / 3));
   nees /= with;
-  // One short run: a loose band around the 6 degrees of freedom (the e2e test checks the
-  // average over long runs within a factor of 2).
-  EXPECT_GT(nees, 1.0);
-  EXPECT_LT(nees, 20.0);
+  // One short run. Over simulator seeds 1-12 this run's mean NEES is 2.2-5.0 for the 6 pose
+  // degrees of freedom (0.37-0.83 per dof: the estimate is on the cautious side); the band
+  // fails an estimate over-confident by 1.3x or cautious by 4x against that (the e2e tests
+  // check the average over long runs per dof).
+  EXPECT_GT(nees, 1.5);
+  EXPECT_LT(nees, 8.0);
 }
 
 TEST(Backend, StaticStartInitializesAndDetectsZeroMotion) {
