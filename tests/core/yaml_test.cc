@@ -120,6 +120,10 @@ TEST(Yaml, MalformedInputIsAParseErrorWithTheLine) {
       {"a: 1\n---\nb: 2\n", "test.yaml:2: multiple documents"},
       {"a:\n    b: 1\n  c: 2\n", "test.yaml:3: unexpected indentation"},
       {"a: \"open\n", "test.yaml:1: unterminated quoted"},
+      // A ',' where a document's node is expected: yaml-cpp 0.7 allocates without bound on
+      // it (found by fuzz_yaml; the input is in tests/fuzz/corpus/fuzz_yaml/).
+      {"---\n,x\n", "test.yaml:2:"},
+      {"[a]\n,x\n", "test.yaml:1:"},
   };
   for (const Case& c : cases) {
     const Expected<YamlDocument> doc = YamlDocument::parse(c.text, "test.yaml");
