@@ -26,6 +26,10 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 # SuiteSparse is required: CCOLAMD/COLAMD give the (constrained) orderings, CHOLMOD the batch
 # solver. Debian 12 ships 5.12 without a CMake config: toolchains/cmake/FindSuiteSparse.cmake.
 find_package(SuiteSparse REQUIRED COMPONENTS CCOLAMD COLAMD CHOLMOD)
+# yaml-cpp reads every yaml file (sensor calibration, configs) behind core/io/yaml.h, the only
+# file that includes it. The ARM cross builds take it from a sysroot that toolchains/canopy
+# stages (its -dev package is not Multi-Arch, so it cannot be installed for a foreign arch).
+find_package(yaml-cpp 0.6 REQUIRED)
 # OpenCV only for the stereo front end (vio/frontend). On by default natively; the ARM cross
 # builds turn it off (no OpenCV for the target is installed).
 if(CMAKE_CROSSCOMPILING)

@@ -41,4 +41,4 @@ if(CANOPY_NATIVE_ARCH)  # see the top-level CMakeLists.txt
 endif()
 find_package(Threads REQUIRED)  # the solver's thread pool (core/common/thread_pool.h)
 target_link_libraries(canopy_core PUBLIC Eigen3::Eigen Threads::Threads
-  PRIVATE SuiteSparse::CCOLAMD SuiteSparse::COLAMD SuiteSparse::CHOLMOD canopy_warnings)
+  PRIVATE SuiteSparse::CCOLAMD SuiteSparse::COLAMD SuiteSparse::CHOLMOD yaml-cpp canopy_warnings)

@@ -4,6 +4,7 @@
 #   dpkg --add-architecture arm64
 #   apt-get install g++-aarch64-linux-gnu qemu-user
 #   apt-get install --no-remove libsuitesparse-dev:arm64 libgtest-dev:arm64 ...
+#   yaml-cpp unpacked into build/sysroot-arm64 (-DCANOPY_SYSROOT=...)
 #
 # Target libraries come from Debian's multiarch packages (/usr/lib/aarch64-linux-gnu,
 # headers in /usr/include and /usr/include/aarch64-linux-gnu); the cross compiler's
@@ -22,6 +23,13 @@ set(CMAKE_LIBRARY_ARCHITECTURE ${_canopy_triple})
 # Eigen's config under /usr/share/eigen3/cmake, GTest's under
 # /usr/lib/<triple>/cmake/GTest.
 set(CMAKE_FIND_ROOT_PATH / /usr/${_canopy_triple})
+# Libraries whose -dev package is not Multi-Arch (yaml-cpp) are unpacked into a sysroot folder
+# instead (toolchains/canopy stages it and passes -DCANOPY_SYSROOT=...); the test binaries find
+# them at run time through the build tree's RPATH.
+if(CANOPY_SYSROOT)
+  list(APPEND CMAKE_FIND_ROOT_PATH ${CANOPY_SYSROOT})
+endif()
+list(APPEND CMAKE_TRY_COMPILE_PLATFORM_VARIABLES CANOPY_SYSROOT)
 set(CMAKE_FIND_ROOT_PATH_MODE_PROGRAM NEVER)
 set(CMAKE_FIND_ROOT_PATH_MODE_LIBRARY ONLY)
 set(CMAKE_FIND_ROOT_PATH_MODE_INCLUDE ONLY)

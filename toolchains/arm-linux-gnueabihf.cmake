@@ -4,6 +4,7 @@
 #   dpkg --add-architecture armhf
 #   apt-get install g++-arm-linux-gnueabihf qemu-user
 #   apt-get install --no-remove libsuitesparse-dev:armhf libgtest-dev:armhf ...
+#   yaml-cpp unpacked into build/sysroot-armhf (-DCANOPY_SYSROOT=...)
 #
 # See aarch64-linux-gnu.cmake for the layout of the search roots.
 
@@ -29,6 +30,13 @@ set(CMAKE_C_FLAGS_INIT "${_canopy_arm_flags}")
 set(CMAKE_CXX_FLAGS_INIT "${_canopy_arm_flags} -Wno-psabi")
 
 set(CMAKE_FIND_ROOT_PATH / /usr/${_canopy_triple})
+# Libraries whose -dev package is not Multi-Arch (yaml-cpp) are unpacked into a sysroot folder
+# instead (toolchains/canopy stages it and passes -DCANOPY_SYSROOT=...); the test binaries find
+# them at run time through the build tree's RPATH.
+if(CANOPY_SYSROOT)
+  list(APPEND CMAKE_FIND_ROOT_PATH ${CANOPY_SYSROOT})
+endif()
+list(APPEND CMAKE_TRY_COMPILE_PLATFORM_VARIABLES CANOPY_SYSROOT)
 set(CMAKE_FIND_ROOT_PATH_MODE_PROGRAM NEVER)
 set(CMAKE_FIND_ROOT_PATH_MODE_LIBRARY ONLY)
 set(CMAKE_FIND_ROOT_PATH_MODE_INCLUDE ONLY)

@@ -1,5 +1,10 @@
 #include "core/io/yaml.h"
 
+#include <yaml-cpp/depthguard.h>
+#include <yaml-cpp/eventhandler.h>
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -19,368 +24,203 @@ const YamlNode* YamlNode::find(std::string_view key) const {
 
 namespace {
 
-struct Line {
-  int number = 0;    // 1-based in the file
-  int indent = 0;    // leading spaces
-  std::string text;  // without indentation, comment and trailing blanks
+// EuRoC and OpenCV write "%YAML:1.0" as their first line; YAML's directive is "%YAML 1.0", and
+// yaml-cpp rejects the colon form. It is blanked (the line numbers stay those of the file).
+std::string withoutOpenCvDirective(std::string_view text) {
+  std::string body(text);
+  std::size_t start = 0;
+  while (start < body.size() && (body[start] == ' ' || body[start] == '\t')) ++start;
+  if (body.compare(start, 6, "%YAML:") == 0) {
+    const std::size_t end = body.find('\n', start);
+    body.replace(start, (end == std::string::npos ? body.size() : end) - start, "");
+  }
+  return body;
+}
+
+Status parseError(const std::string& source, int line, const std::string& message) {
+  return Status(StatusCode::kParseError, source + ":" + std::to_string(line) + ": " + message);
+}
+
+// Where each of the first documents of a stream starts: the mark of its first node.
+class FirstNodeMark : public YAML::EventHandler {
+ public:
+  const YAML::Mark& mark() const { return mark_; }
+
+  void OnDocumentStart(const YAML::Mark&) override {}
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark& mark, YAML::anchor_t) override { note(mark); }
+  void OnAlias(const YAML::Mark& mark, YAML::anchor_t) override { note(mark); }
+  void OnScalar(const YAML::Mark& mark, const std::string&, YAML::anchor_t,
+                const std::string&) override {
+    note(mark);
+  }
+  void OnSequenceStart(const YAML::Mark& mark, const std::string&, YAML::anchor_t,
+                       YAML::EmitterStyle::value) override {
+    note(mark);
+  }
+  void OnSequenceEnd() override {}
+  void OnMapStart(const YAML::Mark& mark, const std::string&, YAML::anchor_t,
+                  YAML::EmitterStyle::value) override {
+    note(mark);
+  }
+  void OnMapEnd() override {}
+
+ private:
+  void note(const YAML::Mark& mark) {
+    if (!seen_) mark_ = mark;
+    seen_ = true;
+  }
+  YAML::Mark mark_ = YAML::Mark::null_mark();
+  bool seen_ = false;
 };
 
-std::string_view trim(std::string_view s) {
-  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r'))
-    s.remove_suffix(1);
-  return s;
-}
-
-// Position of a '#' that starts a comment (at the start or after a blank, outside quotes).
-std::size_t commentStart(std::string_view s) {
-  char quote = 0;
-  for (std::size_t i = 0; i < s.size(); ++i) {
-    const char c = s[i];
-    if (quote != 0) {
-      if (c == quote) quote = 0;
-    } else if (c == '"' || c == '\'') {
-      quote = c;
-    } else if (c == '#' && (i == 0 || s[i - 1] == ' ' || s[i - 1] == '\t')) {
-      return i;
+// The stream holds one document (or none). yaml-cpp 0.7 cannot be asked that through
+// YAML::LoadAll: on a token that cannot start a node where a document's node is expected
+// (",x", "---\n,x", "[a]\n,x") its parser reports an empty document without consuming the
+// token, so LoadAll collects empty documents until memory runs out (yaml-cpp issue #1040,
+// fixed upstream by PR #1319 after 0.7; found here by fuzz_yaml). The documents are walked
+// here one at a time, at most three: a document that starts where the one before it started
+// is that stuck token.
+Status checkSingleDocument(const std::string& text, const std::string& source) {
+  std::istringstream in(text);
+  YAML::Parser parser(in);
+  YAML::Mark first[3];
+  int documents = 0;
+  while (documents < 3) {
+    FirstNodeMark handler;
+    if (!parser.HandleNextDocument(handler)) break;
+    first[documents] = handler.mark();
+    if (documents > 0 && first[documents].pos == first[documents - 1].pos) {
+      const YAML::Mark& at = first[documents];
+      const std::size_t pos = std::min(static_cast<std::size_t>(std::max(at.pos, 0)), text.size());
+      return parseError(source, at.line + 1,
+                        "column " + std::to_string(at.column + 1) + ": unexpected " +
+                            boundedQuote(std::string_view(text).substr(pos, 1)) +
+                            " where a node is expected");
     }
+    ++documents;
   }
-  return std::string_view::npos;
-}
-
-// Reads text a character at a time and knows whether it stands inside quotes and how deep
-// inside flow brackets ([...] and {...}): what finding a key's ':' and joining the lines
-// of a flow collection both need.
-struct FlowScanner {
-  char quote = 0;
-  int depth = 0;
-  // Takes `c`; true when it is plain text (outside quotes, and not a quote or a bracket).
-  bool take(char c) {
-    if (quote != 0) {
-      if (c == quote) quote = 0;
-      return false;
-    }
-    if (c == '"' || c == '\'') {
-      quote = c;
-    } else if (c == '[' || c == '{') {
-      ++depth;
-    } else if (c == ']' || c == '}') {
-      --depth;
-    } else {
-      return true;
-    }
-    return false;
+  if (documents > 1) {
+    return parseError(source, first[1].line + 1, "multiple documents are not supported");
   }
-};
-
-// Position of the ':' that ends a mapping key (followed by a blank or the end of the
-// text, outside quotes and brackets), or npos.
-std::size_t keyColon(std::string_view s) {
-  FlowScanner scan;
-  for (std::size_t i = 0; i < s.size(); ++i) {
-    if (scan.take(s[i]) && s[i] == ':' && scan.depth == 0 &&
-        (i + 1 == s.size() || s[i + 1] == ' ')) {
-      return i;
-    }
-  }
-  return std::string_view::npos;
-}
-
-std::string unquote(std::string_view s) {
-  if (s.size() >= 2 && (s.front() == '"' || s.front() == '\'') && s.back() == s.front()) {
-    return std::string(s.substr(1, s.size() - 2));
-  }
-  return std::string(s);
-}
-
-// Drops a leading tag such as "!!opencv-matrix" (tags carry no meaning for this reader).
-std::string_view dropTag(std::string_view s) {
-  if (s.size() >= 1 && s.front() == '!') {
-    const std::size_t blank = s.find(' ');
-    return blank == std::string_view::npos ? std::string_view() : trim(s.substr(blank));
-  }
-  return s;
+  return Status::ok();
 }
 
 }  // namespace
 
-class YamlParser {
+// yaml-cpp's node tree copied into YamlNodes, which keep the line and key path every error
+// names. The copy is bounded: nesting (yaml-cpp's own parser stops at 2000 levels; a
+// calibration or parameter file nests 3 or 4) and the node count, since aliases share nodes
+// in yaml-cpp and a few lines of them ("billion laughs") expand exponentially when copied.
+class YamlBuilder {
  public:
-  // Nesting of blocks and flow collections is bounded: each level is a recursive call, and
-  // a hostile file ("[[[[...", or "- - - ..." on one line) must fail with an error instead
-  // of overflowing the stack. Calibration and parameter files nest 3 or 4 levels.
   static constexpr int kMaxDepth = 64;
+  static constexpr long kMaxNodes = 1L << 16;  // calibration and config files have < 1000
 
-  YamlParser(std::vector<Line> lines, const std::string& source)
-      : lines_(std::move(lines)), source_(source) {}
+  explicit YamlBuilder(const std::string& source) : source_(source) {}
 
-  Status parseDocument(YamlNode* root) {
-    root->line_ = lines_.empty() ? 1 : lines_.front().number;
-    if (lines_.empty()) {
-      root->kind_ = YamlNode::Kind::kMap;  // an empty file is an empty map
-      return Status::ok();
+  static int lineOf(const YAML::Node& node) {
+    return node.Mark().line >= 0 ? node.Mark().line + 1 : 1;
+  }
+
+  static void emptyMap(YamlNode* out) {
+    out->kind_ = YamlNode::Kind::kMap;
+    out->line_ = 1;
+  }
+
+  // `line`: where the node is named (a map value's key), else where it starts.
+  Status build(const YAML::Node& in, int line, int depth, std::string path, YamlNode* out) {
+    if (depth > kMaxDepth) {
+      return parseError(source_, line,
+                        "nesting deeper than " + std::to_string(kMaxDepth) + " levels");
     }
-    std::size_t i = 0;
-    CANOPY_RETURN_IF_ERROR(parseBlock(&i, lines_.front().indent, "", root));
-    if (i != lines_.size()) {
-      return fail(lines_[i].number, "unexpected indentation");
+    if (++nodes_ > kMaxNodes) {
+      return parseError(source_, line,
+                        "more than " + std::to_string(kMaxNodes) + " nodes (aliases expanded)");
+    }
+    out->line_ = line;
+    out->path_ = std::move(path);
+    switch (in.Type()) {
+      case YAML::NodeType::Scalar:
+        out->kind_ = YamlNode::Kind::kScalar;
+        out->scalar_ = in.Scalar();
+        return Status::ok();
+      case YAML::NodeType::Sequence: {
+        out->kind_ = YamlNode::Kind::kSequence;
+        out->items_.resize(in.size());
+        std::size_t i = 0;
+        for (const YAML::Node& item : in) {
+          CANOPY_RETURN_IF_ERROR(build(item, lineOf(item), depth + 1,
+                                       out->path_ + "[" + std::to_string(i) + "]",
+                                       &out->items_[i]));
+          ++i;
+        }
+        return Status::ok();
+      }
+      case YAML::NodeType::Map: {
+        out->kind_ = YamlNode::Kind::kMap;
+        out->entries_.reserve(in.size());
+        for (const auto& entry : in) {
+          const int key_line = lineOf(entry.first);
+          if (!entry.first.IsScalar())
+            return parseError(source_, key_line, "a key that is not a scalar");
+          const std::string& key = entry.first.Scalar();
+          if (key.empty()) return parseError(source_, key_line, "empty key");
+          if (out->find(key) != nullptr) {
+            return parseError(source_, key_line, "duplicate key " + boundedQuote(key));
+          }
+          out->entries_.emplace_back(key, YamlNode());
+          CANOPY_RETURN_IF_ERROR(build(entry.second, key_line, depth + 1,
+                                       out->path_.empty() ? key : out->path_ + "/" + key,
+                                       &out->entries_.back().second));
+        }
+        return Status::ok();
+      }
+      case YAML::NodeType::Null:
+      case YAML::NodeType::Undefined:
+        out->kind_ = YamlNode::Kind::kNull;
+        return Status::ok();
     }
     return Status::ok();
   }
 
  private:
-  Status fail(int line, const std::string& message) const {
-    return Status(StatusCode::kParseError, source_ + ":" + std::to_string(line) + ": " + message);
-  }
-
-  static bool isSequenceItem(const std::string& text) {
-    return text == "-" || (text.size() >= 2 && text[0] == '-' && text[1] == ' ');
-  }
-
-  static std::string childPath(const std::string& parent, const std::string& key) {
-    return parent.empty() ? key : parent + "/" + key;
-  }
-
-  // Counts one level of nesting for as long as it lives.
-  class DepthGuard {
-   public:
-    explicit DepthGuard(int* depth) : depth_(depth) { ++*depth_; }
-    ~DepthGuard() { --*depth_; }
-    DepthGuard(const DepthGuard&) = delete;
-    DepthGuard& operator=(const DepthGuard&) = delete;
-    bool tooDeep() const { return *depth_ > kMaxDepth; }
-
-   private:
-    int* depth_;
-  };
-
-  Status tooDeep(int line) const {
-    return fail(line, "nesting deeper than " + std::to_string(kMaxDepth) + " levels");
-  }
-
-  // A block of lines at exactly `indent` starting at *i: a map or a sequence. The caller
-  // has set the node's line (where its key is).
-  Status parseBlock(std::size_t* i, int indent, const std::string& path, YamlNode* node) {
-    const DepthGuard guard(&depth_);
-    if (guard.tooDeep()) return tooDeep(lines_[*i].number);
-    node->path_ = path;
-    if (isSequenceItem(lines_[*i].text)) return parseSequence(i, indent, path, node);
-    return parseMap(i, indent, path, node);
-  }
-
-  Status parseMap(std::size_t* i, int indent, const std::string& path, YamlNode* node) {
-    node->kind_ = YamlNode::Kind::kMap;
-    while (*i < lines_.size() && lines_[*i].indent == indent && !isSequenceItem(lines_[*i].text)) {
-      const Line& line = lines_[*i];
-      const std::size_t colon = keyColon(line.text);
-      if (colon == std::string::npos) {
-        return fail(line.number, "expected 'key: value', got " + boundedQuote(line.text));
-      }
-      const std::string key = unquote(trim(std::string_view(line.text).substr(0, colon)));
-      if (key.empty()) return fail(line.number, "empty key");
-      if (node->find(key) != nullptr)
-        return fail(line.number, "duplicate key " + boundedQuote(key));
-      const std::string_view rest = trim(std::string_view(line.text).substr(colon + 1));
-      YamlNode child;
-      CANOPY_RETURN_IF_ERROR(parseValue(i, indent, rest, childPath(path, key), line.number, &child,
-                                        /*sequence_may_share_indent=*/true));
-      node->entries_.emplace_back(key, std::move(child));
-    }
-    return Status::ok();
-  }
-
-  Status parseSequence(std::size_t* i, int indent, const std::string& path, YamlNode* node) {
-    node->kind_ = YamlNode::Kind::kSequence;
-    while (*i < lines_.size() && lines_[*i].indent == indent && isSequenceItem(lines_[*i].text)) {
-      Line& line = lines_[*i];
-      const std::string item_path = path + "[" + std::to_string(node->items_.size()) + "]";
-      const std::string_view rest = trim(std::string_view(line.text).substr(1));
-      YamlNode child;
-      if (!rest.empty() && keyColon(rest) != std::string::npos && rest.front() != '[' &&
-          rest.front() != '"' && rest.front() != '\'') {
-        // "- key: value": a map whose first entry is on the item's line. Re-read the line as
-        // that entry, indented to where the key starts.
-        const int key_indent = indent + static_cast<int>(line.text.size() - rest.size());
-        line.text = std::string(rest);
-        line.indent = key_indent;
-        child.line_ = line.number;
-        CANOPY_RETURN_IF_ERROR(parseBlock(i, key_indent, item_path, &child));
-      } else {
-        CANOPY_RETURN_IF_ERROR(parseValue(i, indent, rest, item_path, line.number, &child,
-                                          /*sequence_may_share_indent=*/false));
-      }
-      node->items_.push_back(std::move(child));
-    }
-    return Status::ok();
-  }
-
-  // The value after "key:" or "-" on line *i (text `rest`); advances *i past it.
-  Status parseValue(std::size_t* i, int indent, std::string_view rest, const std::string& path,
-                    int line_number, YamlNode* node, bool sequence_may_share_indent) {
-    node->path_ = path;
-    node->line_ = line_number;
-    rest = dropTag(rest);
-    ++*i;
-    if (rest.empty()) {
-      if (*i < lines_.size() && lines_[*i].indent > indent) {
-        return parseBlock(i, lines_[*i].indent, path, node);
-      }
-      if (sequence_may_share_indent && *i < lines_.size() && lines_[*i].indent == indent &&
-          isSequenceItem(lines_[*i].text)) {
-        return parseSequence(i, indent, path, node);
-      }
-      node->kind_ = YamlNode::Kind::kNull;
-      return Status::ok();
-    }
-    if (rest.front() == '[' || rest.front() == '{') {
-      // A flow collection, possibly continued on the following (more indented) lines. The
-      // scanner sees each line once (rescanning the joined text per line would be quadratic).
-      std::string flow(rest);
-      FlowScanner scan;
-      for (char c : flow) scan.take(c);
-      while (scan.depth > 0) {
-        if (*i >= lines_.size())
-          return fail(line_number, "unterminated '" + flow.substr(0, 1) + "'");
-        flow += ' ';
-        flow += lines_[*i].text;
-        for (char c : lines_[*i].text) scan.take(c);
-        ++*i;
-      }
-      std::size_t pos = 0;
-      CANOPY_RETURN_IF_ERROR(parseFlow(flow, &pos, path, line_number, node));
-      skipBlanks(flow, &pos);
-      if (pos != flow.size()) return fail(line_number, "trailing text after flow collection");
-      return Status::ok();
-    }
-    if (rest.front() == '|' || rest.front() == '>' || rest.front() == '&' || rest.front() == '*') {
-      return fail(line_number, "block scalars, anchors and aliases are not supported");
-    }
-    if ((rest.front() == '"' || rest.front() == '\'') &&
-        (rest.size() < 2 || rest.back() != rest.front())) {
-      return fail(line_number, "unterminated quoted scalar");
-    }
-    node->kind_ = YamlNode::Kind::kScalar;
-    node->scalar_ = unquote(rest);
-    return Status::ok();
-  }
-
-  static void skipBlanks(const std::string& s, std::size_t* pos) {
-    while (*pos < s.size() && s[*pos] == ' ') ++*pos;
-  }
-
-  // A flow sequence "[a, b, [c]]" or flow map "{k: v, ...}" starting at s[*pos].
-  Status parseFlow(const std::string& s, std::size_t* pos, const std::string& path, int line,
-                   YamlNode* node) {
-    const DepthGuard guard(&depth_);
-    if (guard.tooDeep()) return tooDeep(line);
-    node->path_ = path;
-    node->line_ = line;
-    const char open = s[*pos];
-    const char close = open == '[' ? ']' : '}';
-    node->kind_ = open == '[' ? YamlNode::Kind::kSequence : YamlNode::Kind::kMap;
-    ++*pos;
-    skipBlanks(s, pos);
-    if (*pos < s.size() && s[*pos] == close) {
-      ++*pos;
-      return Status::ok();
-    }
-    while (true) {
-      std::string key;
-      if (open == '{') {
-        const std::size_t colon = s.find(':', *pos);
-        if (colon == std::string::npos) return fail(line, "expected 'key: value' in '{...}'");
-        key = unquote(trim(std::string_view(s).substr(*pos, colon - *pos)));
-        *pos = colon + 1;
-        skipBlanks(s, pos);
-      }
-      const std::string item_path = open == '{'
-                                        ? childPath(path, key)
-                                        : path + "[" + std::to_string(node->items_.size()) + "]";
-      YamlNode item;
-      if (*pos < s.size() && (s[*pos] == '[' || s[*pos] == '{')) {
-        CANOPY_RETURN_IF_ERROR(parseFlow(s, pos, item_path, line, &item));
-      } else {
-        std::size_t end = *pos;
-        char quote = 0;
-        while (end < s.size()) {
-          const char c = s[end];
-          if (quote != 0) {
-            if (c == quote) quote = 0;
-          } else if (c == '"' || c == '\'') {
-            quote = c;
-          } else if (c == ',' || c == close) {
-            break;
-          }
-          ++end;
-        }
-        const std::string_view text = trim(std::string_view(s).substr(*pos, end - *pos));
-        if (text.empty()) return fail(line, "empty item in flow collection");
-        item.kind_ = YamlNode::Kind::kScalar;
-        item.path_ = item_path;
-        item.line_ = line;
-        item.scalar_ = unquote(text);
-        *pos = end;
-      }
-      if (open == '[') {
-        node->items_.push_back(std::move(item));
-      } else {
-        node->entries_.emplace_back(key, std::move(item));
-      }
-      skipBlanks(s, pos);
-      if (*pos >= s.size()) return fail(line, std::string("missing '") + close + "'");
-      if (s[*pos] == close) {
-        ++*pos;
-        return Status::ok();
-      }
-      if (s[*pos] != ',') return fail(line, std::string("expected ',' or '") + close + "'");
-      ++*pos;
-      skipBlanks(s, pos);
-    }
-  }
-
-  std::vector<Line> lines_;
   const std::string& source_;
-  int depth_ = 0;
+  long nodes_ = 0;
 };
 
 Expected<YamlDocument> YamlDocument::parse(std::string_view text, std::string source_name) {
-  std::vector<Line> lines;
-  int number = 0;
-  bool seen_content = false;
-  std::size_t start = 0;
-  while (start <= text.size()) {
-    std::size_t end = text.find('\n', start);
-    if (end == std::string_view::npos) end = text.size();
-    std::string_view raw = text.substr(start, end - start);
-    start = end + 1;
-    ++number;
-    if (!raw.empty() && raw.back() == '\r') raw.remove_suffix(1);
-    const std::size_t hash = commentStart(raw);
-    if (hash != std::string_view::npos) raw = raw.substr(0, hash);
-    int indent = 0;
-    while (indent < static_cast<int>(raw.size()) && raw[indent] == ' ') ++indent;
-    const std::string_view content = trim(raw);
-    if (content.empty()) continue;
-    if (raw[indent] == '\t') {
-      return Status(StatusCode::kParseError,
-                    source_name + ":" + std::to_string(number) + ": tab used for indentation");
-    }
-    if (!seen_content && content.front() == '%') continue;  // "%YAML:1.0", "%YAML 1.2"
-    if (content == "---") {
-      if (seen_content) {
-        return Status(StatusCode::kParseError, source_name + ":" + std::to_string(number) +
-                                                   ": multiple documents are not supported");
-      }
-      continue;
-    }
-    seen_content = true;
-    lines.push_back(Line{number, indent, std::string(content)});
-    if (end == text.size()) break;
-  }
   YamlDocument doc;
   doc.source_ = std::move(source_name);
-  YamlParser parser(std::move(lines), doc.source_);
-  CANOPY_RETURN_IF_ERROR(parser.parseDocument(&doc.root_));
+  const std::string body = withoutOpenCvDirective(text);
+  YAML::Node root;
+  try {
+    CANOPY_RETURN_IF_ERROR(checkSingleDocument(body, doc.source_));
+    root = YAML::Load(body);
+  } catch (const YAML::DeepRecursion& e) {  // yaml-cpp's own bound, 2000 levels
+    return parseError(doc.source_, e.mark.line >= 0 ? e.mark.line + 1 : 1,
+                      "nesting deeper than " + std::to_string(YamlBuilder::kMaxDepth) + " levels");
+  } catch (const YAML::Exception& e) {
+    // e.msg is yaml-cpp's message without its own position prefix.
+    return parseError(doc.source_, e.mark.line >= 0 ? e.mark.line + 1 : 1, e.msg);
+  } catch (const std::exception& e) {  // std::bad_alloc and the like: refused, never thrown on
+    return Status(StatusCode::kParseError, doc.source_ + ": " + e.what());
+  }
+  YamlBuilder builder(doc.source_);
+  if (!root.IsDefined() || root.IsNull()) {
+    builder.emptyMap(&doc.root_);  // an empty file is an empty map
+    return doc;
+  }
+  if (!root.IsMap()) {
+    return parseError(doc.source_, root.Mark().line + 1,
+                      root.IsScalar() ? "expected 'key: value', got " + boundedQuote(root.Scalar())
+                                      : std::string("the document is not a map"));
+  }
+  try {
+    CANOPY_RETURN_IF_ERROR(builder.build(root, YamlBuilder::lineOf(root), 0, "", &doc.root_));
+  } catch (const std::exception& e) {
+    return Status(StatusCode::kParseError, doc.source_ + ": " + e.what());
+  }
   return doc;
 }
 

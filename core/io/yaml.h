@@ -1,10 +1,9 @@
-// A reader for the YAML subset that sensor calibration and parameter files use (EuRoC's
-// and Kalibr's sensor.yaml, Canopy's config/): block maps by indentation, block sequences
-// ("- item"), flow sequences ("[1, 2, 3]", possibly spread over lines), plain, single- and
-// double-quoted scalars, comments, and a leading "%YAML:1.0" directive line (which EuRoC
-// writes and standard YAML parsers reject). Tags ("!!opencv-matrix") are skipped. No
-// anchors, aliases, multi-documents or block scalars: a file using them is a kParseError
-// naming the file and line.
+// YAML files (EuRoC's and Kalibr's sensor.yaml, Canopy's config/) read through yaml-cpp into
+// a tree of YamlNodes that keep each node's line and key path. EuRoC's and OpenCV's leading
+// "%YAML:1.0" line, which YAML parsers reject, is accepted; tags ("!!opencv-matrix") are
+// ignored. A document must be a map (or empty); duplicate keys, several documents, nesting
+// deeper than 64 levels, or more than 2^16 nodes once aliases are expanded are a kParseError
+// naming the file and line. yaml-cpp is included by yaml.cc only.
 //
 // Lookups report errors that name the file, the line and the key path, e.g.
 //   "ParseError: imu0/sensor.yaml:7: gyroscope_noise_density: 'abc' is not a number".
@@ -42,7 +41,7 @@ class YamlNode {
   const std::string& scalar() const { return scalar_; }
 
  private:
-  friend class YamlParser;
+  friend class YamlBuilder;
   Kind kind_ = Kind::kNull;
   int line_ = 0;
   std::string path_;

@@ -1,5 +1,5 @@
-// The YAML-subset reader: the constructs calibration files use, its errors (file, line,
-// key path), and every yaml file of the real data folder.
+// The yaml reader (yaml-cpp behind core/io/yaml.h): the constructs calibration files use, its
+// errors (file, line, key path), and every yaml file of the real data folder.
 #include "core/io/yaml.h"
 
 #include <gtest/gtest.h>
@@ -111,19 +111,25 @@ TEST(Yaml, MalformedInputIsAParseErrorWithTheLine) {
     const char* text;
     const char* where;
   };
+  // yaml-cpp's messages, with the line (1-based) of where it stopped; Canopy's own checks
+  // (duplicates, several documents, a document that is not a map) name theirs.
   const Case cases[] = {
-      {"a: 1\nnot a map line\n", "test.yaml:2:"},
+      {"a: 1\n b: 2\n", "test.yaml:2: illegal map value"},
       {"a: 1\na: 2\n", "test.yaml:2: duplicate key 'a'"},
-      {"a: [1, 2\n", "test.yaml:1: unterminated"},
-      {"a: |\n  text\n", "test.yaml:1: block scalars"},
-      {"a:\n\tb: 1\n", "test.yaml:2: tab"},
-      {"a: 1\n---\nb: 2\n", "test.yaml:2: multiple documents"},
-      {"a:\n    b: 1\n  c: 2\n", "test.yaml:3: unexpected indentation"},
-      {"a: \"open\n", "test.yaml:1: unterminated quoted"},
+      {"a: [1, 2\n", "end of sequence flow not found"},
+      {"a:\n\tb: 1\n", "test.yaml:2:"},
+      {"a: 1\n---\nb: 2\n", "test.yaml:3: multiple documents"},
+      {"a:\n    b: 1\n  c: 2\n", "test.yaml:3: end of map not found"},
+      {"a: *nope\n", "test.yaml:1: the referenced anchor is not defined"},
+      {"- 1\n- 2\n", "test.yaml:1: the document is not a map"},
+      {"a: 1\n- b\n", "test.yaml:2:"},
       // A ',' where a document's node is expected: yaml-cpp 0.7 allocates without bound on
-      // it (found by fuzz_yaml; the input is in tests/fuzz/corpus/fuzz_yaml/).
-      {"---\n,x\n", "test.yaml:2:"},
-      {"[a]\n,x\n", "test.yaml:1:"},
+      // it (found by fuzz_yaml; the inputs are in tests/fuzz/corpus/fuzz_yaml/), so the reader
+      // refuses it before yaml-cpp sees it.
+      {"---\n,x\n", "test.yaml:2: column 1: unexpected ','"},
+      {"[a]\n,x\n", "test.yaml:2: column 1: unexpected ','"},
+      {" ,x\n", "test.yaml:1: column 2: unexpected ','"},
+      {"!tag ,x\n", "test.yaml:1: column 6: unexpected ','"},
   };
   for (const Case& c : cases) {
     const Expected<YamlDocument> doc = YamlDocument::parse(c.text, "test.yaml");
@@ -133,6 +139,17 @@ TEST(Yaml, MalformedInputIsAParseErrorWithTheLine) {
         << c.text << " -> " << doc.status().message();
   }
   EXPECT_EQ(YamlDocument::load("/nonexistent/x.yaml").status().code(), StatusCode::kIoError);
+}
+
+// What the YAML standard has and the hand-written reader before yaml-cpp refused: block
+// scalars, anchors and aliases.
+TEST(Yaml, BlockScalarsAndAliasesRead) {
+  const YamlDocument doc = parseOk("text: |\n  two\n  lines\nbase: &b [1.5, 2]\ncopy: *b\n");
+  EXPECT_EQ(*doc.getString(doc.root(), "text"), "two\nlines\n");
+  const Expected<std::vector<double>> copy = doc.getDoubles(doc.root(), "copy", 2);
+  ASSERT_TRUE(copy.isOk()) << copy.status().toString();
+  EXPECT_EQ((*copy)[0], 1.5);
+  EXPECT_EQ(doc.root().find("copy")->line(), 5);
 }
 
 // Every yaml file in the data folder parses, and the EuRoC sensor files give their numbers.

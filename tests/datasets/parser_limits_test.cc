@@ -10,12 +10,12 @@
 #include <string>
 #include <utility>
 
-#include "tests/support/file_fixture.h"
 #include "core/common/quote.h"
 #include "core/io/yaml.h"
 #include "datasets/euroc/euroc_reader.h"
 #include "datasets/euroc/sensor_yaml.h"
 #include "datasets/g2o/g2o_reader.h"
+#include "tests/support/file_fixture.h"
 
 namespace canopy {
 namespace {
@@ -64,6 +64,29 @@ TEST(ParserLimitsYaml, DeepBlockNestingIsAnError) {
   expectBoundedError(items.status(), "seq.yaml:1", "nesting deeper than 64 levels");
 }
 
+// Deeper than Canopy's bound but within yaml-cpp's own (2000 levels): refused when the tree is
+// copied.
+TEST(ParserLimitsYaml, NestingBeyondCanopysBoundIsAnError) {
+  const std::string deep = "a: " + std::string(100, '[') + std::string(100, ']') + "\n";
+  const Expected<io::YamlDocument> doc = io::YamlDocument::parse(deep, "deep.yaml");
+  ASSERT_FALSE(doc.isOk());
+  expectBoundedError(doc.status(), "deep.yaml:1", "nesting deeper than 64 levels");
+}
+
+// "Billion laughs": each alias repeats the one before ten times; copied, 10^9 nodes.
+TEST(ParserLimitsYaml, ExponentialAliasesAreAnError) {
+  std::string text = "a0: &a0 [x, x, x, x, x, x, x, x, x, x]\n";
+  for (int i = 1; i <= 9; ++i) {
+    const std::string prev = "*a" + std::to_string(i - 1);
+    text += "a" + std::to_string(i) + ": &a" + std::to_string(i) + " [" + prev;
+    for (int k = 1; k < 10; ++k) text += ", " + prev;
+    text += "]\n";
+  }
+  const Expected<io::YamlDocument> doc = io::YamlDocument::parse(text, "laughs.yaml");
+  ASSERT_FALSE(doc.isOk());
+  expectBoundedError(doc.status(), "laughs.yaml:", "nodes (aliases expanded)");
+}
+
 TEST(ParserLimitsYaml, NestingWithinTheBoundParses) {
   const std::string nested = "a: " + std::string(30, '[') + "1" + std::string(30, ']') + "\n";
   EXPECT_TRUE(io::YamlDocument::parse(nested, "ok.yaml").isOk());
@@ -74,16 +97,21 @@ TEST(ParserLimitsYaml, HugeFieldsAreQuotedBounded) {
   ASSERT_FALSE(no_colon.isOk());
   expectBoundedError(no_colon.status(), "a.yaml:1", "(100000 chars)");
 
+  // YAML bounds a plain key to 1024 characters (a longer one is yaml-cpp's "illegal map
+  // value"); keys within that bound are quoted bounded.
+  const std::string long_key(1000, 'k');
+  EXPECT_EQ(io::YamlDocument::parse(kHuge + ": 1\n", "k.yaml").status().code(),
+            StatusCode::kParseError);
   const Expected<io::YamlDocument> dup =
-      io::YamlDocument::parse(kHuge + ": 1\n" + kHuge + ": 2\n", "d.yaml");
+      io::YamlDocument::parse(long_key + ": 1\n" + long_key + ": 2\n", "d.yaml");
   ASSERT_FALSE(dup.isOk());
   expectBoundedError(dup.status(), "d.yaml:2", "duplicate key");
 
   // A long key path and a long value in a lookup's error.
   const Expected<io::YamlDocument> doc =
-      io::YamlDocument::parse(kHuge + ":\n  rate_hz: " + kHuge + "\n", "r.yaml");
+      io::YamlDocument::parse(long_key + ":\n  rate_hz: " + kHuge + "\n", "r.yaml");
   ASSERT_TRUE(doc.isOk()) << doc.status().toString().substr(0, 500);
-  const io::YamlNode* parent = doc->root().find(kHuge);
+  const io::YamlNode* parent = doc->root().find(long_key);
   ASSERT_NE(parent, nullptr);
   const Expected<double> rate = doc->getDouble(*parent, "rate_hz");
   ASSERT_FALSE(rate.isOk());
