@@ -58,8 +58,11 @@ initialization:
   velocity_sigma: 1.0e-2       # m/s
   accel_bias_sigma: 0.1        # m/s^2
   gyro_bias_sigma: 0.01        # rad/s
-  # Static start: this much still IMU before the first frame (max deviation from the mean).
+  # Static start: this much still IMU before the first frame: the means over static_block_s
+  # (vibration averages out in them, motion does not) deviate from the whole mean by at most
+  # the spreads.
   static_duration_s: 1.0
+  static_block_s: 0.1            # s
   static_max_gyro_spread: 0.05   # rad/s
   static_max_acc_spread: 0.5     # m/s^2
 

@@ -59,6 +59,7 @@ TEST(BackendParams, DefaultsFileEqualsBuiltInDefaults) {
   CANOPY_SAME(init_accel_bias_sigma);
   CANOPY_SAME(init_gyro_bias_sigma);
   CANOPY_SAME(static_duration_s);
+  CANOPY_SAME(static_block_s);
   CANOPY_SAME(static_max_gyro_spread);
   CANOPY_SAME(static_max_acc_spread);
   CANOPY_SAME(zero_motion_enabled);

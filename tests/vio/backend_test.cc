@@ -257,6 +257,39 @@ TEST(Backend, StaticStartInitializesAndDetectsZeroMotion) {
               zero, run.ate_rmse_m);
 }
 
+// A platform standing with its rotors running: the samples vibrate far beyond the static
+// spreads (here ±3 m/s² and ±0.3 rad/s, alternating sample to sample; EuRoC V1_01's first
+// second has 7.7 m/s² and 0.58 rad/s peak to peak) but their 0.1 s means do not, and the
+// static start takes it. A slow turn (0.1 rad/s over the last 0.7 s of the window) moves the
+// means and is refused.
+bool staticStartWith(double turn_rate) {
+  datasets::Simulator sim =
+      test::makeSimulator(test::proceduralWithStill("circle", 3.0, 0.0), 3.0, 1);
+  std::unique_ptr<Backend> b =
+      Backend::create(shortWindow(), test::imuParamsOf(sim), test::cameraOf(sim)).value();
+  EXPECT_TRUE(b->initializeStatic().isOk());
+  constexpr std::int64_t kDt = 5'000'000;  // 200 Hz
+  for (int i = 0; i <= 250; ++i) {
+    const double sign = i % 2 == 0 ? 1.0 : -1.0;
+    ImuSample s;
+    s.t_ns = i * kDt;
+    s.acc = Eigen::Vector3d(0.0, 0.0, 9.81) + sign * Eigen::Vector3d(3.0, -3.0, 3.0);
+    s.gyro = sign * Eigen::Vector3d(0.3, 0.3, -0.3);
+    if (i >= 100) s.gyro.z() += turn_rate;
+    EXPECT_TRUE(b->addImu(s).isOk());
+  }
+  StereoFrame frame;
+  frame.t_ns = 240 * kDt;  // 1.2 s: the second before it is the static window
+  frame.observations.push_back({0, 300.0, 200.0, 290.0});
+  const Status st = b->addFrame(frame);
+  return st.isOk() && b->initialized() && b->framesBeforeInit() == 0;
+}
+
+TEST(Backend, StaticStartThroughVibrationButNotThroughATurn) {
+  EXPECT_TRUE(staticStartWith(0.0));
+  EXPECT_FALSE(staticStartWith(0.1));
+}
+
 TEST(Backend, NoFeaturesForTwoSecondsContinuesOnTheImu) {
   datasets::Simulator sim =
       test::makeSimulator(test::proceduralWithStill("lissajous", 8.0, 0.0), 8.0, 7);

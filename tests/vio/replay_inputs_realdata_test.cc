@@ -46,21 +46,25 @@ class ClipReplay : public ::testing::Test {
   fs::path out_;
 };
 
-TEST_F(ClipReplay, StaticStartWithoutGroundTruthSaysWhyItCannotStart) {
-  // The clip is in flight from its first frame (accelerometer spread 1.6-5 m/s² in every
-  // second): a static start cannot be found, and the replay says so, instead of failing on
-  // the missing ground-truth file (NotFound) as it did.
+TEST_F(ClipReplay, StaticStartOnTheVibratingClip) {
+  // The clip's MAV stands still (ground truth: under 1 cm/s for all 4.7 s) with its rotors
+  // shaking the IMU (0.58 rad/s and 7.7 m/s² peak to peak over the first second): the static
+  // start must see through the vibration (it judges 0.1 s means), where it used to refuse
+  // every frame ("frames came before the initialization").
   CANOPY_SKIP_IF_NO_DATA("kimera_micro_euroc/mav0/cam0/data.csv");
+  CANOPY_SKIP_IF_NO_DATA("openvins_euroc_mav/V1_01_easy.csv");
   ASSERT_FALSE(
       fs::exists(test::dataPath("kimera_micro_euroc/mav0/state_groundtruth_estimate0/data.csv")));
   ReplayOptions o = options();
   o.static_init = true;
+  o.groundtruth = test::dataPath("openvins_euroc_mav/V1_01_easy.csv");  // evaluation only
   const Expected<ReplaySummary> s = runReplay(o);
-  ASSERT_FALSE(s.isOk());
-  EXPECT_EQ(s.status().code(), StatusCode::kFailedPrecondition) << s.status().toString();
-  EXPECT_NE(s.status().message().find("frames came before the initialization"), std::string::npos)
-      << s.status().message();
-  EXPECT_NE(s.status().message().find("--groundtruth FILE"), std::string::npos);
+  ASSERT_TRUE(s.isOk()) << s.status().toString();
+  // Initialized after 1 s of IMU: keyframes over the remaining 3.7 s at 5 Hz. (Zero-motion
+  // detection judges each sample, so most of them are not detected as still here.)
+  EXPECT_GE(s->keyframes, 17);
+  EXPECT_EQ(s->failed_keyframes, 0);
+  EXPECT_LT(s->ate_rmse_m, 0.005);
   EXPECT_FALSE(fs::exists(test::dataPath("kimera_micro_euroc/mav0/tracks0")));
 }
 

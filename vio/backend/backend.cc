@@ -274,8 +274,8 @@ std::int64_t Backend::keyStamp(std::uint64_t k, std::int64_t t_ns) const {
   return params_.lag_keyframes > 0 ? static_cast<std::int64_t>(k) : t_ns;
 }
 
-bool Backend::imuMeans(std::int64_t t_begin, std::int64_t t_end, Eigen::Vector3d* mean_acc,
-                       Eigen::Vector3d* mean_gyro) const {
+bool Backend::imuMeans(std::int64_t t_begin, std::int64_t t_end, std::int64_t block_ns,
+                       Eigen::Vector3d* mean_acc, Eigen::Vector3d* mean_gyro) const {
   Eigen::Vector3d sa = Eigen::Vector3d::Zero(), sg = Eigen::Vector3d::Zero();
   int n = 0;
   for (const ImuSample& s : imu_buffer_) {
@@ -287,21 +287,41 @@ bool Backend::imuMeans(std::int64_t t_begin, std::int64_t t_end, Eigen::Vector3d
   if (n < 2) return false;
   *mean_acc = sa / n;
   *mean_gyro = sg / n;
+  // Blocks of block_ns from t_begin (the last one may be shorter).
+  block_ns = std::max<std::int64_t>(1, block_ns);
+  const auto block_still = [&](const Eigen::Vector3d& acc_sum, const Eigen::Vector3d& gyro_sum,
+                               int count) {
+    return count == 0 ||
+           ((acc_sum / count - *mean_acc).cwiseAbs().maxCoeff() <= params_.static_max_acc_spread &&
+            (gyro_sum / count - *mean_gyro).cwiseAbs().maxCoeff() <= params_.static_max_gyro_spread);
+  };
+  std::int64_t block = 0;
+  sa.setZero();
+  sg.setZero();
+  n = 0;
   for (const ImuSample& s : imu_buffer_) {
     if (s.t_ns < t_begin || s.t_ns >= t_end) continue;
-    if ((s.acc - *mean_acc).cwiseAbs().maxCoeff() > params_.static_max_acc_spread) return false;
-    if ((s.gyro - *mean_gyro).cwiseAbs().maxCoeff() > params_.static_max_gyro_spread) {
-      return false;
+    const std::int64_t b = (s.t_ns - t_begin) / block_ns;
+    if (b != block) {
+      if (!block_still(sa, sg, n)) return false;
+      block = b;
+      sa.setZero();
+      sg.setZero();
+      n = 0;
     }
+    sa += s.acc;
+    sg += s.gyro;
+    ++n;
   }
-  return true;
+  return block_still(sa, sg, n);
 }
 
 bool Backend::tryStaticInit(std::int64_t t_ns) {
   const auto window = static_cast<std::int64_t>(params_.static_duration_s * 1e9);
   if (imu_buffer_.empty() || imu_buffer_.front().t_ns > t_ns - window) return false;
   Eigen::Vector3d acc, gyro;
-  if (!imuMeans(t_ns - window, t_ns, &acc, &gyro)) return false;
+  const auto block = static_cast<std::int64_t>(std::llround(params_.static_block_s * 1e9));
+  if (!imuMeans(t_ns - window, t_ns, block, &acc, &gyro)) return false;
   // At rest the specific force is -g: rotate the (body-frame) mean force onto the world's up
   // axis by the smallest rotation (yaw is unobservable and left at that choice).
   const Eigen::Vector3d f_b = imu_.T_b_s.rotation() * acc;
@@ -678,7 +698,9 @@ std::string Backend::imuGap(std::int64_t t_begin, std::int64_t t_end) const {
 bool Backend::isZeroMotion(const StereoFrame& frame) const {
   if (startsWindow() || interval_.imu_gap || !params_.zero_motion_enabled) return false;
   Eigen::Vector3d acc, gyro;
-  if (!imuMeans(last_kf_t_, frame.t_ns, &acc, &gyro)) return false;
+  // Sample by sample: a hovering platform's means can be as still as a standing one's, its
+  // samples are not (0.1 s means would let a slow hover pass as no motion).
+  if (!imuMeans(last_kf_t_, frame.t_ns, 1, &acc, &gyro)) return false;
   const bool still = (gyro - last_bias_.gyro).norm() < params_.zero_motion_max_gyro &&
                      std::abs((acc - last_bias_.acc).norm() - imu_.gravity_w.norm()) <
                          params_.zero_motion_max_acc;

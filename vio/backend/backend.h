@@ -320,9 +320,10 @@ class Backend {
   void advance(const StereoFrame& frame, const KeyframeOutput& out);
   bool tryStaticInit(std::int64_t t_ns);
   // Means of the IMU samples in [t_begin, t_end); false when fewer than two samples or when
-  // a sample deviates from the means by more than the static_* spreads.
-  bool imuMeans(std::int64_t t_begin, std::int64_t t_end, Eigen::Vector3d* mean_acc,
-                Eigen::Vector3d* mean_gyro) const;
+  // the mean over a block of block_ns deviates from them by more than the static_* spreads
+  // (block_ns 1: each sample).
+  bool imuMeans(std::int64_t t_begin, std::int64_t t_end, std::int64_t block_ns,
+                Eigen::Vector3d* mean_acc, Eigen::Vector3d* mean_gyro) const;
   // Median left-pixel motion of the tracks also seen in the previous keyframe (NaN: none).
   double medianPixelMotion(const StereoFrame& frame) const;
   std::int64_t keyStamp(std::uint64_t k, std::int64_t t_ns) const;

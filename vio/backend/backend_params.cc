@@ -96,6 +96,7 @@ std::vector<Entry> entries() {
       number("initialization", "accel_bias_sigma", &P::init_accel_bias_sigma),
       number("initialization", "gyro_bias_sigma", &P::init_gyro_bias_sigma),
       number("initialization", "static_duration_s", &P::static_duration_s),
+      number("initialization", "static_block_s", &P::static_block_s),
       number("initialization", "static_max_gyro_spread", &P::static_max_gyro_spread),
       number("initialization", "static_max_acc_spread", &P::static_max_acc_spread),
       boolean("zero_motion", "enabled", &P::zero_motion_enabled),
@@ -183,6 +184,7 @@ Status BackendParams::validate() const {
   CANOPY_RETURN_IF_ERROR(positive("initialization.accel_bias_sigma", init_accel_bias_sigma));
   CANOPY_RETURN_IF_ERROR(positive("initialization.gyro_bias_sigma", init_gyro_bias_sigma));
   CANOPY_RETURN_IF_ERROR(positive("initialization.static_duration_s", static_duration_s));
+  CANOPY_RETURN_IF_ERROR(positive("initialization.static_block_s", static_block_s));
   CANOPY_RETURN_IF_ERROR(positive("initialization.static_max_gyro_spread", static_max_gyro_spread));
   CANOPY_RETURN_IF_ERROR(positive("initialization.static_max_acc_spread", static_max_acc_spread));
   CANOPY_RETURN_IF_ERROR(positive("zero_motion.max_gyro", zero_motion_max_gyro));

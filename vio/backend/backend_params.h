@@ -79,16 +79,22 @@ struct BackendParams {
   double init_accel_bias_sigma = 0.1;  // m/s²
   double init_gyro_bias_sigma = 0.01;  // rad/s
   // Static start (Backend::initializeStatic): the last static_duration_s of IMU before the
-  // first frame must be still: the spread (max deviation from the mean) of the gyro and of the
-  // accelerometer below these.
+  // first frame must be still: the spread (max deviation from the mean) of the gyro's and of
+  // the accelerometer's static_block_s means below these. The means, not the samples: a
+  // platform standing with its rotors or engine running vibrates by far more than any motion
+  // these limits are for (EuRoC V1_01's first second: 0.58 rad/s and 7.7 m/s² peak to peak
+  // sample to sample, 0.02 rad/s and 0.3 m/s² between 0.1 s means), and the vibration
+  // averages out over a block where a motion does not.
   double static_duration_s = 1.0;
+  double static_block_s = 0.1;
   double static_max_gyro_spread = 0.05;  // rad/s
   double static_max_acc_spread = 0.5;    // m/s²
 
   // --- zero-motion (no-motion) detection between consecutive keyframes: the IMU is still
-  // (spreads as for the static start) and the median pixel motion of the tracks seen in both
-  // keyframes is below zero_motion_max_pixel_motion (when there are such tracks). Then V(k)
-  // gets a zero-velocity prior and X(k-1), X(k) an identity between factor.
+  // (the static start's spreads, of each sample: a hover's means are as still as a stand's)
+  // and the median pixel motion of the tracks seen in both keyframes is below
+  // zero_motion_max_pixel_motion (when there are such tracks). Then V(k) gets a
+  // zero-velocity prior and X(k-1), X(k) an identity between factor.
   // The IMU is still when, over the interval, the bias-corrected mean angular rate is below
   // zero_motion_max_gyro, the bias-corrected mean specific force is within zero_motion_max_acc
   // of gravity, and no sample deviates from the means by more than the static_* spreads.
