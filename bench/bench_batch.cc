@@ -2,7 +2,9 @@
 // Prints one JSON object per line and per dataset:
 //   {"bench":"batch_lm","dataset":...,"poses":...,"edges":...,"iterations":...,
 //    "initial_error":...,"final_error":...,"seconds":...}
-// `seconds` is the median over --repeat runs (default 5), each from the same initial values;
+// `seconds` is the median wall time over --repeat runs (default 5), each from the same
+// initial values, and `cpu_seconds` the median process CPU time of a run (on a shared host
+// the steadier of the two);
 // the information matrices are the files' own (g2o order translation, rotation) and the
 // error is ½·Σ‖r‖²_Σ. Datasets come from CANOPY_DATA_DIR (or --data DIR); a synthetic sphere
 // that needs no data is always run.
@@ -12,6 +14,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -33,23 +36,27 @@ void run(const std::string& name, const PoseGraph3d& pg, int repeat) {
                 st.toString().c_str());
     return;
   }
-  std::vector<double> seconds;
+  std::vector<double> seconds, cpu_seconds;
   BatchSummary s;
   for (int r = 0; r < repeat; ++r) {
     Values values = initial;
+    const std::clock_t c0 = std::clock();
     s = optimizeBatch(graph, BatchOptions(), &values);
+    cpu_seconds.push_back(static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC);
     seconds.push_back(s.seconds);
   }
   std::sort(seconds.begin(), seconds.end());
+  std::sort(cpu_seconds.begin(), cpu_seconds.end());
   std::printf(
       "{\"bench\":\"batch_lm\",\"dataset\":\"%s\",\"poses\":%zu,\"edges\":%zu,\"iterations\":%d,"
       "\"linear_solves\":%d,\"initial_error\":%.10g,\"final_error\":%.10g,\"gradient_max\":%.3g,"
       "\"converged\":%s,\"seconds\":%.6f,\"seconds_min\":%.6f,\"seconds_linearize\":%.6f,"
-      "\"seconds_factorize\":%.6f,\"factor_nonzeros\":%.0f,\"repeat\":%d}\n",
+      "\"seconds_factorize\":%.6f,\"cpu_seconds\":%.6f,\"symbolic_analyses\":%d,"
+      "\"factor_nonzeros\":%.0f,\"repeat\":%d}\n",
       name.c_str(), pg.vertices.size(), pg.edges.size(), s.iterations, s.linear_solves,
       s.initial_error, s.final_error, s.final_gradient_max, s.converged() ? "true" : "false",
       seconds[seconds.size() / 2], seconds.front(), s.seconds_linearize, s.seconds_factorize,
-      s.factor_nonzeros, repeat);
+      cpu_seconds[cpu_seconds.size() / 2], s.symbolic_analyses, s.factor_nonzeros, repeat);
   std::fflush(stdout);
 }
 

@@ -96,6 +96,63 @@ Status buildProblem(const FactorGraph& graph, const Values& values,
   return Status::ok();
 }
 
+// λ of Levenberg-Marquardt and its update after each trial (see BatchOptions::LambdaUpdate).
+class Damping {
+ public:
+  explicit Damping(const BatchOptions& options)
+      : options_(options), lambda_(std::max(options.lambda_initial, options.lambda_min)) {}
+
+  double lambda() const { return lambda_; }
+  // After an accepted step of gain ratio ρ.
+  void accept(double rho) {
+    if (options_.lambda_update == BatchOptions::LambdaUpdate::kFixedFactor) {
+      lambda_ /= options_.lambda_factor;
+    } else {
+      lambda_ *= std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * rho - 1.0, 3));
+      nu_ = 2.0;
+    }
+    lambda_ = std::max(lambda_, options_.lambda_min);
+  }
+  // After a rejected step; false once λ has passed lambda_max.
+  bool reject() {
+    if (options_.lambda_update == BatchOptions::LambdaUpdate::kFixedFactor) {
+      lambda_ *= options_.lambda_factor;
+    } else {
+      lambda_ *= nu_;
+      nu_ *= 2.0;
+    }
+    return lambda_ <= options_.lambda_max;
+  }
+
+ private:
+  const BatchOptions& options_;
+  double lambda_;
+  double nu_ = 2.0;
+};
+
+// Options that no solve can work with.
+Status validateOptions(const BatchOptions& o) {
+  if (o.method != BatchOptions::Method::kLevenbergMarquardt) return Status::ok();
+  // λ must be able to grow from its start, or a rejected step would be retried forever.
+  if (!(o.lambda_initial > 0.0 && o.lambda_min >= 0.0 && o.lambda_max >= o.lambda_initial)) {
+    return Status(StatusCode::kInvalidArgument,
+                  "Levenberg-Marquardt needs 0 <= lambda_min, 0 < lambda_initial <= lambda_max");
+  }
+  if (o.lambda_update == BatchOptions::LambdaUpdate::kFixedFactor && !(o.lambda_factor > 1.0)) {
+    return Status(StatusCode::kInvalidArgument, "lambda_factor must be greater than 1");
+  }
+  return Status::ok();
+}
+
+// The outcome of one trial step δ from the current estimate.
+struct Trial {
+  Status solved;     // of the damped linear solve
+  Status evaluated;  // of the error at the retracted estimate
+  double error = std::numeric_limits<double>::infinity();
+  double predicted = 0.0;  // decrease of the quadratic model
+  bool valid() const { return solved.isOk() && evaluated.isOk() && std::isfinite(error); }
+};
+
 class Solver {
  public:
   Solver(const FactorGraph& graph, const BatchOptions& options, Values* values,
@@ -105,10 +162,25 @@ class Solver {
   Status run();
 
  private:
+  bool lm() const { return options_.method == BatchOptions::Method::kLevenbergMarquardt; }
+  // Structure, pattern, symbolic factorization and every per-iteration buffer.
+  Status setUp();
   // Linearizes every factor at *values_ into system_.
   Status linearize();
-  Status solveDamped(double lambda, Eigen::VectorXd* delta);
-  Values retract(const Eigen::VectorXd& delta) const;
+  // δ = (H + λ·D)⁻¹·g into delta_; D into damping_ (LM only).
+  Status solveDamped(double lambda);
+  // Solves, retracts into candidate_ and evaluates the error there.
+  Trial tryStep(double lambda);
+  // The failures of a trial that more damping cannot cure: any for Gauss-Newton; for LM a
+  // solve that failed other than by a singular damped system.
+  Status incurable(const Trial& trial) const;
+  // Makes candidate_ the estimate and re-linearizes there.
+  Status acceptStep(double new_error);
+  // After a rejected LM trial from an estimate of error `error`: more damping, or *stop when
+  // the solve ends here (converged, or λ past lambda_max).
+  Status rejectStep(const Trial& trial, double error, Damping* damping, bool* stop);
+  // Stop test after an accepted step that decreased the error by `decrease`.
+  bool convergedAfter(double decrease, double error, bool at_resolution);
   // Names the variable owning scalar column `s`.
   std::string variableAt(int s) const;
 
@@ -122,7 +194,27 @@ class Solver {
   SparseNormalEquations system_;
   SparseCholesky cholesky_;
   Eigen::VectorXd damping_;
+  Eigen::VectorXd delta_;
+  Values candidate_;  // the trial estimate; its storage is reused from trial to trial
 };
+
+Status Solver::setUp() {
+  CANOPY_RETURN_IF_ERROR(validateOptions(options_));
+  CANOPY_RETURN_IF_ERROR(buildProblem(graph_, *values_, options_.ordering, &problem_));
+  summary_->num_variables = static_cast<int>(problem_.keys.size());
+  summary_->num_factors = static_cast<int>(problem_.slots.size());
+  system_.analyzePattern(problem_.dims, problem_.positions);
+  summary_->scalar_dim = system_.dim();
+  CANOPY_RETURN_IF_ERROR(cholesky_.analyze(system_));
+  summary_->symbolic_analyses = cholesky_.numAnalyses();
+  linearized_.resize(problem_.slots.size());
+  linearized_hessian_.resize(problem_.slots.size());
+  damping_.setZero(system_.dim());
+  delta_.setZero(system_.dim());
+  candidate_ = *values_;
+  summary_->error_history.reserve(options_.max_iterations + 1);
+  return Status::ok();
+}
 
 Status Solver::linearize() {
   const auto t0 = Clock::now();
@@ -150,23 +242,18 @@ std::string Solver::variableAt(int s) const {
   return problem_.keys[system_.variableOfScalar(s)].toString();
 }
 
-Status Solver::solveDamped(double lambda, Eigen::VectorXd* delta) {
+Status Solver::solveDamped(double lambda) {
   const auto t0 = Clock::now();
-  Status st;
-  if (lambda > 0.0) {
-    const int N = system_.dim();
-    damping_.resize(N);
-    for (int s = 0; s < N; ++s) {
+  if (lm()) {
+    for (int s = 0; s < system_.dim(); ++s) {
       const double d = options_.diagonal_damping
                            ? std::clamp(system_.values()[system_.diagonalIndex(s)],
                                         options_.min_diagonal, options_.max_diagonal)
                            : 1.0;
       damping_[s] = lambda * d;
     }
-    st = cholesky_.factorize(system_, &damping_);
-  } else {
-    st = cholesky_.factorize(system_);
   }
+  Status st = cholesky_.factorize(system_, lm() ? &damping_ : nullptr);
   ++summary_->linear_solves;
   if (st.code() == StatusCode::kNotPositiveDefinite) {
     st = Status(StatusCode::kNotPositiveDefinite,
@@ -174,40 +261,81 @@ Status Solver::solveDamped(double lambda, Eigen::VectorXd* delta) {
                     variableAt(cholesky_.failedColumn()) +
                     " (an unconstrained gauge or a variable no factor determines?)");
   }
-  if (st.isOk()) st = cholesky_.solve(system_.rhs(), delta);
+  if (st.isOk()) st = cholesky_.solve(system_.rhs(), &delta_);
   summary_->seconds_factorize += secondsSince(t0);
   return st;
 }
 
-Values Solver::retract(const Eigen::VectorXd& delta) const {
-  Values out = *values_;
+Trial Solver::tryStep(double lambda) {
+  Trial trial;
+  trial.solved = solveDamped(lambda);
+  if (!trial.solved.isOk()) return trial;
+  candidate_ = *values_;  // copy-assignment reuses candidate_'s nodes: no allocation
   for (std::size_t pos = 0; pos < problem_.keys.size(); ++pos) {
-    out.boxplusInPlace(problem_.keys[pos],
-                       delta.data() + system_.scalarOffset(static_cast<int>(pos)));
+    candidate_.boxplusInPlace(problem_.keys[pos],
+                              delta_.data() + system_.scalarOffset(static_cast<int>(pos)));
   }
-  return out;
+  trial.evaluated = graph_.error(candidate_, &trial.error);
+  // Decrease of the undamped quadratic model at the damped step, ½·δᵀ(g + λ·D·δ)
+  // (Madsen, Nielsen & Tingleff 2004, eq. 3.14; D = 0 for Gauss-Newton).
+  trial.predicted = lm() ? 0.5 * delta_.dot(system_.rhs() + damping_.cwiseProduct(delta_))
+                         : 0.5 * delta_.dot(system_.rhs());
+  return trial;
+}
+
+Status Solver::incurable(const Trial& trial) const {
+  if (!lm()) return trial.solved.isOk() ? trial.evaluated : trial.solved;
+  // A singular damped system, or a step into a region where a factor is undefined, is a
+  // failed step for LM.
+  if (trial.solved.code() == StatusCode::kNotPositiveDefinite) return Status::ok();
+  return trial.solved;
+}
+
+Status Solver::acceptStep(double new_error) {
+  std::swap(*values_, candidate_);
+  ++summary_->iterations;
+  summary_->error_history.push_back(new_error);
+  summary_->final_error = new_error;
+  return linearize();
+}
+
+Status Solver::rejectStep(const Trial& trial, double error, Damping* damping, bool* stop) {
+  // A step whose error change is within the relative tolerance says the estimate has
+  // converged: more damping would only shorten it (GTSAM's LevenbergMarquardtOptimizer::
+  // tryLambda, "stopSearchingLambda"). It is still taken when it decreases the error.
+  if (trial.valid() && std::abs(error - trial.error) < options_.relative_error_tol * error) {
+    summary_->termination = BatchTermination::kRelativeDecrease;
+    *stop = true;
+    return trial.error < error ? acceptStep(trial.error) : Status::ok();
+  }
+  if (!damping->reject()) {
+    summary_->termination = BatchTermination::kNoFurtherDecrease;
+    *stop = true;
+  }
+  return Status::ok();
+}
+
+bool Solver::convergedAfter(double decrease, double error, bool at_resolution) {
+  if (at_resolution || decrease < options_.relative_error_tol * (error + decrease)) {
+    summary_->termination = BatchTermination::kRelativeDecrease;
+    return true;
+  }
+  if (decrease < options_.absolute_error_tol) {
+    summary_->termination = BatchTermination::kAbsoluteDecrease;
+    return true;
+  }
+  return false;
 }
 
 Status Solver::run() {
-  CANOPY_RETURN_IF_ERROR(buildProblem(graph_, *values_, options_.ordering, &problem_));
-  summary_->num_variables = static_cast<int>(problem_.keys.size());
-  summary_->num_factors = static_cast<int>(problem_.slots.size());
-  system_.analyzePattern(problem_.dims, problem_.positions);
-  summary_->scalar_dim = system_.dim();
-  CANOPY_RETURN_IF_ERROR(cholesky_.analyze(system_));
-  linearized_.resize(problem_.slots.size());
-  linearized_hessian_.resize(problem_.slots.size());
-
+  CANOPY_RETURN_IF_ERROR(setUp());
   double error = 0.0;
   CANOPY_RETURN_IF_ERROR(graph_.error(*values_, &error));
   summary_->initial_error = summary_->final_error = error;
   summary_->error_history.push_back(error);
   CANOPY_RETURN_IF_ERROR(linearize());
 
-  const bool lm = options_.method == BatchOptions::Method::kLevenbergMarquardt;
-  double lambda = lm ? options_.lambda_initial : 0.0;
-  double nu = 2.0;
-  Eigen::VectorXd delta;
+  Damping damping(options_);
   summary_->termination = BatchTermination::kMaxIterations;
   while (summary_->iterations < options_.max_iterations) {
     summary_->final_gradient_max = system_.rhs().cwiseAbs().maxCoeff();
@@ -219,71 +347,36 @@ Status Solver::run() {
       summary_->termination = BatchTermination::kErrorTolerance;
       break;
     }
-    const Status solved = solveDamped(lambda, &delta);
-    if (!solved.isOk() && (!lm || solved.code() != StatusCode::kNotPositiveDefinite)) return solved;
-    // Evaluate the step.
-    double new_error = std::numeric_limits<double>::infinity();
-    Values candidate;
-    Status evaluated = solved;
-    if (solved.isOk()) {
-      candidate = retract(delta);
-      evaluated = graph_.error(candidate, &new_error);
-      // A step into a region where a factor is undefined is a failed step for LM.
-      if (!evaluated.isOk() && !lm) return evaluated;
-    }
-    const bool valid = evaluated.isOk() && std::isfinite(new_error);
-    // Predicted decrease of the (damped) quadratic model, ½·δᵀ(g + λ·D·δ) (Madsen, Nielsen,
-    // Tingleff 2004, eq. 3.14; D = 0 for Gauss-Newton).
-    const double predicted =
-        valid ? 0.5 * (lm ? delta.dot(system_.rhs() + damping_.cwiseProduct(delta))
-                          : delta.dot(system_.rhs()))
-              : 0.0;
+    const Trial trial = tryStep(lm() ? damping.lambda() : 0.0);
+    CANOPY_RETURN_IF_ERROR(incurable(trial));
     // Decreases below the floating-point resolution of the total error cannot be measured:
     // a step that predicts no more than that is taken (it is the model's best estimate) and
     // ends the iteration, instead of driving λ up against rounding noise.
     // (The second term keeps the test meaningful once the error has fallen to rounding
     // level, e.g. a graph whose factors are all satisfied exactly.)
     const double resolution = 1e-12 * error + 1e-20 * summary_->initial_error;
-    const bool at_resolution = valid && predicted <= resolution && new_error <= error + resolution;
-    if (!valid || (new_error >= error && !at_resolution)) {
-      if (!lm) {
+    const bool at_resolution =
+        trial.valid() && trial.predicted <= resolution && trial.error <= error + resolution;
+    const double rho = trial.predicted > 0.0 ? (error - trial.error) / trial.predicted : 0.0;
+    const bool accepted =
+        trial.valid() &&
+        (at_resolution || (lm() ? rho > options_.min_model_fidelity : trial.error < error));
+    if (!accepted) {
+      if (!lm()) {
         return Status(StatusCode::kFailedPrecondition,
                       "Gauss-Newton step increased the error from " + std::to_string(error) +
-                          " to " + std::to_string(new_error) + "; use Levenberg-Marquardt");
+                          " to " + std::to_string(trial.error) + "; use Levenberg-Marquardt");
       }
-      lambda *= nu;
-      nu *= 2.0;
-      if (lambda > options_.lambda_max) {
-        summary_->termination = BatchTermination::kNoFurtherDecrease;
-        break;
-      }
+      bool stop = false;
+      CANOPY_RETURN_IF_ERROR(rejectStep(trial, error, &damping, &stop));
+      if (stop) break;
       continue;
     }
-    if (lm) {
-      // Gain ratio ρ = actual / predicted decrease (Nielsen 1999).
-      const double rho = predicted > 0.0 ? (error - new_error) / predicted : 0.0;
-      lambda *= std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * rho - 1.0, 3));
-      nu = 2.0;
-    }
-    const double decrease = error - new_error;
-    *values_ = std::move(candidate);
-    error = new_error;
-    ++summary_->iterations;
-    summary_->error_history.push_back(error);
-    summary_->final_error = error;
-    CANOPY_RETURN_IF_ERROR(linearize());
-    if (at_resolution) {
-      summary_->termination = BatchTermination::kRelativeDecrease;
-      break;
-    }
-    if (decrease < options_.absolute_error_tol) {
-      summary_->termination = BatchTermination::kAbsoluteDecrease;
-      break;
-    }
-    if (decrease < options_.relative_error_tol * (error + decrease)) {
-      summary_->termination = BatchTermination::kRelativeDecrease;
-      break;
-    }
+    if (lm()) damping.accept(rho);
+    const double decrease = error - trial.error;
+    error = trial.error;
+    CANOPY_RETURN_IF_ERROR(acceptStep(error));
+    if (convergedAfter(decrease, error, at_resolution)) break;
   }
   summary_->final_gradient_max = system_.rhs().cwiseAbs().maxCoeff();
   summary_->factor_nonzeros = cholesky_.factorNonZeros();

@@ -1,7 +1,9 @@
 // Batch nonlinear least squares over a whole factor graph: Gauss-Newton or
-// Levenberg-Marquardt, with the normal equations solved by CHOLMOD's supernodal Cholesky
-// in a COLAMD (or given) variable ordering. This is the reference that every incremental
-// result in Canopy is checked against.
+// Levenberg-Marquardt, with the normal equations solved by a supernodal sparse Cholesky
+// (core/linear/sparse_cholesky.h) in a COLAMD (or given) variable ordering. The pattern of
+// the normal equations and its symbolic factorization are built once per solve; each
+// iteration and each λ trial then only refills values and refactors numerically. This is
+// the reference that every incremental result in Canopy is checked against.
 //
 //   BatchOptions options;                      // Levenberg-Marquardt by default
 //   BatchSummary s = optimizeBatch(graph, options, &values);
@@ -34,14 +36,37 @@ struct BatchOptions {
   // Stop when the largest entry of the gradient Jᵀr is below this.
   double gradient_tol = 1e-12;
 
-  // Levenberg-Marquardt: the damped system is (H + λ·D)·δ = g with D = diag(H) clamped to
-  // [min_diagonal, max_diagonal] (Marquardt's scaling), or D = I when !diagonal_damping.
-  // λ follows the gain ratio (Nielsen 1999, "Damping parameter in Marquardt's method").
+  // Levenberg-Marquardt solves (H + λ·D)·δ = g at each trial, D = I, or D = diag(H) clamped
+  // to [min_diagonal, max_diagonal] (Marquardt's scaling) when diagonal_damping.
+  //
+  // GTSAM's defaults (LevenbergMarquardtParams::SetLegacyDefaults and tryLambda in
+  // gtsam/nonlinear/LevenbergMarquardtOptimizer.cpp, 4.x) are λ₀ = 1e-5, D = I, kFixedFactor
+  // with factor 10 and min_model_fidelity 1e-3. On pose graphs they take far fewer
+  // iterations than the defaults here: λ·diag(H) is large against the smallest eigenvalues
+  // of H (the soft, long-range modes of a pose graph), so even λ = 1e-5 slows those modes,
+  // and Nielsen's update shrinks λ by at most 3x per step. Measured with the default
+  // tolerances: sphere2500 5 iterations (7 here), M3500 embedded in 3D 5 (30), MIT 17 (159).
   double lambda_initial = 1e-5;
-  double lambda_max = 1e10;
+  double lambda_max = 1e10;  // give up (kNoFurtherDecrease) once λ exceeds this
+  double lambda_min = 0.0;   // λ never falls below this
   bool diagonal_damping = true;
   double min_diagonal = 1e-6;
   double max_diagonal = 1e32;
+  // How λ follows the gain ratio ρ = actual / predicted decrease of a trial step:
+  //   kNielsen:     accepted: λ·max(1/3, 1 - (2ρ - 1)³), ν = 2; rejected: λ·ν, ν·2
+  //                 (Nielsen 1999, "Damping parameter in Marquardt's method"; Madsen,
+  //                 Nielsen & Tingleff 2004, §3.2; GTSAM's useFixedLambdaFactor = false).
+  //   kFixedFactor: accepted: λ / lambda_factor; rejected: λ · lambda_factor
+  //                 (GTSAM's default, useFixedLambdaFactor = true).
+  enum class LambdaUpdate { kNielsen, kFixedFactor };
+  LambdaUpdate lambda_update = LambdaUpdate::kNielsen;
+  double lambda_factor = 10.0;
+  // A step is accepted only when ρ > min_model_fidelity (GTSAM's minModelFidelity, 1e-3
+  // there; Ceres's min_relative_decrease): a step that decreases the error far less than the
+  // model promised is retried with more damping. 0 accepts any decrease. A rejected step
+  // whose error change is below relative_error_tol ends the solve as converged (GTSAM's
+  // "stopSearchingLambda"; the step is taken if it decreased the error).
+  double min_model_fidelity = 0.0;
 
   // Elimination order; empty means COLAMD. When given it must list every variable that a
   // factor touches exactly once.
@@ -63,8 +88,9 @@ const char* toString(BatchTermination t);
 struct BatchSummary {
   Status status;
   BatchTermination termination = BatchTermination::kFailure;
-  int iterations = 0;     // accepted steps
-  int linear_solves = 0;  // factorizations, rejected LM trials included
+  int iterations = 0;         // accepted steps
+  int linear_solves = 0;      // factorizations, rejected LM trials included
+  int symbolic_analyses = 0;  // symbolic factorizations of the sparsity pattern (one per solve)
   double initial_error = 0.0;
   double final_error = 0.0;
   double final_gradient_max = 0.0;    // max |Jᵀr| at the final estimate
@@ -75,7 +101,7 @@ struct BatchSummary {
   double factor_nonzeros = 0.0;  // of the Cholesky factor L
   double seconds = 0.0;          // total wall time
   double seconds_linearize = 0.0;
-  double seconds_factorize = 0.0;
+  double seconds_factorize = 0.0;  // damped factorizations and solves
 
   bool converged() const;
   // One line: "LM: 6 iterations, error 1.2e+04 -> 675.742, converged (relative decrease), 0.1 s".

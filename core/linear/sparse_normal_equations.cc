@@ -78,8 +78,8 @@ int SparseNormalEquations::blockRowOffset(int i, int j) const {
   return block_row_offsets_[it - block_rows_.begin()];
 }
 
-void SparseNormalEquations::scatter(const Eigen::MatrixXd& W, int num_keys, const int* offsets,
-                                    const int* positions) {
+void SparseNormalEquations::scatter(const Eigen::Ref<const Eigen::MatrixXd>& W, int num_keys,
+                                    const int* offsets, const int* positions) {
   const int n = static_cast<int>(W.rows()) - 1;
   for (int a = 0; a < num_keys; ++a) {
     const int pa = positions[a];
@@ -91,7 +91,7 @@ void SparseNormalEquations::scatter(const Eigen::MatrixXd& W, int num_keys, cons
       for (int cc = 0; cc < dims_[pb]; ++cc) {
         double* col = values_.data() + col_ptr_[scalar_offsets_[pb] + cc] + rb;
         const int rows = pa == pb ? cc + 1 : dims_[pa];
-        const double* src = W.data() + (offsets[b] + cc) * W.rows() + offsets[a];
+        const double* src = W.data() + (offsets[b] + cc) * W.outerStride() + offsets[a];
         for (int r = 0; r < rows; ++r) col[r] += src[r];
       }
     }
@@ -100,19 +100,21 @@ void SparseNormalEquations::scatter(const Eigen::MatrixXd& W, int num_keys, cons
 
 void SparseNormalEquations::addJacobianFactor(const JacobianFactor& jf, const int* positions) {
   const int n = jf.cols();
-  work_.resize(n + 1, n + 1);
+  // The workspace only grows, so factors of alternating sizes do not reallocate it.
+  if (work_.rows() < n + 1) work_.resize(n + 1, n + 1);
+  auto W = work_.topLeftCorner(n + 1, n + 1);
   // W = [A b]ᵀ[A b]; only its upper triangle is read by scatter() for diagonal blocks, but
   // off-diagonal blocks (a, b) with positions pa < pb may lie below W's diagonal, so
   // complete the lower triangle too.
-  work_.setZero();
-  work_.selfadjointView<Eigen::Upper>().rankUpdate(jf.matrix().transpose());
-  work_.triangularView<Eigen::StrictlyLower>() = work_.transpose();
+  W.setZero();
+  W.selfadjointView<Eigen::Upper>().rankUpdate(jf.matrix().transpose());
+  W.triangularView<Eigen::StrictlyLower>() = W.transpose();
   work_offsets_.resize(jf.numKeys());
   for (int k = 0; k < jf.numKeys(); ++k) {
     CANOPY_DCHECK(jf.dim(k) == dims_[positions[k]]) << "dimension mismatch for " << jf.key(k);
     work_offsets_[k] = jf.offset(k);
   }
-  scatter(work_, jf.numKeys(), work_offsets_.data(), positions);
+  scatter(W, jf.numKeys(), work_offsets_.data(), positions);
 }
 
 void SparseNormalEquations::addHessianFactor(const HessianFactor& hf, const int* positions) {

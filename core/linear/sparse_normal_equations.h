@@ -56,7 +56,8 @@ class SparseNormalEquations {
   int blockRowOffset(int i, int j) const;
   // Adds the symmetric (n+1)x(n+1) augmented information W = [G g; gᵀ f] of a factor
   // whose variable blocks sit at `positions` (dims `dims`, offsets `offsets` within W).
-  void scatter(const Eigen::MatrixXd& W, int num_keys, const int* offsets, const int* positions);
+  void scatter(const Eigen::Ref<const Eigen::MatrixXd>& W, int num_keys, const int* offsets,
+               const int* positions);
 
   std::vector<int> dims_;
   std::vector<int> scalar_offsets_;
@@ -69,7 +70,7 @@ class SparseNormalEquations {
   std::vector<int> row_idx_;
   std::vector<double> values_;
   Eigen::VectorXd rhs_;
-  Eigen::MatrixXd work_;  // augmented information of one factor
+  Eigen::MatrixXd work_;  // augmented information of one factor (top-left corner)
   std::vector<int> work_offsets_;
 };
 

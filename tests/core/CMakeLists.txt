@@ -18,4 +18,7 @@ canopy_add_test(canopy_test_sparse_normal_equations SOURCES sparse_normal_equati
                 LABELS core unit)
 canopy_add_test(canopy_test_batch_solver SOURCES batch_solver_test.cc  LABELS core unit
                 LIBS canopy::datasets)
+# Replaces glibc's malloc to count allocations (see the file's header).
+canopy_add_test(canopy_test_batch_solver_alloc SOURCES batch_solver_alloc_test.cc
+                LABELS core unit LIBS canopy::datasets)
 canopy_add_test(canopy_test_yaml SOURCES yaml_test.cc LABELS core unit realdata)

@@ -216,6 +216,75 @@ TEST(BatchSolver, GaussNewtonAndLevenbergMarquardtAgree) {
   }
 }
 
+TEST(BatchSolver, SymbolicAnalysisOncePerSolve) {
+  // Noisy enough that Levenberg-Marquardt rejects a step and retries it with more damping:
+  // every iteration and every retry reuses the one symbolic factorization.
+  SpherePoseGraphOptions o;
+  o.rings = 6;
+  o.poses_per_ring = 20;
+  o.radius = 10.0;
+  o.sigma_rotation = 0.2;
+  o.sigma_translation = 0.5;
+  FactorGraph graph;
+  Values values;
+  ASSERT_TRUE(
+      buildPoseGraphProblem(makeSpherePoseGraph(o).graph, PoseGraphBuildOptions(), &graph, &values)
+          .isOk());
+  // GTSAM's rules take near Gauss-Newton steps, one of which overshoots here.
+  BatchOptions options;
+  options.diagonal_damping = false;
+  options.lambda_update = BatchOptions::LambdaUpdate::kFixedFactor;
+  options.min_model_fidelity = 1e-3;
+  const BatchSummary s = optimizeBatch(graph, options, &values);
+  ASSERT_TRUE(s.status.isOk()) << s.status.toString();
+  EXPECT_TRUE(s.converged()) << s.toString();
+  EXPECT_GT(s.iterations, 1);
+  EXPECT_GT(s.linear_solves, s.iterations) << "no step was rejected: the retry path is untested";
+  EXPECT_EQ(s.symbolic_analyses, 1);
+}
+
+TEST(BatchSolver, DampingRulesReachTheSameOptimum) {
+  // GTSAM's rules (D = I, λ·/÷10, ρ > 1e-3) and Marquardt-Nielsen (D = diag(H), gain-ratio
+  // update, any decrease accepted) are two paths to the same minimum.
+  PoseProblem p = makePoseProblem(6, 20);
+  BatchOptions gtsam;
+  gtsam.relative_error_tol = 1e-14;
+  gtsam.absolute_error_tol = 0.0;
+  BatchOptions nielsen = gtsam;
+  gtsam.diagonal_damping = false;
+  gtsam.lambda_update = BatchOptions::LambdaUpdate::kFixedFactor;
+  gtsam.min_model_fidelity = 1e-3;
+  nielsen.diagonal_damping = true;
+  nielsen.lambda_update = BatchOptions::LambdaUpdate::kNielsen;
+  nielsen.min_model_fidelity = 0.0;
+  Values a = p.initial, b = p.initial;
+  const BatchSummary sa = optimizeBatch(p.graph, gtsam, &a);
+  const BatchSummary sb = optimizeBatch(p.graph, nielsen, &b);
+  ASSERT_TRUE(sa.status.isOk() && sb.status.isOk()) << sa.toString() << " / " << sb.toString();
+  EXPECT_NEAR(sa.final_error, sb.final_error, 1e-9 * sb.final_error);
+  for (const auto& [key, value] : a) {
+    EXPECT_TRUE(b.at<Pose3>(key).isApprox(std::get<Pose3>(value), 1e-6)) << key;
+  }
+}
+
+TEST(BatchSolver, UnusableDampingOptionsAreAStatus) {
+  PoseProblem p = makePoseProblem(3, 8);
+  BatchOptions zero;
+  zero.lambda_initial = 0.0;  // λ could never grow after a rejected step
+  BatchOptions factor;
+  factor.lambda_update = BatchOptions::LambdaUpdate::kFixedFactor;
+  factor.lambda_factor = 1.0;
+  for (const BatchOptions& o : {zero, factor}) {
+    Values values = p.initial;
+    const BatchSummary s = optimizeBatch(p.graph, o, &values);
+    EXPECT_EQ(s.status.code(), StatusCode::kInvalidArgument) << s.status.toString();
+  }
+  // Gauss-Newton does not use them.
+  zero.method = BatchOptions::Method::kGaussNewton;
+  Values values = p.initial;
+  EXPECT_TRUE(optimizeBatch(p.graph, zero, &values).status.isOk());
+}
+
 TEST(BatchSolver, RobustLossResistsOutliers) {
   // Ten noisy measurements of a 3-vector, three of them gross outliers.
   std::mt19937 rng(7);

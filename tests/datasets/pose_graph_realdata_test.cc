@@ -2,6 +2,10 @@
 // at every accepted step, the solver converges, and at the optimum the gradient is tiny.
 // sphere2500 is also checked against GTSAM 4.3's LM on the same file and weighting
 // (final error 675.7425 with its default tolerances): we must reach that optimum or better.
+// The default options must also land on the tightly converged optimum of each graph, found
+// independently by the solver as it was before issue 14 (CHOLMOD's own numeric
+// factorization, Marquardt-Nielsen damping; tolerances 0, stopped at the error's
+// floating-point resolution with the gradient below 1e-5; commit 6c0e610).
 #include <gtest/gtest.h>
 
 #include "core/batch/batch_solver.h"
@@ -16,7 +20,19 @@ struct Solved {
   std::size_t poses = 0;
 };
 
-Solved solve(const std::string& relative, double relative_tol) {
+constexpr double kSphere2500Optimum = 675.700962925942;
+constexpr double kSmallGrid3DOptimum = 517.925332360324;
+
+// Tolerances tighter than the defaults: only the relative decrease stops the solve.
+BatchOptions tolerance(double relative_tol) {
+  BatchOptions options;
+  options.relative_error_tol = relative_tol;
+  options.absolute_error_tol = 0.0;
+  options.max_iterations = 200;
+  return options;
+}
+
+Solved solve(const std::string& relative, const BatchOptions& options) {
   Solved out;
   Expected<PoseGraph3d> pg = readG2o3d(test::dataPath(relative));
   EXPECT_TRUE(pg.isOk()) << pg.status().toString();
@@ -25,10 +41,6 @@ Solved solve(const std::string& relative, double relative_tol) {
   FactorGraph graph;
   Values values;
   EXPECT_TRUE(buildPoseGraphProblem(*pg, PoseGraphBuildOptions(), &graph, &values).isOk());
-  BatchOptions options;
-  options.relative_error_tol = relative_tol;
-  options.absolute_error_tol = 0.0;
-  options.max_iterations = 200;
   out.summary = optimizeBatch(graph, options, &values);
   return out;
 }
@@ -45,7 +57,7 @@ void expectConvergedMonotonically(const BatchSummary& s) {
 
 TEST(PoseGraphRealData, Sphere2500) {
   CANOPY_SKIP_IF_NO_DATA("sesync_pose_graphs/sphere2500.g2o");
-  const Solved d = solve("sesync_pose_graphs/sphere2500.g2o", 1e-10);
+  const Solved d = solve("sesync_pose_graphs/sphere2500.g2o", tolerance(1e-10));
   EXPECT_EQ(d.poses, 2500u);
   expectConvergedMonotonically(d.summary);
   EXPECT_LT(d.summary.final_error, 675.7425);
@@ -53,9 +65,49 @@ TEST(PoseGraphRealData, Sphere2500) {
   EXPECT_LT(d.summary.final_gradient_max, 1e-4);
 }
 
+TEST(PoseGraphRealData, TightlyConvergedOptimaEqualTheReference) {
+  CANOPY_SKIP_IF_NO_DATA("sesync_pose_graphs/sphere2500.g2o");
+  CANOPY_SKIP_IF_NO_DATA("sesync_pose_graphs/smallGrid3D.g2o");
+  const Solved sphere = solve("sesync_pose_graphs/sphere2500.g2o", tolerance(0.0));
+  const Solved grid = solve("sesync_pose_graphs/smallGrid3D.g2o", tolerance(0.0));
+  expectConvergedMonotonically(sphere.summary);
+  expectConvergedMonotonically(grid.summary);
+  EXPECT_NEAR(sphere.summary.final_error, kSphere2500Optimum, 1e-12 * kSphere2500Optimum);
+  EXPECT_NEAR(grid.summary.final_error, kSmallGrid3DOptimum, 1e-12 * kSmallGrid3DOptimum);
+}
+
+// GTSAM's Levenberg-Marquardt rules (see BatchOptions).
+BatchOptions gtsamRules() {
+  BatchOptions options;
+  options.diagonal_damping = false;
+  options.lambda_update = BatchOptions::LambdaUpdate::kFixedFactor;
+  options.min_model_fidelity = 1e-3;
+  return options;
+}
+
+TEST(PoseGraphRealData, DefaultTolerancesReachTheOptimum) {
+  CANOPY_SKIP_IF_NO_DATA("sesync_pose_graphs/sphere2500.g2o");
+  CANOPY_SKIP_IF_NO_DATA("sesync_pose_graphs/smallGrid3D.g2o");
+  for (const BatchOptions& options : {BatchOptions(), gtsamRules()}) {
+    const Solved sphere = solve("sesync_pose_graphs/sphere2500.g2o", options);
+    const Solved grid = solve("sesync_pose_graphs/smallGrid3D.g2o", options);
+    expectConvergedMonotonically(sphere.summary);
+    expectConvergedMonotonically(grid.summary);
+    // Within the relative tolerance 1e-5 of the last decrease: a few 1e-9 of the optimum.
+    EXPECT_NEAR(sphere.summary.final_error, kSphere2500Optimum, 1e-8 * kSphere2500Optimum);
+    EXPECT_NEAR(grid.summary.final_error, kSmallGrid3DOptimum, 1e-8 * kSmallGrid3DOptimum);
+    // Every step is one Cholesky of the whole graph, none repeated, on one symbolic analysis.
+    EXPECT_EQ(sphere.summary.linear_solves, sphere.summary.iterations);
+    EXPECT_EQ(sphere.summary.symbolic_analyses, 1);
+  }
+  // GTSAM 4.3's LM needs 5 iterations on sphere2500 (and stops at 675.7425).
+  const Solved gtsam = solve("sesync_pose_graphs/sphere2500.g2o", gtsamRules());
+  EXPECT_LE(gtsam.summary.iterations, 5) << gtsam.summary.toString();
+}
+
 TEST(PoseGraphRealData, SmallGrid3D) {
   CANOPY_SKIP_IF_NO_DATA("sesync_pose_graphs/smallGrid3D.g2o");
-  const Solved d = solve("sesync_pose_graphs/smallGrid3D.g2o", 1e-12);
+  const Solved d = solve("sesync_pose_graphs/smallGrid3D.g2o", tolerance(1e-12));
   EXPECT_EQ(d.poses, 125u);
   expectConvergedMonotonically(d.summary);
   EXPECT_LT(d.summary.final_gradient_max, 1e-6 * d.summary.initial_error);
@@ -64,7 +116,7 @@ TEST(PoseGraphRealData, SmallGrid3D) {
 
 TEST(PoseGraphRealData, GtsamPose3Example) {
   CANOPY_SKIP_IF_NO_DATA("gtsam_examples_data/pose3example.txt");
-  const Solved d = solve("gtsam_examples_data/pose3example.txt", 1e-12);
+  const Solved d = solve("gtsam_examples_data/pose3example.txt", tolerance(1e-12));
   EXPECT_EQ(d.poses, 5u);
   expectConvergedMonotonically(d.summary);
   EXPECT_LT(d.summary.final_gradient_max, 1e-6 * d.summary.initial_error);
