@@ -39,17 +39,20 @@ struct BatchOptions {
   // Levenberg-Marquardt solves (H + λ·D)·δ = g at each trial, D = I, or D = diag(H) clamped
   // to [min_diagonal, max_diagonal] (Marquardt's scaling) when diagonal_damping.
   //
-  // GTSAM's defaults (LevenbergMarquardtParams::SetLegacyDefaults and tryLambda in
-  // gtsam/nonlinear/LevenbergMarquardtOptimizer.cpp, 4.x) are λ₀ = 1e-5, D = I, kFixedFactor
-  // with factor 10 and min_model_fidelity 1e-3. On pose graphs they take far fewer
-  // iterations than the defaults here: λ·diag(H) is large against the smallest eigenvalues
+  // The defaults are GTSAM's (LevenbergMarquardtParams::SetLegacyDefaults and tryLambda in
+  // gtsam/nonlinear/LevenbergMarquardtOptimizer.cpp, 4.x): λ₀ = 1e-5, D = I, λ divided by
+  // 10 after an accepted step and multiplied by 10 after a rejected one, a step accepted
+  // only when ρ > 1e-3. On pose graphs they take far fewer iterations than Marquardt's
+  // scaling with Nielsen's update (the defaults before issue 14: diagonal_damping = true,
+  // kNielsen, min_model_fidelity = 0): λ·diag(H) is large against the smallest eigenvalues
   // of H (the soft, long-range modes of a pose graph), so even λ = 1e-5 slows those modes,
   // and Nielsen's update shrinks λ by at most 3x per step. Measured with the default
-  // tolerances: sphere2500 5 iterations (7 here), M3500 embedded in 3D 5 (30), MIT 17 (159).
+  // tolerances: sphere2500 5 iterations (was 7), M3500 embedded in 3D 5 (was 30), MIT 17
+  // (was 159), the batch problems of the VIO e2e tests 3 (were 3-5), each to a lower error.
   double lambda_initial = 1e-5;
   double lambda_max = 1e10;  // give up (kNoFurtherDecrease) once λ exceeds this
   double lambda_min = 0.0;   // λ never falls below this
-  bool diagonal_damping = true;
+  bool diagonal_damping = false;
   double min_diagonal = 1e-6;
   double max_diagonal = 1e32;
   // How λ follows the gain ratio ρ = actual / predicted decrease of a trial step:
@@ -59,14 +62,14 @@ struct BatchOptions {
   //   kFixedFactor: accepted: λ / lambda_factor; rejected: λ · lambda_factor
   //                 (GTSAM's default, useFixedLambdaFactor = true).
   enum class LambdaUpdate { kNielsen, kFixedFactor };
-  LambdaUpdate lambda_update = LambdaUpdate::kNielsen;
+  LambdaUpdate lambda_update = LambdaUpdate::kFixedFactor;
   double lambda_factor = 10.0;
-  // A step is accepted only when ρ > min_model_fidelity (GTSAM's minModelFidelity, 1e-3
-  // there; Ceres's min_relative_decrease): a step that decreases the error far less than the
-  // model promised is retried with more damping. 0 accepts any decrease. A rejected step
+  // A step is accepted only when ρ > min_model_fidelity (GTSAM's minModelFidelity; Ceres's
+  // min_relative_decrease): a step that decreases the error far less than the model
+  // promised is retried with more damping. 0 accepts any decrease. A rejected step
   // whose error change is below relative_error_tol ends the solve as converged (GTSAM's
   // "stopSearchingLambda"; the step is taken if it decreased the error).
-  double min_model_fidelity = 0.0;
+  double min_model_fidelity = 1e-3;
 
   // Elimination order; empty means COLAMD. When given it must list every variable that a
   // factor touches exactly once.

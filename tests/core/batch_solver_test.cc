@@ -230,12 +230,8 @@ TEST(BatchSolver, SymbolicAnalysisOncePerSolve) {
   ASSERT_TRUE(
       buildPoseGraphProblem(makeSpherePoseGraph(o).graph, PoseGraphBuildOptions(), &graph, &values)
           .isOk());
-  // GTSAM's rules take near Gauss-Newton steps, one of which overshoots here.
-  BatchOptions options;
-  options.diagonal_damping = false;
-  options.lambda_update = BatchOptions::LambdaUpdate::kFixedFactor;
-  options.min_model_fidelity = 1e-3;
-  const BatchSummary s = optimizeBatch(graph, options, &values);
+  // The default (GTSAM's) rules take near Gauss-Newton steps, one of which overshoots here.
+  const BatchSummary s = optimizeBatch(graph, BatchOptions(), &values);
   ASSERT_TRUE(s.status.isOk()) << s.status.toString();
   EXPECT_TRUE(s.converged()) << s.toString();
   EXPECT_GT(s.iterations, 1);

@@ -76,19 +76,19 @@ TEST(PoseGraphRealData, TightlyConvergedOptimaEqualTheReference) {
   EXPECT_NEAR(grid.summary.final_error, kSmallGrid3DOptimum, 1e-12 * kSmallGrid3DOptimum);
 }
 
-// GTSAM's Levenberg-Marquardt rules (see BatchOptions).
-BatchOptions gtsamRules() {
+// Marquardt-Nielsen, the damping rules before issue 14 (see BatchOptions).
+BatchOptions marquardtNielsen() {
   BatchOptions options;
-  options.diagonal_damping = false;
-  options.lambda_update = BatchOptions::LambdaUpdate::kFixedFactor;
-  options.min_model_fidelity = 1e-3;
+  options.diagonal_damping = true;
+  options.lambda_update = BatchOptions::LambdaUpdate::kNielsen;
+  options.min_model_fidelity = 0.0;
   return options;
 }
 
 TEST(PoseGraphRealData, DefaultTolerancesReachTheOptimum) {
   CANOPY_SKIP_IF_NO_DATA("sesync_pose_graphs/sphere2500.g2o");
   CANOPY_SKIP_IF_NO_DATA("sesync_pose_graphs/smallGrid3D.g2o");
-  for (const BatchOptions& options : {BatchOptions(), gtsamRules()}) {
+  for (const BatchOptions& options : {BatchOptions(), marquardtNielsen()}) {
     const Solved sphere = solve("sesync_pose_graphs/sphere2500.g2o", options);
     const Solved grid = solve("sesync_pose_graphs/smallGrid3D.g2o", options);
     expectConvergedMonotonically(sphere.summary);
@@ -100,8 +100,9 @@ TEST(PoseGraphRealData, DefaultTolerancesReachTheOptimum) {
     EXPECT_EQ(sphere.summary.linear_solves, sphere.summary.iterations);
     EXPECT_EQ(sphere.summary.symbolic_analyses, 1);
   }
-  // GTSAM 4.3's LM needs 5 iterations on sphere2500 (and stops at 675.7425).
-  const Solved gtsam = solve("sesync_pose_graphs/sphere2500.g2o", gtsamRules());
+  // GTSAM 4.3's LM, whose rules are the defaults, needs 5 iterations on sphere2500 (and
+  // stops at 675.7425).
+  const Solved gtsam = solve("sesync_pose_graphs/sphere2500.g2o", BatchOptions());
   EXPECT_LE(gtsam.summary.iterations, 5) << gtsam.summary.toString();
 }
 
