@@ -7,7 +7,8 @@ imu:
   # data, whose noise is drawn from those values).
   accel_noise_inflation: 1.0
   gyro_noise_inflation: 1.0
-  bias_random_walk_inflation: 1.0
+  accel_random_walk_inflation: 1.0
+  gyro_random_walk_inflation: 1.0
   # zero_order_hold: a sample holds over [t, t + dt) (the simulators); linear: a real IMU.
   interpolation: zero_order_hold
   # IMU gaps: an interval between keyframes with two samples more than max_gap_s apart (or a

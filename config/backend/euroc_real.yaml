@@ -10,13 +10,17 @@ imu:
   #   accelerometer random walk   4.08e-2 m/s^3/sqrt(Hz) (3.34e-2..8.49e-2) = 13.6 x 3.0e-3
   #   gyroscope random walk       1.58e-3 rad/s^2/sqrt(Hz) (1.04e-3..2.75e-3) = 81 x 1.9393e-5
   # (the "random walk" is whatever grows like T^3 in the residuals: bias drift, scale and
-  # misalignment errors times the motion, ASL's bias estimate's own error). One key inflates
-  # both random walks: 13.6, the accelerometer's. With 81 (the gyroscope's) the pose NEES per
-  # dof falls to 0.35-0.70 (too cautious); with 13.6 it is 0.33-1.90, and the estimated biases
-  # are within 2 sigma of ASL's 72-100 % of the time (vio_e2e_realimu_test, 30 s of each
-  # sequence with simulated tracks). The previous hand-tuned 13 / 5.5 / 1 gave NEES per dof
-  # 0.32-7.8 on the same runs.
+  # misalignment errors times the motion, ASL's bias estimate's own error). The gyroscope's
+  # random walk is set to the accelerometer's 13.6, not to its measured 81, by measurement
+  # (vio_e2e_realimu_test, 30 s of each sequence with simulated tracks; fixed-lag/batch ATE,
+  # pose NEES per dof, gyro bias RMS normalized error after 10 s, over V1_01..V2_02):
+  #   gyro x13.6: ATE ratio 0.79-1.41, NEES/dof 0.33-1.90, gyro bias z RMS 0.86-1.70
+  #   gyro x30:   ATE ratio 0.92-1.77, NEES/dof 0.37-1.41, gyro bias z RMS 1.01-1.47
+  #   gyro x81:   ATE ratio 1.07-1.85, NEES/dof 0.35-1.13, gyro bias z RMS 0.88-1.24
+  # (the looser gyro walk makes the biases more consistent and the poses less accurate). The
+  # previous hand-tuned 13 / 5.5 / 1 gave NEES per dof 0.32-7.8 on the same runs.
   accel_noise_inflation: 8.98
   gyro_noise_inflation: 3.36
-  bias_random_walk_inflation: 13.6
+  accel_random_walk_inflation: 13.6
+  gyro_random_walk_inflation: 13.6
   interpolation: linear        # a real IMU's signal is continuous between samples

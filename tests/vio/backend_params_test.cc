@@ -30,7 +30,8 @@ TEST(BackendParams, DefaultsFileEqualsBuiltInDefaults) {
 #define CANOPY_SAME(field) EXPECT_EQ(a.field, b.field) << #field
   CANOPY_SAME(accel_noise_inflation);
   CANOPY_SAME(gyro_noise_inflation);
-  CANOPY_SAME(bias_random_walk_inflation);
+  CANOPY_SAME(accel_random_walk_inflation);
+  CANOPY_SAME(gyro_random_walk_inflation);
   CANOPY_SAME(imu_interpolation);
   CANOPY_SAME(keyframe_interval_s);
   CANOPY_SAME(min_tracked_features);
@@ -84,7 +85,8 @@ TEST(BackendParams, RealDataFileInflatesTheImuNoise) {
   // The values canopy_imu_noise measured (see the file's comment).
   EXPECT_EQ(loaded->accel_noise_inflation, 8.98);
   EXPECT_EQ(loaded->gyro_noise_inflation, 3.36);
-  EXPECT_EQ(loaded->bias_random_walk_inflation, 13.6);
+  EXPECT_EQ(loaded->accel_random_walk_inflation, 13.6);
+  EXPECT_EQ(loaded->gyro_random_walk_inflation, 13.6);
   EXPECT_EQ(loaded->imu_interpolation, ImuInterpolation::kLinear);
   const ImuParams imu = loaded->inflate(ImuParams::euroc());
   EXPECT_DOUBLE_EQ(imu.accel_noise_density, 8.98 * ImuParams::euroc().accel_noise_density);

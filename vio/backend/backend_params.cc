@@ -66,7 +66,8 @@ std::vector<Entry> entries() {
   std::vector<Entry> e = {
       number("imu", "accel_noise_inflation", &P::accel_noise_inflation),
       number("imu", "gyro_noise_inflation", &P::gyro_noise_inflation),
-      number("imu", "bias_random_walk_inflation", &P::bias_random_walk_inflation),
+      number("imu", "accel_random_walk_inflation", &P::accel_random_walk_inflation),
+      number("imu", "gyro_random_walk_inflation", &P::gyro_random_walk_inflation),
       number("imu", "max_gap_s", &P::imu_max_gap_s),
       number("imu", "gap_velocity_sigma", &P::imu_gap_velocity_sigma),
       number("imu", "gap_rotation_sigma", &P::imu_gap_rotation_sigma),
@@ -150,7 +151,8 @@ std::vector<Entry> entries() {
 Status BackendParams::validate() const {
   CANOPY_RETURN_IF_ERROR(positive("imu.accel_noise_inflation", accel_noise_inflation));
   CANOPY_RETURN_IF_ERROR(positive("imu.gyro_noise_inflation", gyro_noise_inflation));
-  CANOPY_RETURN_IF_ERROR(positive("imu.bias_random_walk_inflation", bias_random_walk_inflation));
+  CANOPY_RETURN_IF_ERROR(positive("imu.accel_random_walk_inflation", accel_random_walk_inflation));
+  CANOPY_RETURN_IF_ERROR(positive("imu.gyro_random_walk_inflation", gyro_random_walk_inflation));
   CANOPY_RETURN_IF_ERROR(positive("imu.max_gap_s", imu_max_gap_s));
   CANOPY_RETURN_IF_ERROR(positive("imu.gap_velocity_sigma", imu_gap_velocity_sigma));
   CANOPY_RETURN_IF_ERROR(positive("imu.gap_rotation_sigma", imu_gap_rotation_sigma));
@@ -212,8 +214,8 @@ ImuParams BackendParams::inflate(const ImuParams& imu) const {
   ImuParams out = imu;
   out.accel_noise_density *= accel_noise_inflation;
   out.gyro_noise_density *= gyro_noise_inflation;
-  out.accel_random_walk *= bias_random_walk_inflation;
-  out.gyro_random_walk *= bias_random_walk_inflation;
+  out.accel_random_walk *= accel_random_walk_inflation;
+  out.gyro_random_walk *= gyro_random_walk_inflation;
   return out;
 }
 

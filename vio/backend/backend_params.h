@@ -22,7 +22,8 @@ struct BackendParams {
   // gyro 3.36, random walks 13.6, measured by canopy_imu_noise).
   double accel_noise_inflation = 1.0;
   double gyro_noise_inflation = 1.0;
-  double bias_random_walk_inflation = 1.0;  // both random walks
+  double accel_random_walk_inflation = 1.0;
+  double gyro_random_walk_inflation = 1.0;
   // kZeroOrderHold for the simulators (a sample holds over [t, t + dt)); kLinear for real IMUs.
   ImuInterpolation imu_interpolation = ImuInterpolation::kZeroOrderHold;
   // An interval between keyframes in which two consecutive IMU samples (or the keyframe
