@@ -1,7 +1,9 @@
 // canopy_bench_vio: the VIO back end at the default config on a 100 s simulated sequence (the
 // built-in "lissajous" trajectory, EuRoC-like sensors), replayed from its EuRoC-layout files.
 // Prints one JSON object per line:
-//   vio_replay: the per-keyframe update time (median, p95, p99, max), keyframes per second,
+//   vio_replay: the per-keyframe update time (median, p95, p99, max), keyframes per second of
+//     update time (keyframes_per_s) and of data (keyframes_per_data_s, with the keyframe rule
+//     that made each: keyframe_reasons),
 //     peak and start resident memory, the heap in use after the warm-up and at the end, ATE;
 //   vio_phases_ms_p50, vio_phases_ms_p99: the median and p99 time of each phase;
 //   vio_allocations: heap allocations (operator new calls, and their bytes) per steady-state
@@ -212,6 +214,12 @@ int main(int argc, char** argv) {
   std::filesystem::remove_all(dir, ec);
   if (!s.isOk()) return fail(s.status());
 
+  std::string reasons;
+  for (std::size_t r = 1; r < s->keyframe_reasons.size(); ++r) {
+    reasons += std::string(r > 1 ? ", \"" : "\"") +
+               vio::toString(static_cast<vio::KeyframeReason>(r)) +
+               "\": " + std::to_string(s->keyframe_reasons[r]);
+  }
   std::printf(
       "{\"bench\": \"vio_replay\", \"trajectory\": \"%s\", \"duration_s\": %.0f, \"seed\": %llu, "
       "\"max_track_length\": %d, \"keyframes\": %d, \"mean_smart_factors\": %.1f, "
@@ -221,7 +229,8 @@ int main(int argc, char** argv) {
       "\"heap_mb_after_warmup\": %.2f, \"heap_mb_end\": %.2f, \"ate_rmse_m\": %.4f, "
       "\"rot_rmse_deg\": %.3f, \"imu\": \"%s\", \"batch_ate_rmse_m\": %.4f, "
       "\"pose_nees_per_dof\": %.3f, \"nees_samples\": %d, \"bias_acc_within_2sigma\": %.3f, "
-      "\"bias_gyro_within_2sigma\": %.3f}\n",
+      "\"bias_gyro_within_2sigma\": %.3f, \"keyframes_per_data_s\": %.3f, "
+      "\"keyframe_reasons\": {%s}}\n",
       name.c_str(), duration, static_cast<unsigned long long>(seed), config.max_track_length_frames,
       s->keyframes, s->mean_smart_factors, s->mean_landmarks, stats->meanObservationsPerFrame(),
       s->latency_ms_p50, s->latency_ms_p95, s->latency_ms_p99, s->latency_ms_max,
@@ -229,7 +238,8 @@ int main(int argc, char** argv) {
       s->heap_mb_end, s->ate_rmse_m, s->rot_rmse_deg, imu_file.empty() ? "simulated" : "recorded",
       s->has_batch ? s->batch_ate_rmse_m : -1.0, s->nees_samples > 0 ? s->nees_mean / 6.0 : -1.0,
       s->nees_samples, s->bias_samples > 0 ? s->bias_acc_within_2sigma : -1.0,
-      s->bias_samples > 0 ? s->bias_gyro_within_2sigma : -1.0);
+      s->bias_samples > 0 ? s->bias_gyro_within_2sigma : -1.0, s->keyframes / duration,
+      reasons.c_str());
   std::printf("{\"bench\": \"vio_phases_ms_p50\", %s}\n",
               vio::phaseJsonFields(s->phase_ms_p50).c_str());
   std::printf("{\"bench\": \"vio_phases_ms_p99\", %s}\n",

@@ -8,6 +8,7 @@ add_library(canopy_vio
   backend/backend_params.cc
   backend/backend.cc
   backend/imu_rate.cc
+  backend/keyframe_policy.cc
   backend/pipeline.cc
 )
 add_library(canopy::vio ALIAS canopy_vio)

@@ -20,8 +20,17 @@ imu:
   gap_rotation_sigma: 0.5     # rad/sqrt(s), rotation random walk across a gap
 
 keyframes:
+  # The time rule: a keyframe at the latest interval_s after the previous one (the maximum
+  # interval). The other rules make one earlier, but not before min_interval_s; 0 turns a rule
+  # off, and with all of them off (these defaults) a keyframe comes every interval_s.
+  # euroc_adaptive.yaml is the adaptive policy measured against this one (README).
   interval_s: 0.2             # a keyframe every 0.2 s (every 4th frame at 20 Hz), as Kimera
+  min_interval_s: 0.0         # the shortest interval for the rules below
   min_tracked_features: 0     # > 0: an early keyframe when fewer tracks of the last one remain
+  min_track_fraction: 0.0     # > 0: ... when a smaller fraction of the last one's tracks remain
+  max_parallax_px: 0.0        # > 0: ... when the median parallax since the last one (rotation-
+                              # compensated with the gyro) exceeds this
+  max_rotation_rad: 0.0       # > 0: ... when the body turned more than this (gyro) since then
 
 window:
   lag_s: 5.0                  # keys older than newest - 5 s are marginalized (25 keyframes)

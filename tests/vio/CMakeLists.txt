@@ -6,6 +6,9 @@ if(TARGET vio_backend_params_test)  # not built when the labels leave it out
   target_compile_definitions(vio_backend_params_test PRIVATE
     CANOPY_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 endif()
+# The keyframe rules (issue 17, section 3).
+canopy_add_test(vio_keyframe_policy_test SOURCES keyframe_policy_test.cc LABELS vio unit
+                LIBS canopy::vio TIMEOUT 60)
 canopy_add_test(vio_backend_test SOURCES backend_test.cc LABELS vio unit
                 LIBS canopy::vio canopy::datasets TIMEOUT 120)
 canopy_add_test(vio_e2e_test SOURCES e2e_test.cc LABELS vio e2e

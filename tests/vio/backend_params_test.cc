@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -34,7 +35,11 @@ TEST(BackendParams, DefaultsFileEqualsBuiltInDefaults) {
   CANOPY_SAME(gyro_random_walk_inflation);
   CANOPY_SAME(imu_interpolation);
   CANOPY_SAME(keyframe_interval_s);
+  CANOPY_SAME(keyframe_min_interval_s);
   CANOPY_SAME(min_tracked_features);
+  CANOPY_SAME(min_track_fraction);
+  CANOPY_SAME(max_parallax_px);
+  CANOPY_SAME(max_rotation_rad);
   CANOPY_SAME(lag_s);
   CANOPY_SAME(lag_keyframes);
   CANOPY_SAME(smart_linearization);
@@ -159,6 +164,39 @@ TEST(BackendParams, NumbersAreStrictAndTheConfigIsAFile) {
   ASSERT_FALSE(d.isOk());
   EXPECT_NE(d.status().message().find("is a folder, not a file"), std::string::npos)
       << d.status().message();
+}
+
+TEST(BackendParams, KeyframeRulesAreCheckedAndRead) {
+  BackendParams p;
+  p.keyframe_min_interval_s = 0.3;  // above interval_s (0.2)
+  EXPECT_NE(p.validate().message().find("keyframes.min_interval_s"), std::string::npos);
+  p.keyframe_min_interval_s = 0.1;
+  p.min_track_fraction = 1.5;
+  EXPECT_NE(p.validate().message().find("keyframes.min_track_fraction"), std::string::npos);
+  p.min_track_fraction = 0.5;
+  p.max_parallax_px = -1.0;
+  EXPECT_NE(p.validate().message().find("keyframes.max_parallax_px"), std::string::npos);
+  p.max_parallax_px = 10.0;
+  p.max_rotation_rad = std::nan("");
+  EXPECT_NE(p.validate().message().find("keyframes.max_rotation_rad"), std::string::npos);
+  p.max_rotation_rad = 0.2;
+  EXPECT_TRUE(p.validate().isOk());
+  const std::string yaml = writeTemp(
+      "canopy_backend_keyframes.yaml",
+      "keyframes:\n  interval_s: 0.5\n  min_interval_s: 0.1\n  min_track_fraction: 0.6\n"
+      "  max_parallax_px: 12.5\n  max_rotation_rad: 0.25\n");
+  Expected<BackendParams> e = loadBackendParams(yaml);
+  ASSERT_TRUE(e.isOk()) << e.status().toString();
+  const KeyframeCriteria c = e->keyframeCriteria();
+  EXPECT_EQ(c.interval_s, 0.5);
+  EXPECT_EQ(c.min_interval_s, 0.1);
+  EXPECT_EQ(c.min_track_fraction, 0.6);
+  EXPECT_EQ(c.max_parallax_px, 12.5);
+  EXPECT_EQ(c.max_rotation_rad, 0.25);
+  EXPECT_TRUE(c.early());
+  EXPECT_EQ(c.earliestNs(), 99'000'000);  // less the 1 ms tolerance
+  EXPECT_FALSE(BackendParams().keyframeCriteria().early());
+  EXPECT_EQ(BackendParams().keyframeCriteria().earliestNs(), 199'000'000);
 }
 
 TEST(BackendParams, LagInSecondsOrKeyframes) {

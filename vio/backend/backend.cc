@@ -88,6 +88,9 @@ Backend::Backend(const BackendParams& params, const ImuParams& imu, const Stereo
       imu_(imu),
       camera_(camera),
       smart_params_(params.smartParams()),
+      keyframe_policy_(params.keyframeCriteria(), camera.calibration(),
+                       camera.bodyToCamera().rotation()),
+      kf_rotation_pim_(imu, ImuBias(), ImuPreintegrator::Mode::kConstantBias),
       pim_(imu, ImuBias(), ImuPreintegrator::Mode::kCombined),
       rate_(imu, params.imu_interpolation,
             static_cast<std::int64_t>(params.imu_max_gap_s * 1e9)) {
@@ -340,11 +343,25 @@ bool Backend::tryStaticInit(std::int64_t t_ns) {
   return true;
 }
 
-const Eigen::Vector2d* Backend::lastKeyframePixel(std::int64_t track) const {
-  const auto it = std::lower_bound(
-      last_kf_pixels_.begin(), last_kf_pixels_.end(), track,
-      [](const std::pair<std::int64_t, Eigen::Vector2d>& p, std::int64_t id) { return p.first < id; });
-  return it != last_kf_pixels_.end() && it->first == track ? &it->second : nullptr;
+KeyframeDecision Backend::decideKeyframe(const StereoFrame& frame) {
+  if (startsWindow()) {
+    KeyframeDecision d;
+    d.reason = KeyframeReason::kWindowStart;
+    return d;
+  }
+  const std::int64_t dt_ns = frame.t_ns - last_kf_t_;
+  // The body rotation since the keyframe from the gyro (at the keyframe's bias estimate), only
+  // when a rule looks at it; identity when the IMU does not cover the interval.
+  Rot3 R_kf_now;
+  if (keyframe_policy_.needsRotation(dt_ns)) {
+    kf_rotation_pim_.reset(last_bias_);
+    if (kf_rotation_pim_
+            .integrateInterval(imu_buffer_, last_kf_t_, frame.t_ns, params_.imu_interpolation)
+            .isOk()) {
+      R_kf_now = kf_rotation_pim_.deltaR();
+    }
+  }
+  return keyframe_policy_.decide(frame.observations, last_kf_pixels_, R_kf_now, dt_ns);
 }
 
 double Backend::medianPixelMotion(const StereoFrame& frame) const {
@@ -388,19 +405,10 @@ void Backend::processReadyFrames(std::size_t force) {
     }
     BackendStats screened;
     screenObservations(&frame, &screened);
-    bool keyframe = startsWindow();
-    if (!keyframe) {
-      keyframe = params_.keyframeIntervalElapsed(frame.t_ns, last_kf_t_);
-      if (!keyframe && params_.min_tracked_features > 0) {
-        int tracked = 0;
-        for (const TrackObservation& o : frame.observations) {
-          tracked += lastKeyframePixel(o.track_id) != nullptr ? 1 : 0;
-        }
-        keyframe = tracked < params_.min_tracked_features;
-      }
-    }
-    if (!keyframe) continue;
+    const KeyframeDecision decision = decideKeyframe(frame);
+    if (!decision.keyframe()) continue;
     KeyframeOutput out = processKeyframe(frame);
+    out.keyframe_decision = decision;
     out.stats.mono_disparity_observations = screened.mono_disparity_observations;
     out.stats.outside_image_observations = screened.outside_image_observations;
     pushOutput(std::move(out));

@@ -57,6 +57,7 @@
 #include "smart_factors/stereo_camera.h"
 #include "vio/backend/backend_params.h"
 #include "vio/backend/imu_rate.h"
+#include "vio/backend/keyframe_policy.h"
 #include "vio/imu/imu_params.h"
 #include "vio/imu/preintegration.h"
 
@@ -122,6 +123,8 @@ struct BackendStats {
 struct KeyframeOutput {
   Status status;  // not ok only with KeyframeStatus::kFailed
   KeyframeStatus keyframe_status = KeyframeStatus::kTracking;
+  // Which keyframe rule made the frame a keyframe (KeyframePolicy), with what it measured.
+  KeyframeDecision keyframe_decision;
   std::int64_t t_ns = 0;
   std::uint64_t index = 0;  // keyframe index k (keys X(k), V(k), B(k))
   Pose3 T_w_b;
@@ -193,6 +196,12 @@ class Backend {
   void requestCovariance() { covariance_requested_ = true; }
 
   std::uint64_t numKeyframes() const { return next_index_; }
+  // Frames given to addFrame() and not yet decided on (waiting for the IMU to cover them).
+  std::size_t pendingFrames() const { return frames_.size(); }
+  // The time of the newest keyframe (nullopt before the first).
+  std::optional<std::int64_t> lastKeyframeTime() const {
+    return next_index_ > 0 ? std::optional<std::int64_t>(last_kf_t_) : std::nullopt;
+  }
   // Frames dropped because they came before the initialization (static start).
   int framesBeforeInit() const { return frames_before_init_; }
   const FixedLagSmoother& smoother() const { return *smoother_; }
@@ -370,8 +379,15 @@ class Backend {
   ImuBias last_bias_;
   // The previous keyframe's left pixel (u, v) of each track, sorted by track id (a vector
   // refilled in place: no allocation per keyframe); lastKeyframePixel finds one.
-  std::vector<std::pair<std::int64_t, Eigen::Vector2d>> last_kf_pixels_;
-  const Eigen::Vector2d* lastKeyframePixel(std::int64_t track) const;
+  KeyframePixels last_kf_pixels_;
+  const Eigen::Vector2d* lastKeyframePixel(std::int64_t track) const {
+    return findKeyframePixel(last_kf_pixels_, track);
+  }
+  // Whether `frame` is a keyframe, and why (startsWindow, else KeyframePolicy with the gyro's
+  // rotation since the newest keyframe).
+  KeyframeDecision decideKeyframe(const StereoFrame& frame);
+  KeyframePolicy keyframe_policy_;
+  ImuPreintegrator kf_rotation_pim_;  // scratch of decideKeyframe: the gyro since the keyframe
   std::unordered_map<std::int64_t, Track> tracks_;
   std::unordered_map<FactorSlot, std::int64_t> slot_track_;
   ImuPreintegrator pim_;

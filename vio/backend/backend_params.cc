@@ -72,7 +72,11 @@ std::vector<Entry> entries() {
       number("imu", "gap_velocity_sigma", &P::imu_gap_velocity_sigma),
       number("imu", "gap_rotation_sigma", &P::imu_gap_rotation_sigma),
       number("keyframes", "interval_s", &P::keyframe_interval_s),
+      number("keyframes", "min_interval_s", &P::keyframe_min_interval_s),
       integer("keyframes", "min_tracked_features", &P::min_tracked_features),
+      number("keyframes", "min_track_fraction", &P::min_track_fraction),
+      number("keyframes", "max_parallax_px", &P::max_parallax_px),
+      number("keyframes", "max_rotation_rad", &P::max_rotation_rad),
       number("window", "lag_s", &P::lag_s),
       integer("window", "lag_keyframes", &P::lag_keyframes),
       number("smart_factors", "pixel_sigma", &P::pixel_sigma),
@@ -157,7 +161,16 @@ Status BackendParams::validate() const {
   CANOPY_RETURN_IF_ERROR(positive("imu.gap_velocity_sigma", imu_gap_velocity_sigma));
   CANOPY_RETURN_IF_ERROR(positive("imu.gap_rotation_sigma", imu_gap_rotation_sigma));
   CANOPY_RETURN_IF_ERROR(positive("keyframes.interval_s", keyframe_interval_s));
+  CANOPY_RETURN_IF_ERROR(nonNegative("keyframes.min_interval_s", keyframe_min_interval_s));
+  if (keyframe_min_interval_s > keyframe_interval_s) {
+    return invalid("keyframes.min_interval_s", "must not exceed keyframes.interval_s");
+  }
   if (min_tracked_features < 0) return invalid("keyframes.min_tracked_features", "must be >= 0");
+  if (!(min_track_fraction >= 0.0 && min_track_fraction <= 1.0)) {
+    return invalid("keyframes.min_track_fraction", "must be in [0, 1]");
+  }
+  CANOPY_RETURN_IF_ERROR(nonNegative("keyframes.max_parallax_px", max_parallax_px));
+  CANOPY_RETURN_IF_ERROR(nonNegative("keyframes.max_rotation_rad", max_rotation_rad));
   if (lag_keyframes < 0) return invalid("window.lag_keyframes", "must be >= 0");
   if (lag_keyframes == 1) return invalid("window.lag_keyframes", "must be 0 or at least 2");
   if (lag_keyframes == 0) CANOPY_RETURN_IF_ERROR(positive("window.lag_s", lag_s));
@@ -230,8 +243,8 @@ SmartStereoParams BackendParams::smartParams() const {
   p.triangulation.min_disparity = min_disparity_px;
   p.triangulation.retriangulation_threshold = retriangulation_threshold;
   // A factor sees at most the window's keyframes (it leaves whole with its oldest pose):
-  // lag_keyframes + 1 of them, or one per keyframe_interval_s over lag_s (early keyframes,
-  // min_tracked_features, can make more: the factor's storage then grows).
+  // lag_keyframes + 1 of them, or one per keyframe_interval_s over lag_s (the early
+  // keyframe rules, KeyframePolicy, can make more: the factor's storage then grows).
   const double per_lag = keyframe_interval_s > 0.0 ? std::ceil(lag_s / keyframe_interval_s) : 0.0;
   p.view_capacity = lag_keyframes > 0 ? lag_keyframes + 1
                                       : static_cast<int>(std::min(per_lag, 1000.0)) + 1;

@@ -10,6 +10,7 @@
 #include "core/common/expected.h"
 #include "core/common/status.h"
 #include "smart_factors/smart_stereo_factor.h"
+#include "vio/backend/keyframe_policy.h"
 #include "vio/imu/imu_params.h"
 #include "vio/imu/preintegration.h"
 
@@ -35,11 +36,22 @@ struct BackendParams {
   double imu_gap_velocity_sigma = 1.0;
   double imu_gap_rotation_sigma = 0.5;
 
-  // --- keyframes: a frame becomes a keyframe when at least keyframe_interval_s passed since
-  // the previous one (1 ms tolerance for camera jitter), or earlier when fewer than
-  // min_tracked_features of the previous keyframe's tracks are still seen (0: never early).
+  // --- keyframes (vio/backend/keyframe_policy.h): a frame becomes a keyframe when at least
+  // keyframe_interval_s passed since the previous one (the time rule, and the maximum
+  // interval; 1 ms tolerance for camera jitter), or earlier, but not before
+  // keyframe_min_interval_s, when one of these holds (0 turns a rule off):
+  //   fewer than min_tracked_features of the previous keyframe's tracks are still seen;
+  //   the fraction of them still seen is below min_track_fraction;
+  //   their median parallax (rotation-compensated with the gyro) exceeds max_parallax_px;
+  //   the body turned by more than max_rotation_rad (gyro) since the previous keyframe.
+  // The defaults are today's fixed interval (the rules off); config/backend/euroc_adaptive.yaml
+  // is the adaptive policy measured against it (README, "Keyframe selection").
   double keyframe_interval_s = 0.2;
+  double keyframe_min_interval_s = 0.0;
   int min_tracked_features = 0;
+  double min_track_fraction = 0.0;
+  double max_parallax_px = 0.0;
+  double max_rotation_rad = 0.0;
 
   // --- window: keys older than newest - lag_s are marginalized. lag_keyframes > 0 replaces
   // it by a window of that many keyframes.
@@ -140,11 +152,10 @@ struct BackendParams {
   SmartStereoParams smartParams() const;
   // The window length in smoother time units (ns, or keyframe indices with lag_keyframes).
   std::int64_t smootherLag() const;
-  // The time rule of keyframe selection: keyframe_interval_s (less the 1 ms tolerance) has
-  // passed from the keyframe at last_keyframe_t_ns to t_ns.
-  bool keyframeIntervalElapsed(std::int64_t t_ns, std::int64_t last_keyframe_t_ns) const {
-    return t_ns - last_keyframe_t_ns >=
-           static_cast<std::int64_t>(keyframe_interval_s * 1e9) - 1'000'000;
+  // The thresholds of the keyframe rules (KeyframePolicy).
+  KeyframeCriteria keyframeCriteria() const {
+    return {keyframe_interval_s, keyframe_min_interval_s, min_tracked_features,
+            min_track_fraction,  max_parallax_px,         max_rotation_rad};
   }
 };
 

@@ -1,5 +1,6 @@
 #include "vio/backend/pipeline.h"
 
+#include <optional>
 #include <string>
 #include <utility>
 
@@ -80,16 +81,37 @@ Status Pipeline::queueImu(const ImuSample& sample) {
   return Status::ok();
 }
 
+void Pipeline::handOver(std::int64_t t_ns) {
+  const KeyframeCriteria c = backend_->params().keyframeCriteria();
+  if (!has_keyframe_ref_) {
+    has_keyframe_ref_ = true;  // the first frame starts the window
+    keyframe_ref_t_ = t_ns;
+  } else if (t_ns - keyframe_ref_t_ < c.earliestNs()) {
+    // certainly not a keyframe
+  } else if (!keyframe_ref_uncertain_ && t_ns - keyframe_ref_t_ >= c.intervalNs()) {
+    keyframe_ref_t_ = t_ns;  // certainly a keyframe
+  } else {
+    keyframe_ref_uncertain_ = true;
+  }
+}
+
 std::size_t Pipeline::frameToDrop() {
   if (params_.frame_overload == FrameOverload::kDropNonKeyframesFirst) {
+    // From the newest keyframe (keyframe_ref_t_), through the pending frames in order: a frame
+    // before the earliest next keyframe time is certainly not a keyframe; one at or after
+    // interval_s certainly is (the time rule, when every frame before it was certainly not),
+    // and the next ones are then measured from it; between the two it depends on its tracks
+    // (KeyframePolicy), and nothing after it is certain.
+    const KeyframeCriteria c = backend_->params().keyframeCriteria();
     bool has_ref = has_keyframe_ref_;
     std::int64_t ref = keyframe_ref_t_;
     for (std::size_t i = 0; i < frames_.count; ++i) {
       const std::int64_t t = frames_.at(i).t_ns;
-      if (has_ref && !backend_->params().keyframeIntervalElapsed(t, ref)) {
+      if (has_ref && t - ref < c.earliestNs()) {
         ++stats_.frames_dropped_non_keyframe;
         return i;
       }
+      if (keyframe_ref_uncertain_ || (has_ref && t - ref < c.intervalNs())) break;
       has_ref = true;
       ref = t;
     }
@@ -181,6 +203,7 @@ void Pipeline::run() {
     const bool imu_first =
         imu_.count > 0 && (frames_.count == 0 || imu_.at(0).t_ns <= frames_.at(0).t_ns);
     Status st;
+    std::optional<std::optional<std::int64_t>> backend_keyframe;  // set: the Backend's newest
     enum { kImu, kFrame, kFinish } kind;
     if (imu_first) {
       kind = kImu;
@@ -192,13 +215,12 @@ void Pipeline::run() {
       kind = kFrame;
       std::swap(frame, frames_.at(0));
       frames_.popFront();
-      if (!has_keyframe_ref_ ||
-          backend_->params().keyframeIntervalElapsed(frame.t_ns, keyframe_ref_t_)) {
-        has_keyframe_ref_ = true;
-        keyframe_ref_t_ = frame.t_ns;
-      }
+      handOver(frame.t_ns);
       lock.unlock();
       st = backend_->addFrame(frame);
+      // When the Backend has decided on every frame it was given, its newest keyframe is the
+      // reference (read here: the Backend is the worker's alone).
+      if (backend_->pendingFrames() == 0) backend_keyframe = backend_->lastKeyframeTime();
     } else {
       kind = kFinish;
       lock.unlock();
@@ -213,6 +235,11 @@ void Pipeline::run() {
       if (!st.isOk()) ++stats_.imu_rejected;
     } else if (kind == kFrame) {
       ++stats_.frames_processed;
+      if (backend_keyframe) {
+        has_keyframe_ref_ = backend_keyframe->has_value();
+        keyframe_ref_t_ = backend_keyframe->value_or(0);
+        keyframe_ref_uncertain_ = false;
+      }
       if (!st.isOk()) ++stats_.frames_rejected;
     } else {
       finish_ = false;

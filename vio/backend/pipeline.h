@@ -20,11 +20,17 @@
 // (sizeof(ImuSample) = 56 bytes; the default 4096 is 229 kB, 20 s at 200 Hz) and a sample
 // that does not fit is refused with kFailedPrecondition ("IMU queue full") and counted: the
 // queue does not grow. When the frame queue is full, a frame is dropped to make room
-// (FrameOverload): by default the oldest pending frame that the keyframe time rule
-// (BackendParams::keyframeIntervalElapsed, from the newest frame handed to the back end that
-// the rule made a keyframe) says is not a keyframe, else the oldest pending frame. The rule
-// alone is used: a frame that min_tracked_features would make a keyframe can be dropped as
-// a non-keyframe. Drops are counted in PipelineStats.
+// (FrameOverload): by default the oldest pending frame that is certainly not a keyframe,
+// else the oldest pending frame. A frame's keyframe status is only known when the Backend
+// looks at its tracks (KeyframePolicy), so the pipeline uses the time rules as bounds, from
+// the newest frame known to be a keyframe (the Backend's newest, or a frame handed to it
+// since that the time rule makes one): a frame less than KeyframeCriteria::earliestNs()
+// after it (keyframes.interval_s with only the time rule on, else keyframes.min_interval_s)
+// cannot be a keyframe; one at least interval_s after it is one, and the frames after are
+// measured from that frame; a frame in between ends the search (what follows it depends on
+// its tracks). With only the time rule on (the default) this is exact, but for a window
+// restart (Backend re-initialization: any frame is then a keyframe). Drops are counted in
+// PipelineStats.
 //
 // Threads. Every public member may be called from any thread, concurrently, except:
 //   - addImu() calls must come in time order, and so must addFrame() calls (each from one
@@ -54,7 +60,7 @@
 namespace canopy::vio {
 
 enum class FrameOverload {
-  kDropNonKeyframesFirst,  // the oldest pending non-keyframe (time rule), else the oldest
+  kDropNonKeyframesFirst,  // the oldest pending frame that cannot be a keyframe, else the oldest
   kDropOldest,             // the oldest pending frame
 };
 
@@ -145,6 +151,8 @@ class Pipeline {
   Status queueFrame(const StereoFrame& frame);
   // The pending frame to drop for the new one (FrameOverload); counts it.
   std::size_t frameToDrop();
+  // Under the mutex, as the frame at t_ns goes to the Backend: the keyframe reference.
+  void handOver(std::int64_t t_ns);
   // After a Backend call on the worker: its outputs to the queue and callback, the
   // published IMU-rate state.
   void deliverOutputs();
@@ -161,8 +169,13 @@ class Pipeline {
   Ring<StereoFrame> frames_;
   bool has_imu_ = false, has_frame_ = false;  // the last queued times below are set
   std::int64_t last_imu_t_ = 0, last_frame_t_ = 0;
-  bool has_keyframe_ref_ = false;  // the time rule's reference (see the header)
+  // The newest frame known to be a keyframe (see the header): the Backend's newest keyframe
+  // when it has decided on every frame handed to it, else the newest handed frame that the
+  // time rules make one. Uncertain: a frame handed since may be a keyframe (its tracks
+  // decide), so no later frame is certainly one.
+  bool has_keyframe_ref_ = false;
   std::int64_t keyframe_ref_t_ = 0;
+  bool keyframe_ref_uncertain_ = false;
   bool busy_ = false;    // the worker is in a Backend call
   bool finish_ = false;  // finish() requested
   bool stop_ = false;

@@ -87,6 +87,7 @@ struct Row {
   std::int64_t t_ns = 0;
   std::uint64_t index = 0;
   KeyframeStatus keyframe_status = KeyframeStatus::kTracking;
+  KeyframeReason keyframe_reason = KeyframeReason::kNone;
   Pose3 T_w_b;
   Eigen::Vector3d v_w = Eigen::Vector3d::Zero();
   ImuBias bias;
@@ -129,7 +130,7 @@ void writeKeyframesCsv(const std::vector<Row>& rows, std::ostream& os) {
         "latency_ms,preintegrate_ms,tracks_ms,update_ms,relinearize_ms,ordering_ms,"
         "eliminate_ms,backsubstitute_ms,marginalize_ms,output_ms,backend_ms,factors,"
         "smart_factors,landmarks,new_tracks,extended_tracks,frozen_tracks,rejected_tracks,gated,"
-        "mono_disparity,outside_image,cliques,relinearized,reeliminated,marginalized,nees\n";
+        "mono_disparity,outside_image,cliques,relinearized,reeliminated,marginalized,nees,reason\n";
   char buf[1024];
   for (const Row& o : rows) {
     const Eigen::Quaterniond q = o.T_w_b.rotation().quaternion();
@@ -139,7 +140,7 @@ void writeKeyframesCsv(const std::vector<Row>& rows, std::ostream& os) {
         buf, sizeof(buf),
         "%lld,%llu,%s,%.9f,%.9f,%.9f,%.9f,%.9f,%.9f,%.9f,%.6f,%.6f,%.6f,%.6g,%.6g,%.6g,%.6g,"
         "%.6g,%.6g,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%d,%d,%d,%d,%d,%d,%d,"
-        "%d,%d,%d,%d,%d,%d,%d,%.4g\n",
+        "%d,%d,%d,%d,%d,%d,%d,%.4g,%s\n",
         static_cast<long long>(o.t_ns), static_cast<unsigned long long>(o.index),
         toString(o.keyframe_status), p.x(), p.y(), p.z(), q.w(), q.x(), q.y(), q.z(), o.v_w.x(),
         o.v_w.y(), o.v_w.z(), o.bias.acc.x(), o.bias.acc.y(), o.bias.acc.z(), o.bias.gyro.x(),
@@ -150,7 +151,7 @@ void writeKeyframesCsv(const std::vector<Row>& rows, std::ostream& os) {
         s.seconds_total * 1e3, s.factors, s.smart_factors, s.landmarks, s.new_tracks,
         s.extended_tracks, s.frozen_tracks, s.rejected_tracks, s.gated_observations,
         s.mono_disparity_observations, s.outside_image_observations, s.cliques, s.relinearized,
-        s.reeliminated, s.marginalized, o.nees);
+        s.reeliminated, s.marginalized, o.nees, toString(o.keyframe_reason));
     os << buf;
   }
 }
@@ -428,6 +429,7 @@ void recordOutput(const ReplayOptions& options, const GroundTruth& truth, double
     row.t_ns = out.t_ns;
     row.index = out.index;
     row.keyframe_status = out.keyframe_status;
+    row.keyframe_reason = out.keyframe_decision.reason;
     row.T_w_b = out.T_w_b;
     row.v_w = out.v_w;
     row.bias = out.bias;
@@ -616,6 +618,7 @@ Status summarizeKeyframes(const ReplayOptions& options, const RunRecord& run, Re
     sum->recovered_keyframes += o.keyframe_status == KeyframeStatus::kRecovered ? 1 : 0;
     sum->imu_gap_keyframes += o.keyframe_status == KeyframeStatus::kImuGap ? 1 : 0;
     sum->reinitialized_keyframes += o.keyframe_status == KeyframeStatus::kReinitialized ? 1 : 0;
+    ++sum->keyframe_reasons[static_cast<std::size_t>(o.keyframe_reason)];
     lat.push_back(o.latency_s * 1e3);
     for (std::size_t i = 0; i < std::size(kPhases); ++i) {
       phases[i].push_back(o.stats.*kPhases[i].seconds * 1e3);
@@ -776,6 +779,12 @@ std::string summaryJson(const ReplayOptions& options, const ReplaySummary& sum) 
      << ", \"recovered_keyframes\": " << sum.recovered_keyframes
      << ", \"imu_gap_keyframes\": " << sum.imu_gap_keyframes
      << ", \"reinitialized_keyframes\": " << sum.reinitialized_keyframes
+     << ", \"keyframe_reasons\": {";
+  for (std::size_t r = 1; r < sum.keyframe_reasons.size(); ++r) {
+    js << (r > 1 ? ", \"" : "\"") << toString(static_cast<KeyframeReason>(r))
+       << "\": " << sum.keyframe_reasons[r];
+  }
+  js << "}"
      << ", \"frames_without_imu\": " << sum.frames_without_imu
      << ", \"outputs_dropped\": " << sum.outputs_dropped
      << ", \"mono_disparity_observations\": " << sum.mono_disparity_observations

@@ -20,6 +20,7 @@
 // program, into <out_dir>/tracks0 (vio/tools/replay_input.h: resolveTracksDir).
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -100,6 +101,8 @@ struct ReplaySummary {
   // first), outputs dropped from a full queue (Backend::faults()).
   int imu_gap_keyframes = 0;
   int reinitialized_keyframes = 0;
+  // Keyframes per rule that made them (KeyframeReason; index 0, kNone, stays 0).
+  std::array<int, kNumKeyframeReasons> keyframe_reasons{};
   int frames_without_imu = 0;
   int outputs_dropped = 0;
   // Observations used as monocular for a disparity that is not positive, and pixels outside
