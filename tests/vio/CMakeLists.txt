@@ -13,6 +13,14 @@ canopy_add_test(vio_backend_test SOURCES backend_test.cc LABELS vio unit
                 LIBS canopy::vio canopy::datasets TIMEOUT 120)
 canopy_add_test(vio_e2e_test SOURCES e2e_test.cc LABELS vio e2e
                 LIBS canopy_vio_replay canopy::datasets TIMEOUT 300)
+# Keyframe selection (issue 17, section 3): the adaptive policy against the fixed interval on
+# sequences simulated along EuRoC ground truth (../shared/data).
+canopy_add_test(vio_e2e_keyframes_test SOURCES e2e_keyframes_test.cc LABELS vio e2e realdata
+                LIBS canopy::vio canopy::datasets TIMEOUT 300)
+if(TARGET vio_e2e_keyframes_test)
+  target_compile_definitions(vio_e2e_keyframes_test PRIVATE
+    CANOPY_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
+endif()
 # The replay's inputs: tracking by a separate program (a stand-in script here), preloading,
 # the hooks; and the subprocess helpers it uses.
 canopy_add_test(vio_replay_test SOURCES replay_tracking_test.cc subprocess_test.cc

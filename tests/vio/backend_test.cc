@@ -319,6 +319,35 @@ TEST(Backend, KeyframeSelectionByTimeAndByTrackCount) {
   EXPECT_EQ(test::runSimulation(&b, p).outputs.size(), 60u);
 }
 
+// The keyframe rules in the back end (KeyframePolicy): each output says which one made it.
+TEST(Backend, KeyframeReasonsOfTheTimeAndParallaxRules) {
+  const datasets::SplineTrajectory traj = test::proceduralWithStill("circle", 3.0, 0.0);
+  BackendParams p = shortWindow();
+  datasets::Simulator a = test::makeSimulator(traj, 3.0, 9);
+  const test::SimRun fixed = test::runSimulation(&a, p);
+  ASSERT_EQ(fixed.outputs.size(), 15u);
+  EXPECT_EQ(fixed.outputs[0].keyframe_decision.reason, KeyframeReason::kWindowStart);
+  for (std::size_t i = 1; i < fixed.outputs.size(); ++i) {
+    EXPECT_EQ(fixed.outputs[i].keyframe_decision.reason, KeyframeReason::kInterval) << i;
+  }
+  // A parallax threshold every moving frame passes: a keyframe at each min_interval_s (every
+  // 2nd frame at 20 Hz), made by the parallax rule, its median above the threshold.
+  p.keyframe_interval_s = 0.5;
+  p.keyframe_min_interval_s = 0.1;
+  p.max_parallax_px = 0.5;
+  datasets::Simulator b = test::makeSimulator(traj, 3.0, 9);
+  const test::SimRun adaptive = test::runSimulation(&b, p);
+  EXPECT_EQ(adaptive.outputs.size(), 30u);
+  int parallax = 0;
+  for (const KeyframeOutput& o : adaptive.outputs) {
+    if (o.keyframe_decision.reason != KeyframeReason::kParallax) continue;
+    ++parallax;
+    EXPECT_GT(o.keyframe_decision.parallax_px, 0.5);
+    EXPECT_GT(o.keyframe_decision.tracked, 0);
+  }
+  EXPECT_GE(parallax, 28);
+}
+
 TEST(Backend, BatchProblemOfTheSameFactors) {
   datasets::Simulator sim =
       test::makeSimulator(test::proceduralWithStill("circle", 6.0, 0.0), 6.0, 8);

@@ -213,12 +213,13 @@ TEST(Pipeline, ImuUpToAFrameIsHandedOverBeforeTheFrame) {
 
 // Frames at 20 Hz from 50 to 400 ms queued into 3 slots while the worker is held at the
 // keyframe at 0 (keyframes every 200 ms).
-std::vector<std::int64_t> overload(FrameOverload policy, PipelineStats* stats) {
+std::vector<std::int64_t> overload(FrameOverload policy, PipelineStats* stats,
+                                   const BackendParams& bp = BackendParams()) {
   PipelineParams pp;
   pp.frame_queue_capacity = 3;
   pp.frame_overload = policy;
   Gate gate;
-  std::unique_ptr<Pipeline> p = heldPipeline(&gate, BackendParams(), pp);
+  std::unique_ptr<Pipeline> p = heldPipeline(&gate, bp, pp);
   for (std::int64_t t = 50; t <= 400; t += 50) {
     EXPECT_TRUE(p->addFrame(StereoFrame{kT0 + t * kMs, {}}).isOk());
   }
@@ -242,6 +243,23 @@ TEST(Pipeline, OverloadDropsNonKeyframesFirst) {
   EXPECT_EQ(st.frames_accepted, 9u);
   EXPECT_EQ(st.frames_processed, 4u);
   EXPECT_EQ(st.max_frames_queued, 3u);
+}
+
+// With keyframe rules besides the time rule, a frame from keyframes.min_interval_s to
+// interval_s after the newest keyframe may be one (its tracks decide): only the frames before
+// min_interval_s are certainly not keyframes, and the search for one stops at such a frame.
+TEST(Pipeline, OverloadWithAdaptiveKeyframesDropsOnlyCertainNonKeyframes) {
+  BackendParams bp;
+  bp.keyframe_interval_s = 0.4;
+  bp.keyframe_min_interval_s = 0.1;
+  bp.max_parallax_px = 5.0;
+  PipelineStats st;
+  // Dropped 50 (before 100 ms), then the oldest: 100, 150, 200, 250. 300 and 350 have no
+  // tracks (no parallax), 400 is at the maximum interval.
+  EXPECT_EQ(overload(FrameOverload::kDropNonKeyframesFirst, &st, bp),
+            (std::vector<std::int64_t>{0, 400 * kMs}));
+  EXPECT_EQ(st.frames_dropped_non_keyframe, 1u);
+  EXPECT_EQ(st.frames_dropped_oldest, 4u);
 }
 
 TEST(Pipeline, OverloadDropsTheOldestFrame) {
