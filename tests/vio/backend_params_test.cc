@@ -100,6 +100,27 @@ TEST(BackendParams, RealDataFileInflatesTheImuNoise) {
   EXPECT_DOUBLE_EQ(imu.accel_random_walk, 13.6 * ImuParams::euroc().accel_random_walk);
 }
 
+TEST(BackendParams, AdaptiveKeyframesFileChangesOnlyTheKeyframeRules) {
+  Expected<BackendParams> loaded = loadBackendParams(config("euroc_adaptive.yaml"));
+  ASSERT_TRUE(loaded.isOk()) << loaded.status().toString();
+  BackendParams expected;  // the defaults but the keyframes section
+  expected.keyframe_interval_s = 0.3;
+  expected.keyframe_min_interval_s = 0.2;
+  expected.min_track_fraction = 0.6;
+  expected.max_parallax_px = 10.0;
+  expected.max_rotation_rad = 0.1;
+  const KeyframeCriteria a = loaded->keyframeCriteria(), b = expected.keyframeCriteria();
+  EXPECT_EQ(a.interval_s, b.interval_s);
+  EXPECT_EQ(a.min_interval_s, b.min_interval_s);
+  EXPECT_EQ(a.min_tracked_features, b.min_tracked_features);
+  EXPECT_EQ(a.min_track_fraction, b.min_track_fraction);
+  EXPECT_EQ(a.max_parallax_px, b.max_parallax_px);
+  EXPECT_EQ(a.max_rotation_rad, b.max_rotation_rad);
+  EXPECT_EQ(loaded->lag_s, expected.lag_s);
+  EXPECT_EQ(loaded->pixel_sigma, expected.pixel_sigma);
+  EXPECT_EQ(loaded->imu_interpolation, expected.imu_interpolation);
+}
+
 TEST(BackendParams, ErrorsNameTheFileAndKey) {
   const std::string typo = writeTemp("canopy_backend_typo.yaml", "window:\n  lag_sec: 3\n");
   Expected<BackendParams> a = loadBackendParams(typo);
