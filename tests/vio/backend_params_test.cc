@@ -216,6 +216,10 @@ TEST(BackendParams, KeyframeRulesAreCheckedAndRead) {
   EXPECT_EQ(c.max_rotation_rad, 0.25);
   EXPECT_TRUE(c.early());
   EXPECT_EQ(c.earliestNs(), 99'000'000);  // less the 1 ms tolerance
+  // A smart factor's views are reserved for a window of keyframes at the minimum interval
+  // (5 s / 0.1 s + 1), not at interval_s (5 s / 0.5 s + 1).
+  EXPECT_EQ(e->smartParams().view_capacity, 51);
+  EXPECT_EQ(BackendParams().smartParams().view_capacity, 26);
   EXPECT_FALSE(BackendParams().keyframeCriteria().early());
   EXPECT_EQ(BackendParams().keyframeCriteria().earliestNs(), 199'000'000);
 }

@@ -243,9 +243,13 @@ SmartStereoParams BackendParams::smartParams() const {
   p.triangulation.min_disparity = min_disparity_px;
   p.triangulation.retriangulation_threshold = retriangulation_threshold;
   // A factor sees at most the window's keyframes (it leaves whole with its oldest pose):
-  // lag_keyframes + 1 of them, or one per keyframe_interval_s over lag_s (the early
-  // keyframe rules, KeyframePolicy, can make more: the factor's storage then grows).
-  const double per_lag = keyframe_interval_s > 0.0 ? std::ceil(lag_s / keyframe_interval_s) : 0.0;
+  // lag_keyframes + 1 of them, or one per shortest keyframe interval over lag_s (the early
+  // keyframe rules' min_interval_s when it is set; with early rules and no minimum, more can
+  // come than interval_s gives: the factor's storage then grows).
+  const KeyframeCriteria kc = keyframeCriteria();
+  const double shortest =
+      kc.early() && keyframe_min_interval_s > 0.0 ? keyframe_min_interval_s : keyframe_interval_s;
+  const double per_lag = shortest > 0.0 ? std::ceil(lag_s / shortest) : 0.0;
   p.view_capacity = lag_keyframes > 0 ? lag_keyframes + 1
                                       : static_cast<int>(std::min(per_lag, 1000.0)) + 1;
   return p;
