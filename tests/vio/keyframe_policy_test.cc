@@ -1,14 +1,30 @@
 // KeyframePolicy: each rule fires when, and only when, its threshold is passed (thresholds at
 // their edge), the earlier rules wait for min_interval_s, and the parallax is the median of
-// the rotation-compensated pixel motion.
+// the rotation-compensated pixel motion; a warm policy decides without allocating.
 #include "vio/backend/keyframe_policy.h"
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cstdint>
+#include <cstdlib>
+#include <new>
 #include <vector>
 
 #include "vio/backend/backend.h"
+
+namespace {
+std::atomic<long long> g_allocations{0};
+}  // namespace
+
+// Every operator new of this test program is counted (the no-allocation test below).
+void* operator new(std::size_t size) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 namespace canopy::vio {
 namespace {
@@ -148,6 +164,25 @@ TEST(KeyframePolicy, RotationAtItsEdge) {
   off.min_track_fraction = 0.5;
   EXPECT_EQ(reasonOf(off, seen(px, 0, 10), px, 50 * kMs, Rot3::exp(0.5 * axis)),
             KeyframeReason::kNone);
+}
+
+TEST(KeyframePolicy, DecidesWithoutAllocatingOnceWarm) {
+  KeyframeCriteria c;
+  c.interval_s = 0.5;
+  c.min_interval_s = 0.1;
+  c.min_track_fraction = 0.5;
+  c.max_parallax_px = 30.0;
+  c.max_rotation_rad = 0.3;
+  KeyframePolicy policy(c, calibration(), bodyToCamera());
+  const KeyframePixels px = gridPixels(200);
+  const std::vector<TrackObservation> obs = seen(px, 0, 200, {2, 1});
+  const Rot3 R = Rot3::exp(Eigen::Vector3d(0.01, 0.02, 0.0));
+  policy.decide(obs, px, R, 200 * kMs);  // warm: the median's buffer grows once
+  const long long before = g_allocations.load();
+  KeyframeReason reason = KeyframeReason::kInterval;
+  for (int i = 0; i < 100; ++i) reason = policy.decide(obs, px, R, 200 * kMs).reason;
+  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_EQ(reason, KeyframeReason::kNone);
 }
 
 TEST(KeyframePolicy, RotationIsNeededOnlyWhereARuleUsesIt) {
