@@ -118,7 +118,7 @@ Status SmartStereoFactor::addObservation(const StereoObservation& observation) {
   z_.push_back(usedMeasurement(observation));
   rows_ += isMono(z_.back()) ? 2 : 3;
   dims_.push_back(6);
-  resizeScratch();
+  T_w_c_triangulated_.emplace_back();
   // The landmark seen once more barely moves: its next triangulation starts from here.
   has_seed_ = triangulation_state_ == State::kValid;
   state_ = State::kUntriangulated;
@@ -134,7 +134,7 @@ void SmartStereoFactor::undoAddObservation() {
   rows_ -= isMono(z_.back()) ? 2 : 3;
   z_.pop_back();
   dims_.pop_back();
-  resizeScratch();
+  T_w_c_triangulated_.pop_back();
   state_ = saved_.state;
   triangulation_state_ = saved_.triangulation_state;
   point_ = saved_.point;
@@ -180,16 +180,13 @@ SmartStereoFactor::SmartStereoFactor(const std::vector<StereoObservation>& obser
   observations_.reserve(capacity);
   dims_.reserve(capacity);
   z_.reserve(capacity);
-  T_w_b_.reserve(capacity);
-  T_w_c_.reserve(capacity);
   T_w_c_triangulated_.reserve(capacity);
-  blocks_.reserve(capacity);
   saved_.T_w_c_triangulated.reserve(capacity);
   for (const StereoObservation& o : observations) {
     z_.push_back(usedMeasurement(o));
     rows_ += isMono(z_.back()) ? 2 : 3;
   }
-  resizeScratch();
+  T_w_c_triangulated_.resize(observations.size());
 }
 
 StereoMeasurement SmartStereoFactor::usedMeasurement(const StereoObservation& o) const {
@@ -201,12 +198,13 @@ StereoMeasurement SmartStereoFactor::usedMeasurement(const StereoObservation& o)
   return z;
 }
 
-void SmartStereoFactor::resizeScratch() {
-  const std::size_t m = observations_.size();
-  T_w_b_.resize(m);
-  T_w_c_.resize(m);
-  T_w_c_triangulated_.resize(m);
-  blocks_.resize(m);
+SmartStereoFactor::Scratch& SmartStereoFactor::scratch(int views) {
+  thread_local Scratch s;
+  const std::size_t m = static_cast<std::size_t>(views);
+  s.T_w_b.resize(m);
+  s.T_w_c.resize(m);
+  s.blocks.resize(m);
+  return s;
 }
 
 bool SmartStereoFactor::hasSchurForm() const {
@@ -221,18 +219,19 @@ SmartStereoFactor::LinearForm SmartStereoFactor::linearForm() const {
 
 Status SmartStereoFactor::updateTriangulation(const Values& values) const {
   const int m = numViews();
+  Scratch& s = scratch(m);
   for (int i = 0; i < m; ++i) {
     const Pose3* T = values.find<Pose3>(observations_[i].pose);
     if (T == nullptr) {
       const Status st = values.check<Pose3>(observations_[i].pose);
       return Status(st.code(), "smart stereo factor on" + keyList(keys()) + ": " + st.message());
     }
-    T_w_b_[i] = *T;
-    T_w_c_[i] = camera_.cameraPose(*T);
+    s.T_w_b[i] = *T;
+    s.T_w_c[i] = camera_.cameraPose(*T);
   }
   bool retriangulate = triangulation_state_ == State::kUntriangulated;
   for (int i = 0; i < m && !retriangulate; ++i) {
-    retriangulate = poseChange(T_w_c_[i], T_w_c_triangulated_[i]) >
+    retriangulate = poseChange(s.T_w_c[i], T_w_c_triangulated_[i]) >
                     params_.triangulation.retriangulation_threshold;
   }
   if (!retriangulate) return Status::ok();
@@ -240,13 +239,13 @@ Status SmartStereoFactor::updateTriangulation(const Values& values) const {
   // the linear step).
   const bool warm = has_seed_ || triangulation_state_ == State::kValid;
   const TriangulationResult result =
-      warm ? canopy::triangulateFrom(camera_.calibration(), T_w_c_, z_, point_,
+      warm ? canopy::triangulateFrom(camera_.calibration(), s.T_w_c, z_, point_,
                                      params_.triangulation)
-           : canopy::triangulate(camera_.calibration(), T_w_c_, z_, params_.triangulation);
+           : canopy::triangulate(camera_.calibration(), s.T_w_c, z_, params_.triangulation);
   has_seed_ = false;
   triangulation_state_ = fromTriangulation(result.status);
   point_ = result.point;
-  T_w_c_triangulated_ = T_w_c_;  // same size: element-wise copy, no allocation
+  std::copy(s.T_w_c.begin(), s.T_w_c.end(), T_w_c_triangulated_.begin());
   return Status::ok();
 }
 
@@ -257,11 +256,12 @@ Status SmartStereoFactor::evaluate(const Values& values, bool jacobians, double*
     state_ = triangulation_state_;
     return Status::ok();
   }
+  Scratch& s = scratch(numViews());
   double total = 0.0;
   for (int i = 0; i < numViews(); ++i) {
-    ViewBlock& blk = blocks_[i];
+    ViewBlock& blk = s.blocks[i];
     StereoMeasurement zhat;
-    if (!camera_.project(T_w_b_[i], point_, &zhat, jacobians ? &blk.F : nullptr,
+    if (!camera_.project(s.T_w_b[i], point_, &zhat, jacobians ? &blk.F : nullptr,
                          jacobians ? &blk.E : nullptr)) {
       state_ = State::kBehindCamera;  // the cached point is behind a camera at these poses
       return Status::ok();
@@ -332,7 +332,8 @@ Status SmartStereoFactor::linearizeSchur(const Values& values, SchurFactor* out)
   Eigen::Matrix3d EtE = Eigen::Matrix3d::Zero();
   Eigen::Vector3d Etb = Eigen::Vector3d::Zero();
   double btb = 0.0;
-  for (const ViewBlock& blk : blocks_) {
+  const Scratch& s = scratch(numViews());
+  for (const ViewBlock& blk : s.blocks) {
     EtE.noalias() += blk.E.transpose() * blk.E;
     Etb.noalias() += blk.E.transpose() * blk.b;
     btb += blk.b.squaredNorm();
@@ -350,7 +351,7 @@ Status SmartStereoFactor::linearizeSchur(const Values& values, SchurFactor* out)
   const Eigen::Matrix3d L_inv = llt.matrixL().solve(Eigen::Matrix3d::Identity());
   out->reset(keys(), dims_);
   for (int i = 0; i < numViews(); ++i) {
-    const ViewBlock& blk = blocks_[i];
+    const ViewBlock& blk = s.blocks[i];
     out->D(i).noalias() = blk.F.transpose() * blk.F;
     out->d(i).noalias() = blk.F.transpose() * blk.b;
     const Eigen::Matrix<double, 6, 3> FtE = blk.F.transpose() * blk.E;
@@ -362,8 +363,9 @@ Status SmartStereoFactor::linearizeSchur(const Values& values, SchurFactor* out)
 }
 
 Status SmartStereoFactor::linearizeHessian(const Values& values, HessianFactor* out) const {
-  CANOPY_RETURN_IF_ERROR(linearizeSchur(values, &schur_));
-  schur_.toHessian(out);
+  SchurFactor& schur = scratch(numViews()).schur;
+  CANOPY_RETURN_IF_ERROR(linearizeSchur(values, &schur));
+  schur.toHessian(out);
   return Status::ok();
 }
 
@@ -377,13 +379,14 @@ Status SmartStereoFactor::linearize(const Values& values, JacobianFactor* out) c
   const int m = numViews();
   const int rows = rows_;
   const int cols = 3 + 6 * m + 1;
-  Eigen::MatrixXd& W = workspace_;
+  Scratch& s = scratch(m);
+  Eigen::MatrixXd& W = s.workspace;
   W.resize(rows, cols);  // no allocation while the views do not change
   W.setZero();
   // [E F b], the u_right row left out of mono views.
   int row = 0;
   for (int i = 0; i < m; ++i) {
-    const ViewBlock& blk = blocks_[i];
+    const ViewBlock& blk = s.blocks[i];
     const bool mono = isMono(z_[i]);
     for (int k = 0; k < 3; ++k) {
       if (mono && k == 1) continue;
@@ -428,7 +431,8 @@ Expected<std::unique_ptr<LinearizedFactor>> SmartStereoFactor::freeze(const Valu
   }
   Values x0;
   x0.reserve(observations_.size());
-  for (int i = 0; i < numViews(); ++i) x0.insertOrAssign(observations_[i].pose, T_w_b_[i]);
+  const Scratch& s = scratch(numViews());
+  for (int i = 0; i < numViews(); ++i) x0.insertOrAssign(observations_[i].pose, s.T_w_b[i]);
   return use_hessian ? LinearizedFactor::fromHessian(std::move(hessian), x0)
                      : LinearizedFactor::fromJacobian(std::move(jacobian), x0);
 }

@@ -26,10 +26,13 @@
 // The triangulated point is cached: it is recomputed only when some camera pose moved by
 // more than triangulation.retriangulation_threshold since the last triangulation, and then
 // by Gauss-Newton from the cached point (also from the point of the factor that
-// withObservation() extended), the linear solution only when that fails. The cache
-// and the per-view blocks are mutable, so evaluating one factor from two threads at once is
-// not supported (solvers linearize a factor from one thread). After the first
-// linearization nothing allocates when the factor is linearized again into the same
+// withObservation() extended), the linear solution only when that fails. The cache is
+// mutable, so evaluating one factor from two threads at once is not supported (solvers
+// linearize a factor from one thread). The per-view blocks of a linearization (poses,
+// Jacobians, the null-space workspace) are scratch of the calling thread, shared by all
+// factors, not members: a factor keeps only its observations and triangulation cache (about
+// 260 bytes per view of capacity instead of 700). Once a thread has linearized a factor
+// with as many views, nothing allocates when a factor is linearized again into the same
 // HessianFactor / JacobianFactor.
 //
 // When the landmark is not usable (state() other than kValid) the factor contributes no
@@ -141,6 +144,17 @@ class SmartStereoFactor final : public NonlinearFactor {
     Eigen::Matrix3d E;
     Eigen::Vector3d b;
   };
+  // The calling thread's scratch of one evaluation (see the header comment): filled by
+  // evaluate(), read by the linearization that called it.
+  struct Scratch {
+    std::vector<Pose3> T_w_b;  // body poses at the current values
+    std::vector<Pose3> T_w_c;  // camera poses at the current values
+    std::vector<ViewBlock> blocks;
+    Eigen::MatrixXd workspace;  // [E F b] for the null-space projection
+    SchurFactor schur;          // linearizeHessian() forms the matrix from it
+  };
+  // This thread's scratch, its per-view arrays sized for `views` views.
+  static Scratch& scratch(int views);
 
   SmartStereoFactor(const std::vector<StereoObservation>& observations, const StereoCamera& camera,
                     const SmartStereoParams& params, NoiseModel noise);
@@ -154,8 +168,6 @@ class SmartStereoFactor final : public NonlinearFactor {
                                  std::size_t count, const StereoObservation& o);
   // o.z with the right pixel unused (NaN) by the triangulation's disparity rule.
   StereoMeasurement usedMeasurement(const StereoObservation& o) const;
-  // Sizes the per-view scratch for numViews() views.
-  void resizeScratch();
   void degenerateSchur(SchurFactor* out) const;
   void degenerateJacobian(JacobianFactor* out) const;
 
@@ -174,12 +186,7 @@ class SmartStereoFactor final : public NonlinearFactor {
   // point_ is the valid landmark of the factor this one extends (withObservation): the
   // first triangulation starts from it.
   mutable bool has_seed_ = false;
-  mutable std::vector<Pose3> T_w_b_;               // body poses at the current values
-  mutable std::vector<Pose3> T_w_c_;               // camera poses at the current values
-  mutable std::vector<Pose3> T_w_c_triangulated_;  // ... at the last triangulation
-  mutable std::vector<ViewBlock> blocks_;
-  mutable Eigen::MatrixXd workspace_;  // [E F b] for the null-space projection
-  mutable SchurFactor schur_;          // linearizeHessian() forms the matrix from it
+  mutable std::vector<Pose3> T_w_c_triangulated_;  // camera poses at the last triangulation
   // The cache as it was before the last addObservation() (for undoAddObservation()).
   struct SavedCache {
     bool valid = false;  // an addObservation() to undo

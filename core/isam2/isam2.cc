@@ -252,24 +252,29 @@ Isam2Result Isam2::update(FactorGraph&& new_factors, const Values& new_values,
   return result;
 }
 
-void Isam2::takeSpareLinear(std::size_t n, std::vector<CachedLinearization>* buffers) {
-  buffers->clear();
-  buffers->reserve(n);
-  while (buffers->size() < n) {
-    if (linear_spare_.empty()) {
-      buffers->emplace_back();
-    } else {
-      buffers->push_back(std::move(linear_spare_.back()));
-      linear_spare_.pop_back();
-    }
+CachedLinearization Isam2::takeSpareLinear(CachedLinearization::Form form) {
+  std::vector<CachedLinearization>& spare = linear_spare_[static_cast<int>(form)];
+  if (spare.empty()) {
+    CachedLinearization fresh;
+    fresh.form = form;
+    return fresh;
   }
+  CachedLinearization l = std::move(spare.back());
+  spare.pop_back();
+  return l;
 }
 
 void Isam2::recycleLinear(Staged* staged) {
-  for (auto* buffers : {&staged->top_slot_linear, &staged->new_linear}) {
-    for (CachedLinearization& l : *buffers) linear_spare_.push_back(std::move(l));
-    buffers->clear();
+  auto recycle = [&](CachedLinearization* l) {
+    linear_spare_[static_cast<int>(l->form)].push_back(std::move(*l));
+  };
+  // Only the fresh top slots hold a buffer (the others' stay empty).
+  for (std::size_t i = 0; i < staged->top_slot_linear.size(); ++i) {
+    if (staged->top_slot_fresh[i]) recycle(&staged->top_slot_linear[i]);
   }
+  for (CachedLinearization& l : staged->new_linear) recycle(&l);
+  staged->top_slot_linear.clear();
+  staged->new_linear.clear();
 }
 
 void Isam2::rollback(Staged* staged) {
@@ -368,7 +373,7 @@ Status Isam2::stageAndEliminate(Staged* st) {
     }
   }
   std::sort(st->top_slots.begin(), st->top_slots.end());  // deterministic order
-  takeSpareLinear(st->top_slots.size(), &st->top_slot_linear);
+  st->top_slot_linear.resize(st->top_slots.size());
   st->top_slot_fresh.assign(st->top_slots.size(), 0);
   // The factors to linearize: stale top slots (their variables moved, or no cache), then the
   // new factors (at θ, which now holds the new values). Independent of each other, so they
@@ -383,11 +388,17 @@ Status Isam2::stageAndEliminate(Staged* st) {
     for (Key k : graph_.at(s)->keys()) stale = stale || st->relin.count(k) != 0;
     if (!stale) continue;
     st->top_slot_fresh[i] = 1;
+    st->top_slot_linear[i] =
+        takeSpareLinear(detail::linearFormFor(*graph_.at(s), options_.factorization));
     work.push_back(static_cast<int>(i));
   }
   const int num_stale = static_cast<int>(work.size());
-  takeSpareLinear(st->new_factors.size(), &st->new_linear);
-  for (std::size_t i = 0; i < st->new_factors.size(); ++i) work.push_back(static_cast<int>(i));
+  st->new_linear.reserve(st->new_factors.size());
+  for (std::size_t i = 0; i < st->new_factors.size(); ++i) {
+    st->new_linear.push_back(
+        takeSpareLinear(detail::linearFormFor(*st->new_factors[i], options_.factorization)));
+    work.push_back(static_cast<int>(i));
+  }
   ws.linearize_status.assign(work.size(), Status::ok());
   auto linearizeOne = [&](int w) {
     const int i = work[w];

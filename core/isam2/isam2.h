@@ -14,6 +14,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <functional>
 #include <memory>
 #include <ostream>
@@ -147,8 +148,10 @@ class Isam2 {
   // Drops `slots` from the variable index; *keys gets the keys they were on, sorted.
   void removeFromVariableIndex(const std::unordered_set<FactorSlot>& slots, std::vector<Key>* keys);
   void rollback(Staged* staged);
-  // *buffers = n buffers from linear_spare_ (new ones when it runs out), and back.
-  void takeSpareLinear(std::size_t n, std::vector<CachedLinearization>* buffers);
+  // A buffer from linear_spare_ for a linearization of `form` (a new one when there is none).
+  CachedLinearization takeSpareLinear(CachedLinearization::Form form);
+  // The staged update's buffers (the replaced linearizations after a commit, the new ones
+  // after a failure) back into linear_spare_.
   void recycleLinear(Staged* staged);
   // The marginalization of staged->marg on the tree the staged update will leave (with
   // nothing staged: on the current tree): the tops of the subtrees to prune, their marginal
@@ -177,10 +180,13 @@ class Isam2 {
   double dogleg_delta_ = 0.0;
   std::unordered_map<Key, std::vector<FactorSlot>> variable_index_;
   std::vector<CachedLinearization> linear_cache_;  // by slot
-  // Linearization buffers between updates: an update linearizes into buffers taken from
-  // here and swaps them with the cache on commit, so the storage circulates instead of
-  // being allocated for every relinearized factor.
-  std::vector<CachedLinearization> linear_spare_;
+  // Linearization buffers between updates, by CachedLinearization::Form: an update
+  // linearizes into buffers taken from here and swaps them with the cache on commit, so the
+  // storage circulates instead of being allocated for every relinearized factor. Kept apart
+  // by form, so that a buffer holds the storage of one form only (not, after circulating,
+  // an IMU factor's Jacobian beside a smart factor's Schur blocks), and only as many as one
+  // update relinearizes.
+  std::array<std::vector<CachedLinearization>, 3> linear_spare_;
   std::vector<char> linear_valid_;                 // by slot
   BayesTree tree_;
   long update_count_ = 0;

@@ -2,17 +2,19 @@
 
 namespace canopy::detail {
 
+CachedLinearization::Form linearFormFor(const NonlinearFactor& factor,
+                                        Factorization factorization) {
+  using Form = CachedLinearization::Form;
+  if (factorization != Factorization::kCholesky) return Form::kJacobian;
+  if (factor.hasSchurForm()) return Form::kSchur;
+  if (factor.linearForm() == NonlinearFactor::LinearForm::kHessian) return Form::kHessian;
+  return Form::kJacobian;
+}
+
 Status linearizeFor(const NonlinearFactor& factor, const Values& theta, Factorization factorization,
                     CachedLinearization* out) {
   using Form = CachedLinearization::Form;
-  out->form = Form::kJacobian;
-  if (factorization == Factorization::kCholesky) {
-    if (factor.hasSchurForm()) {
-      out->form = Form::kSchur;
-    } else if (factor.linearForm() == NonlinearFactor::LinearForm::kHessian) {
-      out->form = Form::kHessian;
-    }
-  }
+  out->form = linearFormFor(factor, factorization);
   switch (out->form) {
     case Form::kSchur:
       return factor.linearizeSchur(theta, &out->schur);

@@ -10,6 +10,9 @@
 
 namespace canopy::detail {
 
+// The form linearizeFor() gives `factor`.
+CachedLinearization::Form linearFormFor(const NonlinearFactor& factor, Factorization factorization);
+
 Status linearizeFor(const NonlinearFactor& factor, const Values& theta, Factorization factorization,
                     CachedLinearization* out);
 
