@@ -12,39 +12,44 @@ Clique* BayesTree::cliqueOf(Key key) const {
   return it == clique_of_.end() ? nullptr : it->second;
 }
 
-std::vector<Clique*> BayesTree::topOf(const std::vector<Key>& keys) const {
-  std::unordered_set<const Clique*> seen;
-  std::vector<Clique*> order;
+void BayesTree::topOf(const std::vector<Key>& keys) const {
+  KeyTable& seen = scratch_.seen;
+  std::vector<Clique*>& order = scratch_.top;
+  seen.clear(2 * keys.size());
+  order.clear();
   for (Key k : keys) {
-    for (Clique* c = cliqueOf(k); c != nullptr && seen.insert(c).second; c = c->parent) {
+    for (Clique* c = cliqueOf(k); c != nullptr && seen.insert(c->frontal(0), 0).second;
+         c = c->parent) {
       order.push_back(c);
     }
   }
-  return order;
 }
 
 void BayesTree::collectTop(const std::vector<Key>& keys, std::vector<Key>* top_keys) const {
-  for (const Clique* c : topOf(keys)) {
+  topOf(keys);
+  for (const Clique* c : scratch_.top) {
     for (int i = 0; i < c->numFrontals(); ++i) top_keys->push_back(c->frontal(i));
   }
 }
 
 void BayesTree::removeTop(const std::vector<Key>& keys, std::vector<Key>* top_keys,
                           std::vector<std::unique_ptr<Clique>>* orphans) {
-  const std::vector<Clique*> order = topOf(keys);
-  const std::unordered_set<const Clique*> top(order.begin(), order.end());
+  topOf(keys);
+  const std::vector<Clique*>& order = scratch_.top;
+  auto inTop = [&](const Clique* c) { return scratch_.seen.contains(c->frontal(0)); };
   // Orphans: children of removed cliques that are not removed themselves. Every removed
   // clique is moved into `dead` (its owner is a removed clique or the root list) and freed
   // only at the end, once nothing refers to it.
   num_cliques_ -= static_cast<int>(order.size());
-  std::vector<std::unique_ptr<Clique>> dead;
+  std::vector<std::unique_ptr<Clique>>& dead = scratch_.dead;
   for (Clique* c : order) {
     for (int i = 0; i < c->numFrontals(); ++i) {
       top_keys->push_back(c->frontal(i));
-      clique_of_.erase(c->frontal(i));
+      clique_of_[c->frontal(i)] = nullptr;
     }
+    num_keys_ -= static_cast<std::size_t>(c->numFrontals());
     for (auto& child : c->children) {
-      if (top.count(child.get()) == 0) {
+      if (!inTop(child.get())) {
         child->parent = nullptr;
         orphans->push_back(std::move(child));
       } else {
@@ -54,9 +59,10 @@ void BayesTree::removeTop(const std::vector<Key>& keys, std::vector<Key>* top_ke
     c->children.clear();
   }
   for (auto& r : roots_) {
-    if (top.count(r.get()) != 0) dead.push_back(std::move(r));
+    if (inTop(r.get())) dead.push_back(std::move(r));
   }
   roots_.erase(std::remove(roots_.begin(), roots_.end(), nullptr), roots_.end());
+  dead.clear();
 }
 
 Clique* BayesTree::attach(std::unique_ptr<Clique> clique, Clique* parent) {
@@ -86,6 +92,7 @@ std::unique_ptr<Clique> BayesTree::detach(Clique* clique) {
     stack.pop_back();
     --num_cliques_;
     for (int i = 0; i < c->numFrontals(); ++i) clique_of_.erase(c->frontal(i));
+    num_keys_ -= static_cast<std::size_t>(c->numFrontals());
     for (const auto& child : c->children) stack.push_back(child.get());
   }
   return owned;
@@ -93,15 +100,25 @@ std::unique_ptr<Clique> BayesTree::detach(Clique* clique) {
 
 void BayesTree::registerFrontals(Clique* clique) {
   ++num_cliques_;
-  for (int i = 0; i < clique->numFrontals(); ++i) clique_of_[clique->frontal(i)] = clique;
+  for (int i = 0; i < clique->numFrontals(); ++i) {
+    Clique*& entry = clique_of_[clique->frontal(i)];
+    if (entry == nullptr) ++num_keys_;
+    entry = clique;
+  }
 }
 
-void solveClique(const Clique& clique, BayesTree::DeltaMap* delta) {
+void BayesTree::forget(Key key) {
+  auto it = clique_of_.find(key);
+  if (it != clique_of_.end() && it->second == nullptr) clique_of_.erase(it);
+}
+
+void solveClique(const Clique& clique, BayesTree::DeltaMap* delta, Eigen::VectorXd* rhs_ws) {
   const CliqueLayout& L = clique.layout;
   const int nf = L.frontalDim();
   const int n = L.dim();
   // rhs = d - R_FS·δ_S
-  Eigen::VectorXd rhs = clique.conditional.col(n);
+  Eigen::VectorXd& rhs = *rhs_ws;
+  rhs = clique.conditional.col(n);
   for (std::size_t k = L.num_frontals; k < L.keys.size(); ++k) {
     const Eigen::VectorXd& ds = delta->at(L.keys[k]);
     rhs.noalias() -= clique.conditional.middleCols(L.offsets[k], ds.size()) * ds;
@@ -112,34 +129,49 @@ void solveClique(const Clique& clique, BayesTree::DeltaMap* delta) {
   }
 }
 
-int BayesTree::backSubstitute(const std::unordered_set<const Clique*>& replaced, double threshold,
+int BayesTree::backSubstitute(const std::vector<Clique*>& replaced, double threshold,
                               DeltaMap* delta, std::vector<Key>* solved_keys) const {
-  std::unordered_set<Key> moved;  // keys whose δ changed by more than the threshold
+  // The replaced cliques by their first frontal key (a key is frontal in one clique only).
+  KeyTable& is_replaced = scratch_.seen;
+  is_replaced.clear(2 * replaced.size());
+  for (const Clique* c : replaced) is_replaced.insert(c->frontal(0), 0);
+  KeyTable& moved = scratch_.moved;  // keys whose δ changed by more than the threshold
+  moved.clear(2 * clique_of_.size());
   int solved = 0;
-  std::vector<const Clique*> stack;
+  std::vector<const Clique*>& stack = scratch_.stack;
+  stack.clear();
   for (const auto& r : roots_) stack.push_back(r.get());
-  Eigen::VectorXd old;
+  Eigen::VectorXd& before = scratch_.before;
+  std::vector<int>& before_size = scratch_.before_size;
   while (!stack.empty()) {
     const Clique* c = stack.back();
     stack.pop_back();
-    bool needed = replaced.count(c) != 0;
+    bool needed = is_replaced.contains(c->frontal(0));
     for (std::size_t k = c->layout.num_frontals; !needed && k < c->layout.keys.size(); ++k) {
-      needed = moved.count(c->layout.keys[k]) != 0;
+      needed = moved.contains(c->layout.keys[k]);
     }
     if (!needed) continue;  // wildfire: this subtree is left as it is
-    // Remember the frontals' δ to measure the change.
-    std::vector<Eigen::VectorXd> before(c->numFrontals());
-    for (int i = 0; i < c->numFrontals(); ++i) {
+    // Remember the frontals' δ to measure the change (size 0: none yet).
+    const int nf = c->numFrontals();
+    before_size.assign(nf, 0);
+    before.resize(c->layout.frontalDim());
+    for (int i = 0; i < nf; ++i) {
       auto it = delta->find(c->frontal(i));
-      if (it != delta->end()) before[i] = it->second;
+      if (it == delta->end()) continue;
+      before_size[i] = static_cast<int>(it->second.size());
+      if (before_size[i] == c->layout.offsets[i + 1] - c->layout.offsets[i]) {
+        before.segment(c->layout.offsets[i], before_size[i]) = it->second;
+      }
     }
-    solveClique(*c, delta);
+    solveClique(*c, delta, &scratch_.rhs);
     ++solved;
-    for (int i = 0; i < c->numFrontals(); ++i) {
+    for (int i = 0; i < nf; ++i) {
       const Eigen::VectorXd& now = delta->at(c->frontal(i));
-      const bool is_new = before[i].size() != now.size();
-      if (is_new || (now - before[i]).cwiseAbs().maxCoeff() > threshold) {
-        moved.insert(c->frontal(i));
+      const bool is_new = before_size[i] != now.size();
+      if (is_new ||
+          (now - before.segment(c->layout.offsets[i], now.size())).cwiseAbs().maxCoeff() >
+              threshold) {
+        moved.insert(c->frontal(i), 0);
       }
       if (solved_keys != nullptr) solved_keys->push_back(c->frontal(i));
     }
@@ -149,7 +181,7 @@ int BayesTree::backSubstitute(const std::unordered_set<const Clique*>& replaced,
 }
 
 void BayesTree::solveAll(DeltaMap* delta) const {
-  for (const Clique* c : cliquesTopDown()) solveClique(*c, delta);
+  for (const Clique* c : cliquesTopDown()) solveClique(*c, delta, &scratch_.rhs);
 }
 
 std::vector<const Clique*> BayesTree::cliquesTopDown() const {
@@ -372,8 +404,12 @@ std::string BayesTree::checkInvariants() const {
       }
     }
   }
-  if (seen.size() != clique_of_.size())
-    err << "key map has " << clique_of_.size() << " keys, tree " << seen.size() << "; ";
+  if (seen.size() != num_keys_)
+    err << "key map has " << num_keys_ << " keys, tree " << seen.size() << "; ";
+  std::size_t mapped = 0;
+  for (const auto& [key, clique] : clique_of_) mapped += clique != nullptr ? 1 : 0;
+  if (mapped != num_keys_)
+    err << "key map counts " << num_keys_ << " keys, holds " << mapped << "; ";
   return err.str();
 }
 

@@ -17,6 +17,7 @@
 #include "core/bayes_tree/clique_elimination.h"
 #include "core/common/status.h"
 #include "core/graph/key.h"
+#include "core/graph/key_table.h"
 
 namespace canopy {
 
@@ -46,13 +47,14 @@ class BayesTree {
   const std::vector<std::unique_ptr<Clique>>& roots() const { return roots_; }
   // The clique in which `key` is frontal, or nullptr.
   Clique* cliqueOf(Key key) const;
-  std::size_t numKeys() const { return clique_of_.size(); }
+  std::size_t numKeys() const { return num_keys_; }
   int numCliques() const { return num_cliques_; }
 
   // Detaches every clique on a path from a clique holding one of `keys` to its root.
   // Returns the detached cliques' frontal keys (the "top") in *top_keys and the subtrees
   // hanging off the removed cliques (the orphans, which keep their cached marginals).
-  // Keys not in the tree are ignored.
+  // Keys not in the tree are ignored. The top keys stay in the key map (as in no clique) so
+  // that registering them again allocates nothing; forget() drops one that does not return.
   void removeTop(const std::vector<Key>& keys, std::vector<Key>* top_keys,
                  std::vector<std::unique_ptr<Clique>>* orphans);
   // Lists the keys removeTop(keys) would detach, without changing anything.
@@ -63,17 +65,19 @@ class BayesTree {
   // frontals are registered with registerFrontals().
   Clique* attach(std::unique_ptr<Clique> clique, Clique* parent);
   void registerFrontals(Clique* clique);
+  // Drops `key`, in no clique since a removeTop(), from the key map.
+  void forget(Key key);
   // Removes `clique` and its subtree from the tree (its parent's children or the roots) and
   // unregisters their frontals; returns the subtree.
   std::unique_ptr<Clique> detach(Clique* clique);
 
   // Back-substitution δ_F = R_FF⁻¹(d - R_FS·δ_S), from the roots down. Cliques in
-  // `replaced` are always solved; others only when a separator variable changed by more
+  // `replaced` (distinct) are always solved; others only when a separator variable changed by more
   // than `threshold` (wildfire, §C.10); threshold 0 with an empty set of replaced cliques
   // still recomputes everything that any change reaches. Returns the number of cliques
   // solved; the frontal keys of the solved cliques (whose δ was rewritten, whether or not by
   // more than the threshold; each once) are appended to *solved_keys when non-null.
-  int backSubstitute(const std::unordered_set<const Clique*>& replaced, double threshold,
+  int backSubstitute(const std::vector<Clique*>& replaced, double threshold,
                      DeltaMap* delta, std::vector<Key>* solved_keys = nullptr) const;
   // Full back-substitution of every clique.
   void solveAll(DeltaMap* delta) const;
@@ -98,19 +102,34 @@ class BayesTree {
   void clear() {
     roots_.clear();
     clique_of_.clear();
+    num_keys_ = 0;
     num_cliques_ = 0;
   }
 
  private:
   // The cliques on the paths from the cliques of `keys` to their roots, each once, in the
-  // order the walks first reach them.
-  std::vector<Clique*> topOf(const std::vector<Key>& keys) const;
+  // order the walks first reach them, into scratch_.top; scratch_.seen then holds their
+  // first frontal keys (a clique's identity: a key is frontal in one clique only).
+  void topOf(const std::vector<Key>& keys) const;
   std::vector<std::unique_ptr<Clique>> roots_;
-  std::unordered_map<Key, Clique*> clique_of_;
+  std::unordered_map<Key, Clique*> clique_of_;  // null: in no clique since removeTop()
+  std::size_t num_keys_ = 0;                    // the non-null entries of clique_of_
   int num_cliques_ = 0;
+  // Scratch of topOf, removeTop and backSubstitute, kept so that a steady-state update
+  // allocates nothing for it (the tree is used from one thread at a time).
+  struct Scratch {
+    KeyTable seen, moved;
+    std::vector<Clique*> top;
+    std::vector<std::unique_ptr<Clique>> dead;
+    std::vector<const Clique*> stack;
+    Eigen::VectorXd before, rhs;  // the frontals' δ before a clique is solved; solveClique's
+    std::vector<int> before_size;
+  };
+  mutable Scratch scratch_;
 };
 
-// δ_F of one clique from its conditional and the separator's δ (in `delta`).
-void solveClique(const Clique& clique, BayesTree::DeltaMap* delta);
+// δ_F of one clique from its conditional and the separator's δ (in `delta`); *rhs is its
+// workspace.
+void solveClique(const Clique& clique, BayesTree::DeltaMap* delta, Eigen::VectorXd* rhs);
 
 }  // namespace canopy

@@ -683,27 +683,31 @@ void Isam2::commit(Staged* st, Isam2Result* result) {
   }
 
   // The tree: replace the top by the new cliques and hang the orphans under them.
-  std::vector<Key> top_keys;
-  std::vector<std::unique_ptr<Clique>> orphans;
+  TopWorkspace& ws = top_ws_;
+  ws.top_keys.clear();
+  ws.orphan_trees.clear();
   if (st->full) {
     tree_.clear();
   } else {
-    tree_.removeTop(st->marked, &top_keys, &orphans);
+    tree_.removeTop(st->marked, &ws.top_keys, &ws.orphan_trees);
   }
-  std::vector<Clique*> raw(st->cliques.size(), nullptr);
-  std::unordered_set<const Clique*> replaced;
+  std::vector<Clique*>& raw = ws.fresh;
+  raw.assign(st->cliques.size(), nullptr);
   for (std::size_t c = st->cliques.size(); c-- > 0;) {
     Clique* parent = st->clique_parent[c] >= 0 ? raw[st->clique_parent[c]] : nullptr;
     raw[c] = tree_.attach(std::move(st->cliques[c]), parent);
     tree_.registerFrontals(raw[c]);
-    replaced.insert(raw[c]);
   }
-  std::unordered_map<const Clique*, std::size_t> orphan_index;
-  for (std::size_t o = 0; o < st->orphans.size(); ++o) orphan_index[st->orphans[o]] = o;
-  for (auto& o : orphans) {
-    const std::size_t idx = orphan_index.at(o.get());
+  // Orphans by their first frontal key (a key is frontal in one clique only).
+  ws.orphan_index.clear(2 * st->orphans.size());
+  for (std::size_t o = 0; o < st->orphans.size(); ++o) {
+    ws.orphan_index.insert(st->orphans[o]->frontal(0), static_cast<int>(o));
+  }
+  for (auto& o : ws.orphan_trees) {
+    const int idx = ws.orphan_index.find(o->frontal(0));
     tree_.attach(std::move(o), raw[st->orphan_parent[idx]]);
   }
+  ws.orphan_trees.clear();
 
   // Variables: drop the unused ones, zero δ where θ moved or is new.
   const bool dogleg = options_.optimizer == Isam2Options::Optimizer::kDogleg;
@@ -715,6 +719,7 @@ void Isam2::commit(Staged* st, Isam2Result* result) {
   // After the relinearized keys: a key can be both (relinearized, then all its factors
   // removed), and must not come back.
   for (Key k : st->unused_keys) {
+    tree_.forget(k);
     theta_.erase(k);
     estimate_.erase(k);
     delta_.erase(k);
@@ -731,7 +736,7 @@ void Isam2::commit(Staged* st, Isam2Result* result) {
   std::vector<Key>& changed = solved_keys_;
   changed.clear();
   result->cliques_solved =
-      tree_.backSubstitute(replaced,
+      tree_.backSubstitute(raw,
                            dogleg ? options_.dogleg.wildfire_threshold : options_.wildfire_threshold,
                            &newton, dogleg ? nullptr : &changed);
   // θ ⊞ δ moved where δ was re-solved; that includes every key whose θ moved or is new, since

@@ -209,6 +209,12 @@ class Isam2 {
     std::vector<Status> linearize_status;  // parallel to linearize
     std::vector<char> slot_removed;  // by slot, all 0 between uses
     KeyTable removed_keys;           // keys of the removed factors
+    // commit's: the removed top's keys and orphans, the new cliques in the tree, orphan
+    // numbers by first frontal key.
+    std::vector<Key> top_keys;
+    std::vector<std::unique_ptr<Clique>> orphan_trees;
+    std::vector<Clique*> fresh;
+    KeyTable orphan_index;
   };
   TopWorkspace top_ws_;
   std::unique_ptr<ThreadPool> pool_;  // with options_.threads > 1
