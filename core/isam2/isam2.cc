@@ -47,10 +47,16 @@ void groupBy(const std::vector<int>& group_of, int num_groups, std::vector<int>*
 }  // namespace
 
 Isam2::Isam2(const Isam2Options& options)
-    : options_(options), dogleg_delta_(options.dogleg.initial_delta) {
+    : options_(options),
+      dogleg_delta_(options.dogleg.initial_delta),
+      staged_(std::make_unique<Staged>()) {
   graph_.setReuseSlots(options_.find_unused_factor_slots);
   if (options_.threads > 1) pool_ = std::make_unique<ThreadPool>(options_.threads);
 }
+
+Isam2::~Isam2() = default;
+Isam2::Isam2(Isam2&&) noexcept = default;
+Isam2& Isam2::operator=(Isam2&&) noexcept = default;
 
 const std::vector<FactorSlot>& Isam2::factorsOf(Key key) const {
   auto it = variable_index_.find(key);
@@ -197,7 +203,9 @@ Isam2Result Isam2::update(FactorGraph&& new_factors, const Values& new_values,
     if (graph_.error(calculateEstimate(), &e).isOk()) result.error_before = e;
   }
 
-  Staged staged;
+  // The update's staging, reused: cleared before it returns (the dropped factors of a
+  // failed update go then).
+  Staged& staged = *staged_;
   staged.params = &params;
   staged.new_values = &new_values;
   for (FactorSlot s = 0; s < new_factors.numSlots(); ++s) {
@@ -239,10 +247,12 @@ Isam2Result Isam2::update(FactorGraph&& new_factors, const Values& new_values,
   if (!result.status.isOk()) {
     rollback(&staged);
     recycleLinear(&staged);
+    staged.clear();
     return result;
   }
   commit(&staged, &result);
   recycleLinear(&staged);
+  staged.clear();
   ++update_count_;
   if (options_.evaluate_nonlinear_error) {
     double e = 0.0;

@@ -61,6 +61,9 @@ struct CachedLinearization {
 class Isam2 {
  public:
   explicit Isam2(const Isam2Options& options = Isam2Options());
+  ~Isam2();
+  Isam2(Isam2&&) noexcept;
+  Isam2& operator=(Isam2&&) noexcept;
 
   // Takes ownership of the factors in `new_factors` (its slots are read in order; the
   // result maps them to the solver's slots). On failure nothing changes and the factors
@@ -217,6 +220,7 @@ class Isam2 {
     KeyTable orphan_index;
   };
   TopWorkspace top_ws_;
+  std::unique_ptr<Staged> staged_;    // update()'s, empty between updates
   std::unique_ptr<ThreadPool> pool_;  // with options_.threads > 1
 };
 

@@ -59,6 +59,42 @@ struct Isam2::Staged {
   double seconds_relinearize = 0.0;
   double seconds_ordering = 0.0;
   double seconds_eliminate = 0.0;
+
+  // Back to the state of a fresh Staged, the vectors keeping their capacity (Isam2 reuses
+  // one Staged for every update, so that staging allocates nothing in a steady state).
+  void clear() {
+    params = nullptr;
+    new_values = nullptr;
+    new_factors.clear();
+    new_keys.clear();
+    removed.clear();
+    extended.clear();
+    relin.clear();
+    theta_undo.clear();
+    observed.clear();
+    marked.clear();
+    affected.clear();
+    full = false;
+    top_slots.clear();
+    top_slot_linear.clear();
+    top_slot_fresh.clear();
+    new_linear.clear();
+    orphans.clear();
+    order.clear();
+    unused_keys.clear();
+    cliques.clear();
+    clique_parent.clear();
+    orphan_parent.clear();
+    factors_recalculated = 0;
+    marg.clear();
+    marg_roots.clear();
+    marginals.clear();
+    marginal_linear.clear();
+    seconds_marginalize = 0.0;
+    seconds_relinearize = 0.0;
+    seconds_ordering = 0.0;
+    seconds_eliminate = 0.0;
+  }
 };
 
 }  // namespace canopy
