@@ -1,0 +1,107 @@
+// Heap allocations of a steady-state fixed-lag smoother update (issue 14, STYLE.md §5): on
+// a pose chain with sparse local loop factors (lag 10), the operator new calls made inside
+// FixedLagSmoother::update (the new factors and values are built before counting) are
+// counted by replacing the global operator new in this executable, over 40 updates after a
+// 40-update warm-up. The scratch of an update (its staging, the Bayes tree's walks, key map
+// and back-substitution, the linearization buffers) allocates nothing once warm. What
+// still allocates, by backtrace (about 111 per update): the new cliques (node, layout,
+// conditional, HessianFactor marginal, child lists: ~26), the marginalization of the
+// leaving key (its staging maps and sets, the marginal factor and its linearization, the
+// leaf check: ~29), the result structs' vectors and the smoother's bookkeeping (~35), the
+// ordering's and the top's scratch (~13), hash-map nodes of the new key (~8). The bound,
+// 120 per update, holds that; before this work the same updates made 179.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cstdlib>
+#include <new>
+#include <random>
+#include <vector>
+
+#include "core/graph/between_factor.h"
+#include "core/graph/prior_factor.h"
+#include "core/smoother/fixed_lag_smoother.h"
+#include "tests/support/random.h"
+
+namespace {
+std::atomic<long> g_allocations{0};
+}  // namespace
+
+void* operator new(std::size_t size) {
+  ++g_allocations;
+  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
+  throw std::bad_alloc();
+}
+void* operator new(std::size_t size, std::align_val_t align) {
+  ++g_allocations;
+  void* p = nullptr;
+  const std::size_t a = std::max(static_cast<std::size_t>(align), sizeof(void*));
+  if (posix_memalign(&p, a, size == 0 ? 1 : size) == 0) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+
+namespace canopy {
+namespace {
+
+constexpr std::int64_t kPeriod = 100'000'000;  // 10 Hz
+
+TEST(FixedLagAllocation, SteadyStateUpdateAllocatesOnlyItsNewCliquesKeysAndMarginals) {
+  constexpr int kLag = 10, kWarmup = 40, kKeyframes = 80;
+  std::mt19937 rng(17);
+  FixedLagSmootherOptions options;
+  options.lag_ns = (kLag - 1) * kPeriod;
+  options.isam2.relinearize_threshold = 1e-3;
+  options.isam2.relinearize_skip = 1;
+  FixedLagSmoother smoother(options);
+  const NoiseModel odo = NoiseModel::isotropic(6, 0.01).value();
+  const NoiseModel loop = NoiseModel::isotropic(6, 0.05).value();
+  std::vector<Pose3> truth;
+  constexpr long kBoundPerUpdate = 120;
+  long counted = 0;
+  int updates = 0;
+  for (int k = 0; k < kKeyframes; ++k) {
+    // A helix: yaw 0.05 rad and 0.3 m forward per keyframe.
+    truth.push_back(
+        Pose3::exp((Eigen::Matrix<double, 6, 1>() << 0, 0, 0.05 * k, 0.3 * k, 0, 0).finished()));
+    FactorGraph graph;
+    Values values;
+    Pose3 guess = truth[k];
+    if (k == 0) {
+      graph.emplace<PriorFactor<Pose3>>(X(0), truth[0], odo);
+    } else {
+      const Pose3 d =
+          Pose3::between(truth[k - 1], truth[k]).boxplus(test::randomVector<6>(rng, 0.003));
+      graph.emplace<BetweenFactor<Pose3>>(X(k - 1), X(k), d, odo);
+      Pose3 previous;
+      ASSERT_TRUE(smoother.calculateEstimate(X(k - 1), &previous).isOk());
+      guess = previous * d;
+    }
+    if (k >= 3 && k % 2 == 0) {  // a sparse local loop factor
+      const Pose3 d =
+          Pose3::between(truth[k - 3], truth[k]).boxplus(test::randomVector<6>(rng, 0.01));
+      graph.emplace<BetweenFactor<Pose3>>(X(k - 3), X(k), d, loop);
+    }
+    ASSERT_TRUE(values.insert(X(k), guess).isOk());
+    const std::unordered_map<Key, std::int64_t> times = {{X(k), k * kPeriod}};
+    const long before = g_allocations.load();
+    const FixedLagResult r = smoother.update(std::move(graph), values, times);
+    const long allocations = g_allocations.load() - before;
+    ASSERT_TRUE(r.status.isOk()) << "keyframe " << k << ": " << r.status.toString();
+    if (k < kWarmup) continue;
+    ++updates;
+    counted += allocations;
+    EXPECT_EQ(r.marginalized_keys.size(), 1u) << "keyframe " << k;  // a steady state
+  }
+  ASSERT_EQ(updates, kKeyframes - kWarmup);
+  EXPECT_EQ(smoother.isam2().checkInvariants(), "");
+  EXPECT_LE(counted, kBoundPerUpdate * updates)
+      << "per update: " << static_cast<double>(counted) / updates;
+}
+
+}  // namespace
+}  // namespace canopy
