@@ -38,10 +38,10 @@ void BayesTree::removeTop(const std::vector<Key>& keys, std::vector<Key>* top_ke
   const std::vector<Clique*>& order = scratch_.top;
   auto inTop = [&](const Clique* c) { return scratch_.seen.contains(c->frontal(0)); };
   // Orphans: children of removed cliques that are not removed themselves. Every removed
-  // clique is moved into `dead` (its owner is a removed clique or the root list) and freed
-  // only at the end, once nothing refers to it.
+  // clique is moved from its owner (a removed clique or the root list) into the spare
+  // cliques.
   num_cliques_ -= static_cast<int>(order.size());
-  std::vector<std::unique_ptr<Clique>>& dead = scratch_.dead;
+  std::vector<std::unique_ptr<Clique>>& dead = spare_;
   for (Clique* c : order) {
     for (int i = 0; i < c->numFrontals(); ++i) {
       top_keys->push_back(c->frontal(i));
@@ -62,7 +62,25 @@ void BayesTree::removeTop(const std::vector<Key>& keys, std::vector<Key>* top_ke
     if (inTop(r.get())) dead.push_back(std::move(r));
   }
   roots_.erase(std::remove(roots_.begin(), roots_.end(), nullptr), roots_.end());
-  dead.clear();
+  for (auto& c : dead) c->parent = nullptr;
+}
+
+std::unique_ptr<Clique> BayesTree::takeSpareClique() {
+  if (spare_.empty()) return std::make_unique<Clique>();
+  std::unique_ptr<Clique> c = std::move(spare_.back());
+  spare_.pop_back();
+  return c;
+}
+
+void BayesTree::recycle(std::unique_ptr<Clique> subtree) {
+  const std::size_t first = spare_.size();
+  spare_.push_back(std::move(subtree));
+  for (std::size_t i = first; i < spare_.size(); ++i) {
+    Clique* c = spare_[i].get();
+    c->parent = nullptr;
+    for (auto& child : c->children) spare_.push_back(std::move(child));
+    c->children.clear();
+  }
 }
 
 Clique* BayesTree::attach(std::unique_ptr<Clique> clique, Clique* parent) {

@@ -67,6 +67,12 @@ class BayesTree {
   void registerFrontals(Clique* clique);
   // Drops `key`, in no clique since a removeTop(), from the key map.
   void forget(Key key);
+  // A clique for a new part of the tree: one that removeTop() or recycle() let go (its
+  // layout, conditional and marginal keep their storage for the caller to overwrite, its
+  // child list is empty and keeps its capacity), else a new one.
+  std::unique_ptr<Clique> takeSpareClique();
+  // `subtree` (detached, not in the tree) kept for takeSpareClique().
+  void recycle(std::unique_ptr<Clique> subtree);
   // Removes `clique` and its subtree from the tree (its parent's children or the roots) and
   // unregisters their frontals; returns the subtree.
   std::unique_ptr<Clique> detach(Clique* clique);
@@ -120,12 +126,13 @@ class BayesTree {
   struct Scratch {
     KeyTable seen, moved;
     std::vector<Clique*> top;
-    std::vector<std::unique_ptr<Clique>> dead;
     std::vector<const Clique*> stack;
     Eigen::VectorXd before, rhs;  // the frontals' δ before a clique is solved; solveClique's
     std::vector<int> before_size;
   };
   mutable Scratch scratch_;
+  // Cliques removed from the tree, for takeSpareClique(); at most the largest top removed.
+  std::vector<std::unique_ptr<Clique>> spare_;
 };
 
 // δ_F of one clique from its conditional and the separator's δ (in `delta`); *rhs is its

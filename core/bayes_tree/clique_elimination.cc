@@ -298,7 +298,10 @@ Status eliminateCholesky(const CliqueLayout& layout, const std::vector<GatheredF
   conditional->resize(nf, n + 1);
   conditional->leftCols(nf) = W.topLeftCorner(nf, nf).transpose().triangularView<Eigen::Upper>();
   conditional->rightCols(ns + 1) = B.transpose();
-  if (ns == 0) return Status::ok();
+  if (ns == 0) {
+    *marginal = std::monostate();
+    return Status::ok();
+  }
   // The Schur complement, in place in W's (S, b) block.
   auto schur = W.bottomRightCorner(ns + 1, ns + 1);
   schur.selfadjointView<Eigen::Lower>().rankUpdate(B, -1.0);
@@ -306,7 +309,11 @@ Status eliminateCholesky(const CliqueLayout& layout, const std::vector<GatheredF
   thread_local std::vector<Key> sep_keys;
   thread_local std::vector<int> sep_dims;
   separatorOf(layout, &sep_keys, &sep_dims);
-  *marginal = HessianFactor(sep_keys, sep_dims, schur);
+  // Into the marginal's own storage when it already holds one (a recycled clique's).
+  HessianFactor* h = std::get_if<HessianFactor>(marginal);
+  if (h == nullptr) h = &marginal->emplace<HessianFactor>();
+  h->reset(sep_keys, sep_dims);
+  h->augmentedInformation() = schur;
   return Status::ok();
 }
 
@@ -371,7 +378,10 @@ Status eliminateQr(const CliqueLayout& layout, const std::vector<GatheredFactor>
     // Positive diagonal, as Cholesky gives: flip the sign of the whole row.
     conditional->row(j) = R(j, j) < 0.0 ? (-R.row(j)).eval() : R.row(j);
   }
-  if (ns == 0) return Status::ok();
+  if (ns == 0) {
+    *marginal = std::monostate();
+    return Status::ok();
+  }
   std::vector<Key> sep_keys;
   std::vector<int> sep_dims;
   separatorOf(layout, &sep_keys, &sep_dims);
@@ -389,7 +399,6 @@ Status eliminateQr(const CliqueLayout& layout, const std::vector<GatheredFactor>
 Status eliminateClique(const CliqueLayout& layout, const std::vector<GatheredFactor>& factors,
                        Factorization factorization, Eigen::MatrixXd* conditional,
                        CliqueMarginal* marginal) {
-  *marginal = std::monostate();
   return factorization == Factorization::kCholesky
              ? eliminateCholesky(layout, factors, conditional, marginal)
              : eliminateQr(layout, factors, conditional, marginal);

@@ -59,7 +59,8 @@ struct CliqueLayout {
 // Eliminates the frontals of `layout` from `factors` (each on a subset of layout.keys).
 // On success *conditional is [R_FF R_FS | d] and *marginal the factor on the separator
 // (HessianFactor for Cholesky, JacobianFactor for QR; std::monostate if the separator is
-// empty).
+// empty); a HessianFactor already in *marginal is overwritten in place, keeping its storage.
+// On failure both are unspecified.
 // kNotPositiveDefinite names the first frontal key whose pivot is not positive: the
 // gathered factors do not determine it.
 Status eliminateClique(const CliqueLayout& layout, const std::vector<GatheredFactor>& factors,

@@ -247,6 +247,9 @@ Isam2Result Isam2::update(FactorGraph&& new_factors, const Values& new_values,
   if (!result.status.isOk()) {
     rollback(&staged);
     recycleLinear(&staged);
+    for (auto& c : staged.cliques) {
+      if (c != nullptr) tree_.recycle(std::move(c));
+    }
     staged.clear();
     return result;
   }
@@ -592,10 +595,14 @@ Status Isam2::eliminateTop(Staged* st) {
   st->clique_parent.resize(num_cliques);
   // One clique: its layout, its gathered factors (the linear factors that start there, the
   // orphans' cached marginals, its children's marginals), and its elimination.
+  // The cliques come from the tree's spares (storage kept), taken here on one thread.
+  for (int c = 0; c < num_cliques; ++c) st->cliques[c] = tree_.takeSpareClique();
   auto eliminateOne = [&](int c) {
     const SymbolicClique& sc = symbolic.cliques[c];
-    auto clique = std::make_unique<Clique>();
+    Clique* clique = st->cliques[c].get();
     CliqueLayout& L = clique->layout;
+    L.keys.clear();
+    L.offsets.clear();
     L.num_frontals = static_cast<int>(sc.frontals.size());
     L.keys.reserve(sc.frontals.size() + sc.separator.size());
     L.offsets.reserve(sc.frontals.size() + sc.separator.size() + 1);
@@ -624,10 +631,8 @@ Status Isam2::eliminateTop(Staged* st) {
     for (int i = ws.children_begin[c]; i < ws.children_begin[c + 1]; ++i) {
       gathered_factors.push_back(gathered(st->cliques[ws.children[i]]->marginal));
     }
-    const Status es = eliminateClique(L, gathered_factors, options_.factorization,
-                                      &clique->conditional, &clique->marginal);
-    if (es.isOk()) st->cliques[c] = std::move(clique);
-    return es;
+    return eliminateClique(L, gathered_factors, options_.factorization, &clique->conditional,
+                           &clique->marginal);
   };
   for (int c = 0; c < num_cliques; ++c) st->clique_parent[c] = symbolic.cliques[c].parent;
   if (pool_ == nullptr || num_cliques < 2) {

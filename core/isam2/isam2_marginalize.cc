@@ -228,7 +228,7 @@ void Isam2::commitMarginalization(Staged* st, const std::vector<Clique*>& fresh,
     (void)graph_.remove(s);
   }
   for (const Staged::MargRoot& r : st->marg_roots) {
-    tree_.detach(r.kept != nullptr ? const_cast<Clique*>(r.kept) : fresh[r.fresh]);
+    tree_.recycle(tree_.detach(r.kept != nullptr ? const_cast<Clique*>(r.kept) : fresh[r.fresh]));
   }
   for (Key k : st->marg) {
     theta_.erase(k);
