@@ -3,13 +3,14 @@
 // FixedLagSmoother::update (the new factors and values are built before counting) are
 // counted by replacing the global operator new in this executable, over 40 updates after a
 // 40-update warm-up. The scratch of an update (its staging, the Bayes tree's walks, key map
-// and back-substitution, the linearization buffers) allocates nothing once warm. What
-// still allocates, by backtrace (about 111 per update): the new cliques (node, layout,
-// conditional, HessianFactor marginal, child lists: ~26), the marginalization of the
-// leaving key (its staging maps and sets, the marginal factor and its linearization, the
-// leaf check: ~29), the result structs' vectors and the smoother's bookkeeping (~35), the
-// ordering's and the top's scratch (~13), hash-map nodes of the new key (~8). The bound,
-// 120 per update, holds that; before this work the same updates made 179.
+// and back-substitution, the linearization buffers, the cliques themselves, recycled from
+// the removed top) allocates nothing once warm. What still allocates (about 89 per update;
+// itemized by backtrace before the cliques were recycled, at 111): the marginalization of
+// the leaving key (its staging maps and sets, the marginal factor and its linearization,
+// the leaf check: ~29), the result structs' vectors and the smoother's bookkeeping (~35),
+// the ordering's and the top's scratch (~13), hash-map nodes of the new key (~8), and the
+// new cliques' conditional and marginal matrices where their size changed. The bound, 100
+// per update, holds that; before this work the same updates made 179.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -61,7 +62,7 @@ TEST(FixedLagAllocation, SteadyStateUpdateAllocatesOnlyItsNewCliquesKeysAndMargi
   const NoiseModel odo = NoiseModel::isotropic(6, 0.01).value();
   const NoiseModel loop = NoiseModel::isotropic(6, 0.05).value();
   std::vector<Pose3> truth;
-  constexpr long kBoundPerUpdate = 120;
+  constexpr long kBoundPerUpdate = 100;
   long counted = 0;
   int updates = 0;
   for (int k = 0; k < kKeyframes; ++k) {
