@@ -2,7 +2,6 @@
 #include <algorithm>
 #include <chrono>
 #include <memory>
-#include <set>
 #include <string>
 #include <unordered_map>
 #include <unordered_set>
@@ -106,55 +105,65 @@ Status Isam2::stageMarginalization(Staged* st) {
   if (st->marg.empty()) return Status::ok();
   const auto t0 = std::chrono::steady_clock::now();
   using Node = Staged::MargRoot;  // a clique of the tree the update leaves
-  const std::unordered_set<Key> marg(st->marg.begin(), st->marg.end());
+  KeyTable& marg = st->marg_set;
+  marg.clear(2 * st->marg.size());
+  for (Key k : st->marg) marg.insert(k, 0);
   // What the update changes of the tree: its new cliques (those holding a marginalized key,
   // and the children of each: new cliques and orphans) and the orphans' new parents. Every
   // other clique keeps its place, its parent and its children.
-  std::unordered_map<Key, int> fresh_of;
-  std::vector<std::vector<Node>> fresh_children(st->cliques.size());
-  std::unordered_map<const Clique*, int> orphan_parent;
+  KeyTable& fresh_of = st->marg_fresh_of;
+  fresh_of.clear(2 * st->marg.size());
+  std::vector<std::vector<Node>>& fresh_children = st->marg_fresh_children;
+  if (fresh_children.size() < st->cliques.size()) fresh_children.resize(st->cliques.size());
+  for (std::size_t c = 0; c < st->cliques.size(); ++c) fresh_children[c].clear();
+  KeyTable& orphan_parent = st->marg_orphan_parent;
+  orphan_parent.clear(2 * st->orphans.size());
   for (int c = 0; c < static_cast<int>(st->cliques.size()); ++c) {
     const Clique& clique = *st->cliques[c];
     for (int i = 0; i < clique.numFrontals(); ++i) {
-      if (marg.count(clique.frontal(i)) != 0) fresh_of[clique.frontal(i)] = c;
+      if (marg.contains(clique.frontal(i))) fresh_of.insert(clique.frontal(i), c);
     }
     if (st->clique_parent[c] >= 0) fresh_children[st->clique_parent[c]].push_back({c, nullptr});
   }
   for (std::size_t o = 0; o < st->orphans.size(); ++o) {
     fresh_children[st->orphan_parent[o]].push_back({-1, st->orphans[o]});
-    orphan_parent[st->orphans[o]] = st->orphan_parent[o];
+    orphan_parent.insert(st->orphans[o]->frontal(0), st->orphan_parent[o]);
   }
   auto cliqueOf = [&](const Node& n) -> const Clique& {
     return n.kept != nullptr ? *n.kept : *st->cliques[n.fresh];
   };
   auto parentOf = [&](const Node& n) -> Node {  // {-1, nullptr} for a root
     if (n.kept == nullptr) return {st->clique_parent[n.fresh], nullptr};
-    auto it = orphan_parent.find(n.kept);
-    if (it != orphan_parent.end()) return {it->second, nullptr};
+    const int p = orphan_parent.find(n.kept->frontal(0));
+    if (p >= 0) return {p, nullptr};
     return {-1, n.kept->parent};
   };
-  auto id = [](const Node& n) { return std::make_pair(n.fresh, n.kept); };
+  // A clique's identity: its first frontal key.
+  auto id = [&](const Node& n) { return cliqueOf(n).frontal(0); };
 
   // Every clique in the subtree of a marginalized key's clique must hold only marginalized
   // frontals (each subtree is walked once).
-  std::set<std::pair<int, const Clique*>> seen;
-  std::vector<Node> walked;
+  KeyTable& seen = st->marg_seen;
+  seen.clear(2 * (st->cliques.size() + st->marg.size()));
+  std::vector<Node>& walked = st->marg_walked;
+  walked.clear();
+  std::vector<Node>& stack = st->marg_stack;
   for (Key k : st->marg) {
-    auto f = fresh_of.find(k);
-    const Node top = f != fresh_of.end() ? Node{f->second, nullptr} : Node{-1, tree_.cliqueOf(k)};
+    const int f = fresh_of.find(k);
+    const Node top = f >= 0 ? Node{f, nullptr} : Node{-1, tree_.cliqueOf(k)};
     if (top.fresh < 0 && top.kept == nullptr) {
       return Status(StatusCode::kFailedPrecondition,
                     "cannot marginalize " + k.toString() + ": it is in no clique");
     }
-    std::vector<Node> stack = {top};
+    stack.assign(1, top);
     while (!stack.empty()) {
       const Node n = stack.back();
       stack.pop_back();
-      if (!seen.insert(id(n)).second) continue;
+      if (!seen.insert(id(n), 0).second) continue;
       walked.push_back(n);
       const Clique& c = cliqueOf(n);
       for (int i = 0; i < c.numFrontals(); ++i) {
-        if (marg.count(c.frontal(i)) == 0) {
+        if (!marg.contains(c.frontal(i))) {
           return Status(StatusCode::kFailedPrecondition,
                         "cannot marginalize " + k.toString() + ": " + c.frontal(i).toString() +
                             ", which is kept, is in its clique or below it");
@@ -169,7 +178,7 @@ Status Isam2::stageMarginalization(Staged* st) {
   }
   for (const Node& n : walked) {
     const Node p = parentOf(n);
-    if ((p.fresh < 0 && p.kept == nullptr) || seen.count(id(p)) == 0) st->marg_roots.push_back(n);
+    if ((p.fresh < 0 && p.kept == nullptr) || !seen.contains(id(p))) st->marg_roots.push_back(n);
   }
   // Deterministic order: by the first frontal key.
   std::sort(st->marg_roots.begin(), st->marg_roots.end(), [&](const Node& a, const Node& b) {
@@ -182,7 +191,7 @@ Status Isam2::stageMarginalization(Staged* st) {
     const Node p = parentOf(r);
     if (p.fresh < 0 && p.kept == nullptr) continue;  // a whole tree of marginalized keys
     const Clique& c = cliqueOf(r);
-    const std::string where = "the marginal of the subtree of " + c.frontal(0).toString();
+    auto where = [&] { return "the marginal of the subtree of " + c.frontal(0).toString(); };
     Expected<std::unique_ptr<LinearizedFactor>> f =
         std::holds_alternative<HessianFactor>(c.marginal)
             ? LinearizedFactor::fromHessian(std::get<HessianFactor>(c.marginal), theta_)
@@ -191,11 +200,11 @@ Status Isam2::stageMarginalization(Staged* st) {
             : Expected<std::unique_ptr<LinearizedFactor>>(
                   Status(StatusCode::kFailedPrecondition, "the clique passed up no marginal"));
     if (!f.isOk()) {
-      return Status(f.status().code(), where + ": " + f.status().message());
+      return Status(f.status().code(), where() + ": " + f.status().message());
     }
     CachedLinearization linear;
     const Status ls = detail::linearizeFor(*f.value(), theta_, options_.factorization, &linear);
-    if (!ls.isOk()) return Status(ls.code(), where + " does not linearize: " + ls.message());
+    if (!ls.isOk()) return Status(ls.code(), where() + " does not linearize: " + ls.message());
     st->marginals.push_back(std::move(f).value());
     st->marginal_linear.push_back(std::move(linear));
   }

@@ -55,6 +55,13 @@ struct Isam2::Staged {
   std::vector<std::unique_ptr<NonlinearFactor>> marginals;
   std::vector<CachedLinearization> marginal_linear;
   double seconds_marginalize = 0.0;
+  // stageMarginalization's scratch (capacity kept across updates): the keys to
+  // marginalize, the staged clique of each, the orphans' staged parents (orphans by their
+  // first frontal key), the cliques walked (by first frontal key: a key is frontal in one
+  // clique of the tree the update leaves), the walk's stack, each staged clique's children.
+  KeyTable marg_set, marg_fresh_of, marg_orphan_parent, marg_seen;
+  std::vector<MargRoot> marg_walked, marg_stack;
+  std::vector<std::vector<MargRoot>> marg_fresh_children;
 
   double seconds_relinearize = 0.0;
   double seconds_ordering = 0.0;
