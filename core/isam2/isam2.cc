@@ -47,10 +47,16 @@ void groupBy(const std::vector<int>& group_of, int num_groups, std::vector<int>*
 }  // namespace
 
 Isam2::Isam2(const Isam2Options& options)
-    : options_(options), dogleg_delta_(options.dogleg.initial_delta) {
+    : options_(options),
+      dogleg_delta_(options.dogleg.initial_delta),
+      staged_(std::make_unique<Staged>()) {
   graph_.setReuseSlots(options_.find_unused_factor_slots);
   if (options_.threads > 1) pool_ = std::make_unique<ThreadPool>(options_.threads);
 }
+
+Isam2::~Isam2() = default;
+Isam2::Isam2(Isam2&&) noexcept = default;
+Isam2& Isam2::operator=(Isam2&&) noexcept = default;
 
 const std::vector<FactorSlot>& Isam2::factorsOf(Key key) const {
   auto it = variable_index_.find(key);
@@ -197,7 +203,9 @@ Isam2Result Isam2::update(FactorGraph&& new_factors, const Values& new_values,
     if (graph_.error(calculateEstimate(), &e).isOk()) result.error_before = e;
   }
 
-  Staged staged;
+  // The update's staging, reused: cleared before it returns (the dropped factors of a
+  // failed update go then).
+  Staged& staged = *staged_;
   staged.params = &params;
   staged.new_values = &new_values;
   for (FactorSlot s = 0; s < new_factors.numSlots(); ++s) {
@@ -239,10 +247,15 @@ Isam2Result Isam2::update(FactorGraph&& new_factors, const Values& new_values,
   if (!result.status.isOk()) {
     rollback(&staged);
     recycleLinear(&staged);
+    for (auto& c : staged.cliques) {
+      if (c != nullptr) tree_.recycle(std::move(c));
+    }
+    staged.clear();
     return result;
   }
   commit(&staged, &result);
   recycleLinear(&staged);
+  staged.clear();
   ++update_count_;
   if (options_.evaluate_nonlinear_error) {
     double e = 0.0;
@@ -252,24 +265,29 @@ Isam2Result Isam2::update(FactorGraph&& new_factors, const Values& new_values,
   return result;
 }
 
-void Isam2::takeSpareLinear(std::size_t n, std::vector<CachedLinearization>* buffers) {
-  buffers->clear();
-  buffers->reserve(n);
-  while (buffers->size() < n) {
-    if (linear_spare_.empty()) {
-      buffers->emplace_back();
-    } else {
-      buffers->push_back(std::move(linear_spare_.back()));
-      linear_spare_.pop_back();
-    }
+CachedLinearization Isam2::takeSpareLinear(CachedLinearization::Form form) {
+  std::vector<CachedLinearization>& spare = linear_spare_[static_cast<int>(form)];
+  if (spare.empty()) {
+    CachedLinearization fresh;
+    fresh.form = form;
+    return fresh;
   }
+  CachedLinearization l = std::move(spare.back());
+  spare.pop_back();
+  return l;
 }
 
 void Isam2::recycleLinear(Staged* staged) {
-  for (auto* buffers : {&staged->top_slot_linear, &staged->new_linear}) {
-    for (CachedLinearization& l : *buffers) linear_spare_.push_back(std::move(l));
-    buffers->clear();
+  auto recycle = [&](CachedLinearization* l) {
+    linear_spare_[static_cast<int>(l->form)].push_back(std::move(*l));
+  };
+  // Only the fresh top slots hold a buffer (the others' stay empty).
+  for (std::size_t i = 0; i < staged->top_slot_linear.size(); ++i) {
+    if (staged->top_slot_fresh[i]) recycle(&staged->top_slot_linear[i]);
   }
+  for (CachedLinearization& l : staged->new_linear) recycle(&l);
+  staged->top_slot_linear.clear();
+  staged->new_linear.clear();
 }
 
 void Isam2::rollback(Staged* staged) {
@@ -368,7 +386,7 @@ Status Isam2::stageAndEliminate(Staged* st) {
     }
   }
   std::sort(st->top_slots.begin(), st->top_slots.end());  // deterministic order
-  takeSpareLinear(st->top_slots.size(), &st->top_slot_linear);
+  st->top_slot_linear.resize(st->top_slots.size());
   st->top_slot_fresh.assign(st->top_slots.size(), 0);
   // The factors to linearize: stale top slots (their variables moved, or no cache), then the
   // new factors (at θ, which now holds the new values). Independent of each other, so they
@@ -383,11 +401,17 @@ Status Isam2::stageAndEliminate(Staged* st) {
     for (Key k : graph_.at(s)->keys()) stale = stale || st->relin.count(k) != 0;
     if (!stale) continue;
     st->top_slot_fresh[i] = 1;
+    st->top_slot_linear[i] =
+        takeSpareLinear(detail::linearFormFor(*graph_.at(s), options_.factorization));
     work.push_back(static_cast<int>(i));
   }
   const int num_stale = static_cast<int>(work.size());
-  takeSpareLinear(st->new_factors.size(), &st->new_linear);
-  for (std::size_t i = 0; i < st->new_factors.size(); ++i) work.push_back(static_cast<int>(i));
+  st->new_linear.reserve(st->new_factors.size());
+  for (std::size_t i = 0; i < st->new_factors.size(); ++i) {
+    st->new_linear.push_back(
+        takeSpareLinear(detail::linearFormFor(*st->new_factors[i], options_.factorization)));
+    work.push_back(static_cast<int>(i));
+  }
   ws.linearize_status.assign(work.size(), Status::ok());
   auto linearizeOne = [&](int w) {
     const int i = work[w];
@@ -571,10 +595,14 @@ Status Isam2::eliminateTop(Staged* st) {
   st->clique_parent.resize(num_cliques);
   // One clique: its layout, its gathered factors (the linear factors that start there, the
   // orphans' cached marginals, its children's marginals), and its elimination.
+  // The cliques come from the tree's spares (storage kept), taken here on one thread.
+  for (int c = 0; c < num_cliques; ++c) st->cliques[c] = tree_.takeSpareClique();
   auto eliminateOne = [&](int c) {
     const SymbolicClique& sc = symbolic.cliques[c];
-    auto clique = std::make_unique<Clique>();
+    Clique* clique = st->cliques[c].get();
     CliqueLayout& L = clique->layout;
+    L.keys.clear();
+    L.offsets.clear();
     L.num_frontals = static_cast<int>(sc.frontals.size());
     L.keys.reserve(sc.frontals.size() + sc.separator.size());
     L.offsets.reserve(sc.frontals.size() + sc.separator.size() + 1);
@@ -603,10 +631,8 @@ Status Isam2::eliminateTop(Staged* st) {
     for (int i = ws.children_begin[c]; i < ws.children_begin[c + 1]; ++i) {
       gathered_factors.push_back(gathered(st->cliques[ws.children[i]]->marginal));
     }
-    const Status es = eliminateClique(L, gathered_factors, options_.factorization,
-                                      &clique->conditional, &clique->marginal);
-    if (es.isOk()) st->cliques[c] = std::move(clique);
-    return es;
+    return eliminateClique(L, gathered_factors, options_.factorization, &clique->conditional,
+                           &clique->marginal);
   };
   for (int c = 0; c < num_cliques; ++c) st->clique_parent[c] = symbolic.cliques[c].parent;
   if (pool_ == nullptr || num_cliques < 2) {
@@ -672,27 +698,31 @@ void Isam2::commit(Staged* st, Isam2Result* result) {
   }
 
   // The tree: replace the top by the new cliques and hang the orphans under them.
-  std::vector<Key> top_keys;
-  std::vector<std::unique_ptr<Clique>> orphans;
+  TopWorkspace& ws = top_ws_;
+  ws.top_keys.clear();
+  ws.orphan_trees.clear();
   if (st->full) {
     tree_.clear();
   } else {
-    tree_.removeTop(st->marked, &top_keys, &orphans);
+    tree_.removeTop(st->marked, &ws.top_keys, &ws.orphan_trees);
   }
-  std::vector<Clique*> raw(st->cliques.size(), nullptr);
-  std::unordered_set<const Clique*> replaced;
+  std::vector<Clique*>& raw = ws.fresh;
+  raw.assign(st->cliques.size(), nullptr);
   for (std::size_t c = st->cliques.size(); c-- > 0;) {
     Clique* parent = st->clique_parent[c] >= 0 ? raw[st->clique_parent[c]] : nullptr;
     raw[c] = tree_.attach(std::move(st->cliques[c]), parent);
     tree_.registerFrontals(raw[c]);
-    replaced.insert(raw[c]);
   }
-  std::unordered_map<const Clique*, std::size_t> orphan_index;
-  for (std::size_t o = 0; o < st->orphans.size(); ++o) orphan_index[st->orphans[o]] = o;
-  for (auto& o : orphans) {
-    const std::size_t idx = orphan_index.at(o.get());
+  // Orphans by their first frontal key (a key is frontal in one clique only).
+  ws.orphan_index.clear(2 * st->orphans.size());
+  for (std::size_t o = 0; o < st->orphans.size(); ++o) {
+    ws.orphan_index.insert(st->orphans[o]->frontal(0), static_cast<int>(o));
+  }
+  for (auto& o : ws.orphan_trees) {
+    const int idx = ws.orphan_index.find(o->frontal(0));
     tree_.attach(std::move(o), raw[st->orphan_parent[idx]]);
   }
+  ws.orphan_trees.clear();
 
   // Variables: drop the unused ones, zero δ where θ moved or is new.
   const bool dogleg = options_.optimizer == Isam2Options::Optimizer::kDogleg;
@@ -704,6 +734,7 @@ void Isam2::commit(Staged* st, Isam2Result* result) {
   // After the relinearized keys: a key can be both (relinearized, then all its factors
   // removed), and must not come back.
   for (Key k : st->unused_keys) {
+    tree_.forget(k);
     theta_.erase(k);
     estimate_.erase(k);
     delta_.erase(k);
@@ -720,7 +751,7 @@ void Isam2::commit(Staged* st, Isam2Result* result) {
   std::vector<Key>& changed = solved_keys_;
   changed.clear();
   result->cliques_solved =
-      tree_.backSubstitute(replaced,
+      tree_.backSubstitute(raw,
                            dogleg ? options_.dogleg.wildfire_threshold : options_.wildfire_threshold,
                            &newton, dogleg ? nullptr : &changed);
   // θ ⊞ δ moved where δ was re-solved; that includes every key whose θ moved or is new, since
