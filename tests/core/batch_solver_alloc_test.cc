@@ -15,15 +15,29 @@
 #include "datasets/g2o/g2o_reader.h"
 #include "datasets/synthetic/sphere_pose_graph.h"
 
-#ifdef __GLIBC__
-extern "C" void* __libc_malloc(std::size_t size);
-extern "C" void* __libc_calloc(std::size_t count, std::size_t size);
-extern "C" void* __libc_realloc(void* p, std::size_t size);
+// A sanitizer's runtime (ASan, TSan) owns malloc itself: replacing it there breaks the
+// runtime's start-up, so the count is only taken in a plain glibc build.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define CANOPY_SANITIZER_MALLOC 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer) || \
+    __has_feature(memory_sanitizer)
+#define CANOPY_SANITIZER_MALLOC 1
+#endif
+#endif
+#if defined(__GLIBC__) && !defined(CANOPY_SANITIZER_MALLOC)
+#define CANOPY_COUNT_MALLOC 1
+#endif
 
 namespace {
 std::atomic<bool> g_counting{false};
 std::atomic<long> g_allocations{0};
 }  // namespace
+
+#ifdef CANOPY_COUNT_MALLOC
+extern "C" void* __libc_malloc(std::size_t size);
+extern "C" void* __libc_calloc(std::size_t count, std::size_t size);
+extern "C" void* __libc_realloc(void* p, std::size_t size);
 
 extern "C" void* malloc(std::size_t size) noexcept {
   if (g_counting) ++g_allocations;
@@ -58,8 +72,8 @@ long allocationsOfASolve(const FactorGraph& graph, const Values& initial, int it
 }
 
 TEST(BatchSolverAllocation, IterationsAfterTheFirstDoNotAllocate) {
-#ifndef __GLIBC__
-  GTEST_SKIP() << "counting allocations needs glibc's __libc_malloc";
+#ifndef CANOPY_COUNT_MALLOC
+  GTEST_SKIP() << "counting allocations needs glibc's __libc_malloc and no sanitizer's malloc";
 #else
   SpherePoseGraphOptions o;
   o.rings = 10;
