@@ -29,12 +29,12 @@
 #define CANOPY_COUNT_MALLOC 1
 #endif
 
+#ifdef CANOPY_COUNT_MALLOC
 namespace {
 std::atomic<bool> g_counting{false};
 std::atomic<long> g_allocations{0};
 }  // namespace
 
-#ifdef CANOPY_COUNT_MALLOC
 extern "C" void* __libc_malloc(std::size_t size);
 extern "C" void* __libc_calloc(std::size_t count, std::size_t size);
 extern "C" void* __libc_realloc(void* p, std::size_t size);
@@ -56,6 +56,7 @@ extern "C" void* realloc(void* p, std::size_t size) noexcept {
 namespace canopy {
 namespace {
 
+#ifdef CANOPY_COUNT_MALLOC
 long allocationsOfASolve(const FactorGraph& graph, const Values& initial, int iterations) {
   BatchOptions options;
   options.max_iterations = iterations;
@@ -70,6 +71,7 @@ long allocationsOfASolve(const FactorGraph& graph, const Values& initial, int it
   EXPECT_EQ(s.iterations, iterations) << s.toString();
   return g_allocations;
 }
+#endif
 
 TEST(BatchSolverAllocation, IterationsAfterTheFirstDoNotAllocate) {
 #ifndef CANOPY_COUNT_MALLOC
