@@ -122,6 +122,9 @@ int main(int argc, char** argv) {
   std::string name = "lissajous";
   std::string config_file, truth_file, imu_file;
   bool batch = false;
+  // A recorded IMU along a poses-only ground truth (TUM, e.g. MH_03): the simulator's biases
+  // are zero, not the recording's, so there is no bias reference to check against.
+  bool poses_only = false;
   int nees_every = 0;
   datasets::SimulatorConfig config;
   for (int a = 1; a < argc; a += 2) {
@@ -189,7 +192,8 @@ int main(int argc, char** argv) {
       if (!traj.isOk()) return fail(traj.status());
       sim = datasets::Simulator::create(std::move(traj).value(), config, seed, duration);
     } else {
-      sim = datasets::simulateRecording(truth_file, imu_file, config, seed, duration);
+      sim = datasets::simulateRecording(truth_file, imu_file, config, seed, duration,
+                                        &poses_only);
     }
   }
   if (!sim.isOk()) return fail(sim.status());
@@ -214,6 +218,7 @@ int main(int argc, char** argv) {
   std::filesystem::remove_all(dir, ec);
   if (!s.isOk()) return fail(s.status());
 
+  const bool biases = s->bias_samples > 0 && !poses_only;
   std::string reasons;
   for (std::size_t r = 1; r < s->keyframe_reasons.size(); ++r) {
     reasons += std::string(r > 1 ? ", \"" : "\"") +
@@ -237,8 +242,8 @@ int main(int argc, char** argv) {
       1e3 / s->latency_ms_mean, s->peak_rss_mb, s->start_rss_mb, s->heap_mb_after_warmup,
       s->heap_mb_end, s->ate_rmse_m, s->rot_rmse_deg, imu_file.empty() ? "simulated" : "recorded",
       s->has_batch ? s->batch_ate_rmse_m : -1.0, s->nees_samples > 0 ? s->nees_mean / 6.0 : -1.0,
-      s->nees_samples, s->bias_samples > 0 ? s->bias_acc_within_2sigma : -1.0,
-      s->bias_samples > 0 ? s->bias_gyro_within_2sigma : -1.0, s->keyframes / duration,
+      s->nees_samples, biases ? s->bias_acc_within_2sigma : -1.0,
+      biases ? s->bias_gyro_within_2sigma : -1.0, s->keyframes / duration,
       reasons.c_str());
   std::printf("{\"bench\": \"vio_phases_ms_p50\", %s}\n",
               vio::phaseJsonFields(s->phase_ms_p50).c_str());
