@@ -2,6 +2,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/QR>
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -85,6 +86,16 @@ void scatterAugmented(const std::vector<Run>& runs, int factor_cols, const Eigen
   (*W)(n, n) += I(factor_cols, factor_cols);
 }
 
+// The compact rows [r0, r1) of U_all that one SchurFactor's keys lie in (its keys follow the
+// clique's order, so they are one interval, with the rows of keys it does not touch between),
+// and where its positions start in ScatterWorkspace::schur_pos.
+struct SchurSpan {
+  int r0;
+  int r1;
+  int factor;
+  int pos_begin;
+};
+
 // Reused between calls (per thread): key positions, runs, a Jacobian factor's
 // information, and the stacked low-rank parts of the SchurFactors.
 struct ScatterWorkspace {
@@ -93,6 +104,8 @@ struct ScatterWorkspace {
   Eigen::MatrixXd work;
   std::vector<const SchurFactor*> schurs;
   std::vector<int> compact;  // by clique key: its row offset in U_all, or -1
+  std::vector<int> schur_pos;    // the clique positions of every SchurFactor's keys, in turn
+  std::vector<SchurSpan> spans;  // one per SchurFactor, ordered by first row
   Eigen::MatrixXd U_all;     // the U of every SchurFactor, side by side, compact rows
   Eigen::MatrixXd UUt;       // -U_all·U_allᵀ (lower triangle)
 };
@@ -112,20 +125,34 @@ void addSchurDiagonal(const CliqueLayout& layout, const SchurFactor& sf,
   (*W)(n, n) += sf.c();
 }
 
-// The low-rank parts of all the clique's SchurFactors at once: -Σ_f U_f·U_fᵀ = -U·Uᵀ with U
-// their U_f side by side, on the compact rows of the clique keys that some SchurFactor
-// touches (plus the gradient row). One symmetric rank-3m update (Eigen's blocked kernel)
-// instead of a small 6x3·3x6 product per pair of keys per factor; then its blocks are
-// added to W by runs of keys consecutive both in U and in the clique.
+// The low-rank parts of all the clique's SchurFactors: -Σ_f U_f·U_fᵀ, on the compact rows of
+// the clique keys that some SchurFactor touches (plus the gradient row). A factor's U_f is
+// non-zero only on the rows of its own keys, an interval of the compact rows: a track's
+// poses are consecutive keyframes, and with tracks that live through the window they start
+// at different keyframes. So the factors are grouped by first row, and each group is one
+// symmetric rank-3m update (Eigen's blocked kernel) on its rows only, [r0, r1) and the gradient
+// row, instead of one update of all rows by all factors, whose flops on the zero rows of the
+// younger tracks were most of it. Then the blocks of -U·Uᵀ are added to W by runs of keys
+// consecutive both in U and in the clique.
 template <class M>
 void addSchurLowRank(const CliqueLayout& layout, ScatterWorkspace* ws, M* W) {
   const int n = static_cast<int>(W->rows()) - 1;
   const int num_keys = static_cast<int>(layout.keys.size());
   std::vector<int>& compact = ws->compact;
   compact.assign(num_keys, -1);
-  for (const SchurFactor* sf : ws->schurs) {
-    positionsOf(layout, sf->keys(), &ws->pos);
-    for (int p : ws->pos) compact[p] = 0;
+  ws->schur_pos.clear();
+  ws->spans.clear();
+  for (std::size_t f = 0; f < ws->schurs.size(); ++f) {
+    positionsOf(layout, ws->schurs[f]->keys(), &ws->pos);
+    // r0, r1 hold the first and last clique positions until the compact rows are known.
+    SchurSpan span{num_keys, -1, static_cast<int>(f), static_cast<int>(ws->schur_pos.size())};
+    for (int p : ws->pos) {
+      compact[p] = 0;
+      span.r0 = std::min(span.r0, p);
+      span.r1 = std::max(span.r1, p);
+      ws->schur_pos.push_back(p);
+    }
+    ws->spans.push_back(span);
   }
   int rows = 0;
   for (int k = 0; k < num_keys; ++k) {
@@ -133,19 +160,48 @@ void addSchurLowRank(const CliqueLayout& layout, ScatterWorkspace* ws, M* W) {
     compact[k] = rows;
     rows += layout.offsets[k + 1] - layout.offsets[k];
   }
-  const int cols = SchurFactor::kRank * static_cast<int>(ws->schurs.size());
-  ws->U_all.setZero(rows + 1, cols);
-  for (std::size_t f = 0; f < ws->schurs.size(); ++f) {
-    const SchurFactor& sf = *ws->schurs[f];
-    positionsOf(layout, sf.keys(), &ws->pos);
-    const int c = SchurFactor::kRank * static_cast<int>(f);
-    for (int i = 0; i < sf.numKeys(); ++i) {
-      ws->U_all.block(compact[ws->pos[i]], c, sf.dim(i), SchurFactor::kRank) = sf.U(i);
+  for (SchurSpan& span : ws->spans) {
+    if (span.r1 < 0) {  // a factor without keys (a degenerate one): only its constant term
+      span.r0 = span.r1 = 0;
+      continue;
     }
-    ws->U_all.block(rows, c, 1, SchurFactor::kRank) = sf.ub();
+    const int last = span.r1;
+    span.r0 = compact[span.r0];
+    span.r1 = compact[last] + layout.offsets[last + 1] - layout.offsets[last];
   }
+  // By end row, ties by factor: a fixed order, so the sums are the same on every run.
+  std::sort(ws->spans.begin(), ws->spans.end(), [](const SchurSpan& a, const SchurSpan& b) {
+    return a.r1 != b.r1 ? a.r1 < b.r1 : a.factor < b.factor;
+  });
+  constexpr int kRank = SchurFactor::kRank;
+  // Columns in span order. Only the rows of a factor's group are written (zeros where it has
+  // no key) and read; the rest of U_all keeps whatever it held.
+  ws->U_all.resize(rows + 1, kRank * static_cast<int>(ws->spans.size()));
   ws->UUt.setZero(rows + 1, rows + 1);
-  ws->UUt.selfadjointView<Eigen::Lower>().rankUpdate(ws->U_all, -1.0);
+  const int num_spans = static_cast<int>(ws->spans.size());
+  for (int g = 0; g < num_spans;) {
+    const int r1 = ws->spans[g].r1;
+    int r0 = ws->spans[g].r0;
+    int e = g;
+    for (; e < num_spans && ws->spans[e].r1 == r1; ++e) r0 = std::min(r0, ws->spans[e].r0);
+    const int m = r1 - r0;
+    for (int s = g; s < e; ++s) {
+      const SchurSpan& span = ws->spans[s];
+      const SchurFactor& sf = *ws->schurs[span.factor];
+      const int c = kRank * s;
+      ws->U_all.block(r0, c, m, kRank).setZero();
+      for (int i = 0; i < sf.numKeys(); ++i) {
+        ws->U_all.block(compact[ws->schur_pos[span.pos_begin + i]], c, sf.dim(i), kRank) = sf.U(i);
+      }
+      ws->U_all.block(rows, c, 1, kRank) = sf.ub();
+    }
+    const auto top = ws->U_all.block(r0, kRank * g, m, kRank * (e - g));
+    const auto ub = ws->U_all.block(rows, kRank * g, 1, kRank * (e - g));
+    ws->UUt.block(r0, r0, m, m).template selfadjointView<Eigen::Lower>().rankUpdate(top, -1.0);
+    ws->UUt.block(rows, r0, 1, m).noalias() -= ub * top.transpose();
+    ws->UUt(rows, rows) -= ub.squaredNorm();
+    g = e;
+  }
   // Runs of touched keys that are consecutive in the clique: compact and clique offsets
   // then advance together.
   ws->runs.clear();
