@@ -232,6 +232,7 @@ int main(int argc, char** argv) {
       "\"keyframe_ms_p95\": %.3f, \"keyframe_ms_p99\": %.3f, \"keyframe_ms_max\": %.3f, "
       "\"keyframes_per_s\": %.1f, \"peak_rss_mb\": %.1f, \"start_rss_mb\": %.1f, "
       "\"heap_mb_after_warmup\": %.2f, \"heap_mb_end\": %.2f, \"ate_rmse_m\": %.4f, "
+      "\"smoothed_ate_rmse_m\": %.4f, "
       "\"rot_rmse_deg\": %.3f, \"imu\": \"%s\", \"batch_ate_rmse_m\": %.4f, "
       "\"pose_nees_per_dof\": %.3f, \"nees_samples\": %d, \"bias_acc_within_2sigma\": %.3f, "
       "\"bias_gyro_within_2sigma\": %.3f, \"keyframes_per_data_s\": %.3f, "
@@ -240,7 +241,7 @@ int main(int argc, char** argv) {
       s->keyframes, s->mean_smart_factors, s->mean_landmarks, stats->meanObservationsPerFrame(),
       s->latency_ms_p50, s->latency_ms_p95, s->latency_ms_p99, s->latency_ms_max,
       1e3 / s->latency_ms_mean, s->peak_rss_mb, s->start_rss_mb, s->heap_mb_after_warmup,
-      s->heap_mb_end, s->ate_rmse_m, s->rot_rmse_deg, imu_file.empty() ? "simulated" : "recorded",
+      s->heap_mb_end, s->ate_rmse_m, s->smoothed_ate_rmse_m, s->rot_rmse_deg, imu_file.empty() ? "simulated" : "recorded",
       s->has_batch ? s->batch_ate_rmse_m : -1.0, s->nees_samples > 0 ? s->nees_mean / 6.0 : -1.0,
       s->nees_samples, biases ? s->bias_acc_within_2sigma : -1.0,
       biases ? s->bias_gyro_within_2sigma : -1.0, s->keyframes / duration,

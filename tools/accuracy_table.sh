@@ -9,9 +9,13 @@
 # (../shared/data/euroc_real_imu/, six of the eight sequences), in batch mode: the fixed-lag
 # estimate per keyframe and the batch optimum of the same factors, the pose NEES and the bias
 # check every 5th keyframe. One row per run:
-#   | sequence | IMU | config | keyframes | ATE fixed-lag / batch m | ratio | NEES/dof |
-#     biases within 2σ (acc / gyro) | p50 / p99 ms |
-# then per config the mean ratio, the worst ratio and the mean NEES/dof. The bench's JSON lines
+#   | sequence | IMU | config | keyframes | ATE fixed-lag / smoothed / batch m | ratio | smoothed
+#     ratio | NEES/dof | biases within 2σ (acc / gyro) | p50 / p99 ms |
+# where fixed-lag is each keyframe's estimate when it was new (what a front end gets) and
+# smoothed its last one before it left the window: the gap between the two is what the
+# future measurements in the window add, the gap between smoothed and batch is what the
+# fixed-lag approximation (marginalization, linearization points) loses.
+# then per config the mean and worst ratios and the mean NEES/dof. The bench's JSON lines
 # are kept in OUT/<sequence>.<imu>.<name>.json.
 #
 #   tools/accuracy_table.sh [--build-dir DIR] [--data DIR] [--duration S] [--seed N]
@@ -99,10 +103,10 @@ mkdir -p "$out"
 # field JSON_LINE NAME: the value of one top-level field of a flat JSON line.
 field() { sed -n "s/.*\"$2\": *\([^,}]*\).*/\1/p" <<<"$1" | tr -d '"'; }
 
-echo "| sequence | IMU | config | keyframes | ATE fixed-lag / batch m | ratio | NEES/dof | biases within 2σ (acc / gyro) | p50 / p99 ms |"
-echo "|---|---|---|---|---|---|---|---|---|"
+echo "| sequence | IMU | config | keyframes | ATE fixed-lag / smoothed / batch m | ratio | smoothed ratio | NEES/dof | biases within 2σ (acc / gyro) | p50 / p99 ms |"
+echo "|---|---|---|---|---|---|---|---|---|---|"
 failed=0
-declare -A sum_ratio sum_nees worst n_runs
+declare -A sum_ratio sum_sratio sum_nees worst n_runs
 for s in $sequences; do
   truth="$(truth_of "$s")" || { echo "accuracy_table.sh: no ground truth for $s in $data_dir" >&2; failed=1; continue; }
   imu_args=()
@@ -117,35 +121,39 @@ for s in $sequences; do
           --seed "$seed" --mode batch --nees-every 5)
     [[ -n "$track_length" ]] && args+=(--max-track-length "$track_length")
     if ! "$bench" "${args[@]}" >"$json" 2>"$json.err"; then
-      echo "| $s | $imu | $name | failed: $(tail -n 1 "$json.err") | | | | | |"
+      echo "| $s | $imu | $name | failed: $(tail -n 1 "$json.err") | | | | | | |"
       failed=1
       continue
     fi
     line="$(grep '"bench": "vio_replay"' "$json" | tail -n 1)"
     kf="$(field "$line" keyframes)" fl="$(field "$line" ate_rmse_m)" bt="$(field "$line" batch_ate_rmse_m)"
+    sm="$(field "$line" smoothed_ate_rmse_m)"
     nees="$(field "$line" pose_nees_per_dof)"
     ba="$(field "$line" bias_acc_within_2sigma)" bg="$(field "$line" bias_gyro_within_2sigma)"
     p50="$(field "$line" keyframe_ms_p50)" p99="$(field "$line" keyframe_ms_p99)"
     ratio="$(awk -v a="$fl" -v b="$bt" 'BEGIN { printf "%.2f", (b > 0 ? a / b : 0) }')"
+    sratio="$(awk -v a="$sm" -v b="$bt" 'BEGIN { printf "%.2f", (b > 0 ? a / b : 0) }')"
     # (the bench says -1 where there is no bias reference: a poses-only ground truth)
     biases="$(awk -v a="$ba" -v g="$bg" 'BEGIN { if (a < 0) print "no reference"; else printf "%.2f / %.2f", a, g }')"
-    printf '| %s | %s | %s | %s | %.4f / %.4f | %s | %.2f | %s | %.1f / %.1f |\n' \
-      "$s" "$imu" "$name" "$kf" "$fl" "$bt" "$ratio" "$nees" "$biases" "$p50" "$p99"
+    printf '| %s | %s | %s | %s | %.4f / %.4f / %.4f | %s | %s | %.2f | %s | %.1f / %.1f |\n' \
+      "$s" "$imu" "$name" "$kf" "$fl" "$sm" "$bt" "$ratio" "$sratio" "$nees" "$biases" "$p50" "$p99"
     sum_ratio[$name]="$(awk -v a="${sum_ratio[$name]:-0}" -v r="$ratio" 'BEGIN { print a + r }')"
+    sum_sratio[$name]="$(awk -v a="${sum_sratio[$name]:-0}" -v r="$sratio" 'BEGIN { print a + r }')"
     sum_nees[$name]="$(awk -v a="${sum_nees[$name]:-0}" -v r="$nees" 'BEGIN { print a + r }')"
     worst[$name]="$(awk -v a="${worst[$name]:-0}" -v r="$ratio" 'BEGIN { print (r > a ? r : a) }')"
     n_runs[$name]=$(( ${n_runs[$name]:-0} + 1 ))
   done
 done
 echo
-echo "| config | runs | mean ratio | worst ratio | mean NEES/dof |"
-echo "|---|---|---|---|---|"
+echo "| config | runs | mean ratio | worst ratio | mean smoothed ratio | mean NEES/dof |"
+echo "|---|---|---|---|---|---|"
 for c in "${configs[@]}"; do
   name="${c%%=*}"
   n="${n_runs[$name]:-0}"
-  [[ "$n" -gt 0 ]] || { echo "| $name | 0 | | | |"; continue; }
+  [[ "$n" -gt 0 ]] || { echo "| $name | 0 | | | | |"; continue; }
   awk -v name="$name" -v n="$n" -v r="${sum_ratio[$name]}" -v w="${worst[$name]}" \
-      -v e="${sum_nees[$name]}" 'BEGIN { printf "| %s | %d | %.3f | %.2f | %.2f |\n", name, n, r / n, w, e / n }'
+      -v sr="${sum_sratio[$name]}" -v e="${sum_nees[$name]}" \
+      'BEGIN { printf "| %s | %d | %.3f | %.2f | %.3f | %.2f |\n", name, n, r / n, w, sr / n, e / n }'
 done
 echo
 echo "(JSON lines in $out)"
