@@ -16,13 +16,16 @@
 //
 //   canopy_bench_vio [--duration S] [--seed N] [--trajectory NAME] [--config FILE]
 //                    [--max-track-length N] [--groundtruth FILE [--imu FILE]]
-//                    [--mode fixed-lag|batch] [--nees-every N]
+//                    [--mode fixed-lag|batch] [--nees-every N] [--window config|full]
 // --max-track-length sets the simulator's SimulatorConfig::max_track_length_frames (0: tracks
 // live until lost or out of view, as real front-end tracks do; default 40).
 // --groundtruth simulates along a recorded trajectory (EuRoC state csv or TUM) instead of the
 // procedural one, --imu with the recorded IMU of that recording (Simulator::createRecorded)
 // instead of a simulated one; --mode batch also solves the batch optimum of the same factors
 // (batch_ate_rmse_m), --nees-every the pose NEES and the bias check (vio/tools/replay.h).
+// --window full keeps every keyframe in the window (no marginalization: iSAM2 on all factors
+// so far), so that the per-keyframe estimate is the causal optimum that the fixed-lag one
+// approximates, and its final (smoothed) estimate the batch optimum.
 #include <algorithm>
 #include <atomic>
 #include <cstdio>
@@ -126,6 +129,7 @@ int main(int argc, char** argv) {
   // are zero, not the recording's, so there is no bias reference to check against.
   bool poses_only = false;
   int nees_every = 0;
+  bool full_window = false;
   datasets::SimulatorConfig config;
   for (int a = 1; a < argc; a += 2) {
     if (a + 1 >= argc) {
@@ -158,6 +162,11 @@ int main(int argc, char** argv) {
       const Expected<std::int64_t> n = parseInteger(argv[a + 1], argv[a], 0, 1000000);
       if (!n.isOk()) return badUsage(n.status());
       nees_every = static_cast<int>(*n);
+    } else if (std::strcmp(argv[a], "--window") == 0) {
+      if (std::strcmp(argv[a + 1], "full") != 0 && std::strcmp(argv[a + 1], "config") != 0) {
+        return badUsage(Status(StatusCode::kInvalidArgument, "--window: config or full"));
+      }
+      full_window = std::strcmp(argv[a + 1], "full") == 0;
     } else if (std::strcmp(argv[a], "--max-track-length") == 0) {
       const Expected<std::int64_t> n = parseInteger(argv[a + 1], argv[a], 0, 1000000);
       if (!n.isOk()) return badUsage(n.status());
@@ -204,6 +213,18 @@ int main(int argc, char** argv) {
   vio::ReplayOptions options;
   options.dataset = dir;
   options.config = config_file;
+  vio::BackendParams params;
+  if (full_window) {
+    if (!config_file.empty()) {
+      Expected<vio::BackendParams> loaded = vio::loadBackendParams(config_file);
+      if (!loaded.isOk()) return fail(loaded.status());
+      params = *loaded;
+    }
+    // Longer than the sequence (not infinite: the smart factors reserve views for a window).
+    params.lag_s = duration + 1.0;
+    params.lag_keyframes = 0;
+    options.params = &params;
+  }
   options.preload = true;
   options.batch = batch;
   options.nees_every_n = nees_every;

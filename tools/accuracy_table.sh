@@ -20,7 +20,8 @@
 #
 #   tools/accuracy_table.sh [--build-dir DIR] [--data DIR] [--duration S] [--seed N]
 #                           [--imu simulated|recorded] [--sequences "V1_02 V2_01 ..."]
-#                           [--max-track-length N] [--out DIR] NAME=CONFIG...
+#                           [--max-track-length N] [--window config|full] [--out DIR]
+#                           NAME=CONFIG...
 #     --build-dir DIR   tree holding bin/canopy_bench_vio (default build/release)
 #     --data DIR        the shared data (default ../shared/data beside the repo)
 #     --duration S      seconds of each sequence from its first frame (default 30)
@@ -29,6 +30,8 @@
 #                       real IMU, e.g. config/backend/euroc_real.yaml)
 #     --sequences LIST  default: all eight (simulated) or the six with a recording (recorded)
 #     --max-track-length N  the simulator's track length limit (0: tracks live while visible)
+#     --window full     every keyframe stays in the window (no marginalization): the online
+#                       estimate is then the causal optimum the fixed-lag one approximates
 #     --out DIR         where the JSON lines go (default a fresh temporary directory)
 # Latency figures move with the machine's load; the accuracy figures do not.
 # Exit status: 0 when every run succeeded, 1 when one failed (its row says so), 2 on bad usage.
@@ -42,6 +45,7 @@ seed=1
 imu=simulated
 sequences=""
 track_length=""
+window=config
 out=""
 configs=()
 
@@ -59,6 +63,7 @@ while [[ $# -gt 0 ]]; do
     --imu) imu="${2:?}"; shift 2 ;;
     --sequences) sequences="${2:?}"; shift 2 ;;
     --max-track-length) track_length="${2:?}"; shift 2 ;;
+    --window) window="${2:?}"; shift 2 ;;
     --out) out="${2:?}"; shift 2 ;;
     -h|--help) usage ;;
     -*) echo "accuracy_table.sh: unknown option $1" >&2; usage ;;
@@ -118,7 +123,7 @@ for s in $sequences; do
     name="${c%%=*}" cfg="${c#*=}"
     json="$out/$s.$imu.$name.json"
     args=(--groundtruth "$truth" "${imu_args[@]}" --config "$cfg" --duration "$duration"
-          --seed "$seed" --mode batch --nees-every 5)
+          --seed "$seed" --mode batch --nees-every 5 --window "$window")
     [[ -n "$track_length" ]] && args+=(--max-track-length "$track_length")
     if ! "$bench" "${args[@]}" >"$json" 2>"$json.err"; then
       echo "| $s | $imu | $name | failed: $(tail -n 1 "$json.err") | | | | | | |"
