@@ -40,6 +40,14 @@ if(TARGET vio_e2e_realimu_test)
   target_compile_definitions(vio_e2e_realimu_test PRIVATE
     CANOPY_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 endif()
+# The fixed-lag estimate against its causal twin, the same back end without marginalization
+# (issue 16: what the window loses, apart from what only later measurements could add).
+canopy_add_test(vio_e2e_causal_test SOURCES e2e_causal_test.cc LABELS vio e2e realdata
+                LIBS canopy_vio_replay canopy::datasets TIMEOUT 300)
+if(TARGET vio_e2e_causal_test)
+  target_compile_definitions(vio_e2e_causal_test PRIVATE
+    CANOPY_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
+endif()
 # canopy_imu_noise's estimator on simulated IMUs of known noise.
 canopy_add_test(vio_imu_noise_test SOURCES imu_noise_test.cc LABELS vio imu
                 LIBS canopy_vio_replay canopy::datasets TIMEOUT 120)
