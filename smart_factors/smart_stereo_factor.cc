@@ -62,9 +62,7 @@ const char* toString(SmartStereoFactor::State state) {
   return "unknown";
 }
 
-Expected<std::unique_ptr<SmartStereoFactor>> SmartStereoFactor::create(
-    const std::vector<StereoObservation>& observations, const StereoCamera& camera,
-    const SmartStereoParams& params) {
+Expected<NoiseModel> observationNoise(const SmartStereoParams& params) {
   Expected<NoiseModel> noise = NoiseModel::isotropic(3, params.pixel_sigma);
   if (!noise.isOk()) {
     return Status(StatusCode::kInvalidArgument,
@@ -77,6 +75,22 @@ Expected<std::unique_ptr<SmartStereoFactor>> SmartStereoFactor::create(
                     "SmartStereoFactor: robust loss: " + noise.status().message());
     }
   }
+  return noise;
+}
+
+StereoMeasurement usedMeasurement(const StereoMeasurement& z, double min_disparity) {
+  StereoMeasurement used = z;
+  if (isMono(z) || !(z[0] - z[1] >= min_disparity)) {
+    used[1] = std::numeric_limits<double>::quiet_NaN();
+  }
+  return used;
+}
+
+Expected<std::unique_ptr<SmartStereoFactor>> SmartStereoFactor::create(
+    const std::vector<StereoObservation>& observations, const StereoCamera& camera,
+    const SmartStereoParams& params) {
+  Expected<NoiseModel> noise = observationNoise(params);
+  if (!noise.isOk()) return noise.status();
   if (observations.empty()) {
     return Status(StatusCode::kInvalidArgument, "SmartStereoFactor: no observations");
   }
@@ -115,7 +129,7 @@ Status SmartStereoFactor::addObservation(const StereoObservation& observation) {
   saved_.valid = true;
   observations_.push_back(observation);
   appendKey(observation.pose);
-  z_.push_back(usedMeasurement(observation));
+  z_.push_back(usedMeasurement(observation.z, params_.triangulation.min_disparity));
   rows_ += isMono(z_.back()) ? 2 : 3;
   dims_.push_back(6);
   T_w_c_triangulated_.emplace_back();
@@ -183,19 +197,17 @@ SmartStereoFactor::SmartStereoFactor(const std::vector<StereoObservation>& obser
   T_w_c_triangulated_.reserve(capacity);
   saved_.T_w_c_triangulated.reserve(capacity);
   for (const StereoObservation& o : observations) {
-    z_.push_back(usedMeasurement(o));
+    z_.push_back(usedMeasurement(o.z, params_.triangulation.min_disparity));
     rows_ += isMono(z_.back()) ? 2 : 3;
   }
   T_w_c_triangulated_.resize(observations.size());
 }
 
-StereoMeasurement SmartStereoFactor::usedMeasurement(const StereoObservation& o) const {
-  StereoMeasurement z = o.z;
-  // The same rule as the triangulation: a right pixel of too small a disparity is unused.
-  if (isMono(z) || !(z[0] - z[1] >= params_.triangulation.min_disparity)) {
-    z[1] = std::numeric_limits<double>::quiet_NaN();
+void SmartStereoFactor::addProjectionFactors(Key landmark, FactorGraph* graph) const {
+  for (std::size_t i = 0; i < observations_.size(); ++i) {
+    graph->emplace<StereoProjectionFactor>(observations_[i].pose, landmark, z_[i], camera_,
+                                           noiseModel());
   }
-  return z;
 }
 
 SmartStereoFactor::Scratch& SmartStereoFactor::scratch(int views) {

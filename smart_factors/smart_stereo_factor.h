@@ -45,8 +45,10 @@
 
 #include "core/common/expected.h"
 #include "core/graph/factor.h"
+#include "core/graph/factor_graph.h"
 #include "core/graph/linearized_factor.h"
 #include "smart_factors/stereo_camera.h"
+#include "smart_factors/stereo_projection_factor.h"
 #include "smart_factors/triangulation.h"
 
 namespace canopy {
@@ -75,6 +77,14 @@ struct StereoObservation {
   Key pose;             // X(k): Pose3 T_w_b
   StereoMeasurement z;  // (u_left, u_right, v) [px], u_right NaN for mono
 };
+
+// The noise model of one observation under `params`: isotropic pixel_sigma on the three
+// pixels, with params.robust on the whitened error (kInvalidArgument, named, when either is
+// invalid). The smart factor's and that of the explicit-landmark factors standing for it.
+Expected<NoiseModel> observationNoise(const SmartStereoParams& params);
+// z with its right pixel unused (NaN) when it is missing or its disparity u_left - u_right is
+// below min_disparity: the triangulation's rule, applied to every use of the measurement.
+StereoMeasurement usedMeasurement(const StereoMeasurement& z, double min_disparity);
 
 class SmartStereoFactor final : public NonlinearFactor {
  public:
@@ -126,6 +136,13 @@ class SmartStereoFactor final : public NonlinearFactor {
   // naming the state and the keys, when the landmark is not usable at `values`.
   Expected<std::unique_ptr<LinearizedFactor>> freeze(const Values& values) const;
 
+  // The factor as the explicit-landmark problem it eliminates: one StereoProjectionFactor on
+  // (X(k_i), landmark) per observation, with the measurement, noise model and robust loss
+  // the factor uses, appended to *graph (for a landmark that outlives the window: its value
+  // is point() after a valid triangulation). The sum of their errors at (poses, point())
+  // is error() at the poses.
+  void addProjectionFactors(Key landmark, FactorGraph* graph) const;
+
   // Triangulates at `values` if needed (see the cache above) and returns the state.
   Expected<State> triangulate(const Values& values) const;
 
@@ -166,8 +183,6 @@ class SmartStereoFactor final : public NonlinearFactor {
   // when `observations` already has its pose.
   static Status checkObservation(const std::vector<StereoObservation>& observations,
                                  std::size_t count, const StereoObservation& o);
-  // o.z with the right pixel unused (NaN) by the triangulation's disparity rule.
-  StereoMeasurement usedMeasurement(const StereoObservation& o) const;
   void degenerateSchur(SchurFactor* out) const;
   void degenerateJacobian(JacobianFactor* out) const;
 

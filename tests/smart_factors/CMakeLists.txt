@@ -13,6 +13,8 @@ canopy_add_test(canopy_test_smart_factor_alloc SOURCES smart_factor_alloc_test.c
 if(TARGET canopy_test_smart_factor_alloc)  # not built when the labels leave it out
   target_compile_options(canopy_test_smart_factor_alloc PRIVATE -Wno-mismatched-new-delete)
 endif()
+canopy_add_test(canopy_test_stereo_projection_factor SOURCES stereo_projection_factor_test.cc
+                LABELS smart_factors unit LIBS canopy::smart_factors)
 canopy_add_test(canopy_test_freeze SOURCES freeze_test.cc
                 LABELS smart_factors unit LIBS canopy::smart_factors)
 canopy_add_test(canopy_test_smart_factors_realdata SOURCES smart_factors_realdata_test.cc

@@ -6,8 +6,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <map>
 #include <memory>
+#include <optional>
 #include <random>
 #include <sstream>
 #include <string>
@@ -180,6 +182,166 @@ TEST(SmartFactorsSmoother, SmartFactorsLeaveWithTheWindow) {
       }
     }
   }
+}
+
+// The landmark of SmartFactorsLeaveWithTheWindow kept through the window edge (issue 16 §1,
+// the back end's landmark_continuity): when a pose of its smart factor is about to leave,
+// the factor becomes the explicit landmark L(0) (SmartStereoFactor::addProjectionFactors, at
+// the factor's triangulation) in the same update that removes it; later observations are
+// projection factors on L(0), which is re-stamped with each. One landmark, as in the batch
+// reference: the smoother must agree with it to well under a millimetre (the split track
+// above is 1.1 cm from it), with only the marginals' linearization points between them.
+TEST(SmartFactorsSmoother, LandmarkThroughTheWindowEdgeEqualsOneLandmarkBatch) {
+  for (auto mode :
+       {SmartStereoParams::Linearization::kHessian, SmartStereoParams::Linearization::kJacobian}) {
+    SCOPED_TRACE(mode == SmartStereoParams::Linearization::kHessian ? "hessian" : "jacobian");
+    std::mt19937 rng(51);
+    constexpr int kN = 12;
+    const test::Scene scene = test::makeScene(rng, kN, 0.5);
+    const Values initial = test::poseValues(rng, scene, 0.01);
+    const NoiseModel odo_noise = NoiseModel::isotropic(6, 0.01).value();
+    std::vector<Pose3> odometry;
+    for (int k = 1; k < kN; ++k) {
+      odometry.push_back(Pose3::between(scene.T_w_b[k - 1], scene.T_w_b[k])
+                             .boxplus(test::randomVector<6>(rng, 0.005)));
+    }
+    SmartStereoParams params;
+    params.linearization = mode;
+    params.robust = RobustLoss::huber(2.0);
+    const NoiseModel pixel = observationNoise(params).value();
+
+    FixedLagSmootherOptions options;
+    options.lag_ns = 3 * kSecond;
+    options.isam2.relinearize_threshold = 1e-3;
+    options.isam2.relinearize_skip = 1;
+    // Relinearized freely: with fix_marginal_linearization L stays at its triangulation of
+    // the window edge (5 mm from the batch point here, and the poses 1.7 mm), the policy that
+    // issue 16 §2 replaces; this test is about the structure (one landmark), not that policy.
+    options.fix_marginal_linearization = false;
+    FixedLagSmoother smoother(options);
+    std::optional<FactorSlot> smart_slot;
+    bool converted = false;
+    for (int k = 0; k < kN; ++k) {
+      const std::int64_t t = k * kSecond;
+      KeyTimestamps stamp = {{X(k), t}};
+      FactorGraph new_factors;
+      Values new_values;
+      std::vector<FactorSlot> remove;
+      const std::vector<Key> leaving = smoother.keysLeaving(stamp);
+      const StereoObservation obs{X(k), scene.measured[k]};
+      if (converted) {
+        new_factors.emplace<StereoProjectionFactor>(X(k), L(0), scene.measured[k], scene.camera,
+                                                    pixel);
+        stamp[L(0)] = t;
+      } else if (smart_slot) {
+        const auto* f = static_cast<const SmartStereoFactor*>(smoother.factors().at(*smart_slot));
+        const bool at_edge = std::any_of(f->keys().begin(), f->keys().end(), [&](Key key) {
+          return std::count(leaving.begin(), leaving.end(), key) > 0;
+        });
+        if (at_edge) {
+          ASSERT_EQ(f->triangulate(smoother.estimate()).value(), SmartStereoFactor::State::kValid);
+          ASSERT_TRUE(new_values.insert(L(0), f->point()).isOk());
+          f->addProjectionFactors(L(0), &new_factors);
+          new_factors.emplace<StereoProjectionFactor>(X(k), L(0), scene.measured[k], scene.camera,
+                                                      pixel);
+          stamp[L(0)] = t;
+          remove.push_back(*smart_slot);
+          converted = true;
+        } else {
+          new_factors.add(f->withObservation(obs).value());
+          remove.push_back(*smart_slot);
+        }
+      } else {
+        new_factors.add(SmartStereoFactor::create({obs}, scene.camera, params).value());
+      }
+      const bool smart_added = !converted;
+      if (k == 0) {
+        new_factors.emplace<PriorFactor<Pose3>>(X(0), initial.at<Pose3>(X(0)), odo_noise);
+      } else {
+        new_factors.emplace<BetweenFactor<Pose3>>(X(k - 1), X(k), odometry[k - 1], odo_noise);
+      }
+      Pose3 predicted = initial.at<Pose3>(X(0));
+      if (k > 0) predicted = smoother.estimate().at<Pose3>(X(k - 1)) * odometry[k - 1];
+      ASSERT_TRUE(new_values.insert(X(k), predicted).isOk());
+      const FixedLagResult r = smoother.update(std::move(new_factors), new_values, stamp, remove);
+      ASSERT_TRUE(r.status.isOk()) << "keyframe " << k << ": " << r.status.toString();
+      EXPECT_FALSE(r.forced_leaves) << "keyframe " << k;
+      // No smart factor ever goes into the marginal: its pose leaves after the conversion.
+      EXPECT_TRUE(r.removed_factor_slots.empty() || converted) << "keyframe " << k;
+      if (smart_added) smart_slot = r.new_factor_slots[0];
+      EXPECT_EQ(std::count(r.marginalized_keys.begin(), r.marginalized_keys.end(), L(0)), 0);
+    }
+    ASSERT_TRUE(converted);
+    EXPECT_EQ(smoother.timestamps().at(L(0)), (kN - 1) * kSecond);
+
+    // The batch reference: the whole track on one explicit landmark.
+    FactorGraph batch;
+    Values batch_values = initial;
+    batch.emplace<PriorFactor<Pose3>>(X(0), initial.at<Pose3>(X(0)), odo_noise);
+    const Eigen::Vector3d p0 = scene.landmark + Eigen::Vector3d(0.05, -0.05, 0.1);
+    ASSERT_TRUE(batch_values.insert(L(0), p0).isOk());
+    for (int k = 0; k < kN; ++k) {
+      if (k > 0) batch.emplace<BetweenFactor<Pose3>>(X(k - 1), X(k), odometry[k - 1], odo_noise);
+      batch.emplace<StereoProjectionFactor>(X(k), L(0), scene.measured[k], scene.camera, pixel);
+    }
+    BatchOptions bo;
+    bo.relative_error_tol = 1e-12;
+    bo.absolute_error_tol = 1e-12;
+    const BatchSummary bs = optimizeBatch(batch, bo, &batch_values);
+    ASSERT_TRUE(bs.status.isOk()) << bs.toString();
+    const Values& estimate = smoother.estimate();
+    double max_dt = 0.0, max_dR = 0.0;
+    for (int k = kN - 4; k < kN; ++k) {
+      const Pose3& a = estimate.at<Pose3>(X(k));
+      const Pose3& b = batch_values.at<Pose3>(X(k));
+      max_dt = std::max(max_dt, (a.translation() - b.translation()).norm());
+      max_dR = std::max(max_dR, a.rotation().boxminus(b.rotation()).norm());
+    }
+    const double dl =
+        (estimate.at<Eigen::Vector3d>(L(0)) - batch_values.at<Eigen::Vector3d>(L(0))).norm();
+    std::printf(
+        "{\"test\": \"landmark_continuity\", \"mode\": \"%s\", \"max_translation_diff_m\": "
+        "%.3g, \"max_rotation_diff_rad\": %.3g, \"landmark_diff_m\": %.3g}\n",
+        mode == SmartStereoParams::Linearization::kHessian ? "hessian" : "jacobian", max_dt,
+        max_dR, dl);
+    EXPECT_LT(max_dt, 1e-3);
+    EXPECT_LT(max_dR, 5e-4);
+    EXPECT_LT(dl, 1e-3);
+  }
+}
+
+// A smart factor's projection factors are its explicit-landmark problem: at the triangulated
+// point their errors sum to the factor's error (same measurement rule, noise and robust
+// loss), mono and small-disparity observations included.
+TEST(SmartFactorsSmoother, ProjectionFactorsSumToTheSmartFactorError) {
+  std::mt19937 rng(54);
+  const test::Scene scene = test::makeScene(rng, 6, 0.5);
+  std::vector<StereoObservation> obs;
+  for (int k = 0; k < 6; ++k) obs.push_back({X(k), scene.measured[k]});
+  obs[1].z[1] = std::numeric_limits<double>::quiet_NaN();  // mono
+  obs[2].z[1] = obs[2].z[0] - 0.2;                         // below min_disparity: used as mono
+  obs[3].z += Eigen::Vector3d(3.0, 3.0, -2.0);             // in the Huber tail
+  SmartStereoParams params;
+  params.robust = RobustLoss::huber(1.0);
+  const auto f = SmartStereoFactor::create(obs, scene.camera, params).value();
+  const Values poses = test::poseValues(rng, scene, 0.002);
+  ASSERT_EQ(f->triangulate(poses).value(), SmartStereoFactor::State::kValid);
+  double smart_error = 0.0;
+  ASSERT_TRUE(f->error(poses, &smart_error).isOk());
+  FactorGraph g;
+  f->addProjectionFactors(L(7), &g);
+  ASSERT_EQ(g.size(), obs.size());
+  Values values = poses;
+  ASSERT_TRUE(values.insert(L(7), f->point()).isOk());
+  double sum = 0.0;
+  for (FactorSlot s = 0; s < g.numSlots(); ++s) {
+    EXPECT_EQ(g.at(s)->keys(), (std::vector<Key>{obs[s].pose, L(7)}));
+    double e = 0.0;
+    ASSERT_TRUE(g.at(s)->error(values, &e).isOk());
+    sum += e;
+  }
+  EXPECT_GT(smart_error, 1.0);  // the Huber tail is reached
+  EXPECT_NEAR(sum, smart_error, 1e-12 * smart_error);
 }
 
 // GTSAM #595 (InconsistentEliminationRequested from Marginals after smart factors without
