@@ -3,6 +3,8 @@
 // full-batch solution of the whole history, and a dense Schur-complement window reference.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdio>
 #include <random>
 
 #include "tests/smoother/fixed_lag_drivers.h"
@@ -15,6 +17,73 @@ TEST(FixedLagLinear, ChainEqualsFullHistoryCholesky) {
 }
 
 TEST(FixedLagLinear, ChainEqualsFullHistoryQr) { runChain(4, 40, 8, Factorization::kQr, true, 2); }
+
+// Landmarks that outlive the window (issue 16 §1, a back end's landmark_continuity): each
+// landmark l(j) is observed by every keyframe of its life (2 to 20 keyframes, the window is
+// 6) through a 3-row linear factor on (x(k), l(j)), and is re-stamped with its newest
+// observation, so the smoother keeps it while it is observed and marginalizes it with the
+// last keyframe that saw it. Linear, so marginalization is exact: after every update the
+// window must equal the full-history batch solution with every landmark a variable. The
+// re-stamps move a landmark from the previous keyframe's time group to the newest one, and
+// must never force the leaving keys into the re-eliminated top (forced_leaves); an update
+// that relinearizes nothing re-eliminates only the two newest time groups.
+TEST(FixedLagLinear, RestampedLandmarksThroughTheWindowEqualFullHistory) {
+  std::mt19937 rng(16);
+  constexpr int kDim = 3, kKeyframes = 60, kWindow = 6;
+  SmootherTwin twin((kWindow - 1) * 100 * kMs, /*keep_full_history=*/true);
+  struct Landmark {
+    int id, last;  // observed by keyframes up to `last`
+  };
+  std::vector<Landmark> live;
+  int next_id = 0, restamps = 0, max_reeliminated = 0, landmarks_marginalized = 0;
+  for (int k = 0; k < kKeyframes; ++k) {
+    const std::int64_t t = k * 100 * kMs;
+    Factors f;
+    std::vector<SmootherTwin::NewKey> new_keys = {{x(k), kDim, true, t}};
+    KeyTimestamps restamp;
+    f.push_back(k == 0 ? randomPrior(rng, x(0), kDim) : randomBetween(rng, x(k - 1), x(k), kDim));
+    for (int n = 0; n < 2; ++n) {
+      const int life = 2 + static_cast<int>(rng() % 19);
+      live.push_back({next_id, k + life - 1});
+      new_keys.push_back({Key('l', next_id++), kDim, true, t});
+      f.push_back(randomLinearFactor(rng, {x(k), Key('l', live.back().id)}, {kDim, kDim}, 3));
+    }
+    for (const Landmark& m : live) {
+      const Key l('l', m.id);
+      if (m.last < k || std::any_of(new_keys.begin(), new_keys.end(),
+                                    [&](const SmootherTwin::NewKey& n) { return n.key == l; })) {
+        continue;
+      }
+      f.push_back(randomLinearFactor(rng, {x(k), l}, {kDim, kDim}, 3));
+      restamp[l] = t;
+      ++restamps;
+    }
+    // The previous keyframe's time group: x(k-1) and the landmarks it saw last.
+    int previous_group = 0;
+    for (const auto& [key, stamp] : twin.smoother().timestamps()) {
+      previous_group += stamp == t - 100 * kMs;
+    }
+    const int new_group = static_cast<int>(new_keys.size());
+    const FixedLagResult r = twin.update(std::move(f), new_keys, {}, restamp);
+    ASSERT_TRUE(r.status.isOk()) << "keyframe " << k << ": " << r.status.toString();
+    EXPECT_FALSE(r.forced_leaves) << "keyframe " << k;
+    if (r.isam2.variables_relinearized == 0) {  // (every relinearize_skip-th update relinearizes)
+      EXPECT_LE(r.isam2.variables_reeliminated, previous_group + new_group) << "keyframe " << k;
+    }
+    twin.check();
+    if (::testing::Test::HasFailure()) FAIL() << "at keyframe " << k;
+    for (Key m : r.marginalized_keys) landmarks_marginalized += m.chr() == 'l';
+    if (k >= kWindow) max_reeliminated = std::max(max_reeliminated, r.isam2.variables_reeliminated);
+    live.erase(std::remove_if(live.begin(), live.end(),
+                              [&](const Landmark& m) { return m.last < k - kWindow; }),
+               live.end());
+  }
+  EXPECT_GT(restamps, 2 * kKeyframes);
+  EXPECT_GT(landmarks_marginalized, kKeyframes);
+  std::printf("{\"test\": \"restamped_landmarks\", \"restamps\": %d, "
+              "\"landmarks_marginalized\": %d, \"max_variables_reeliminated\": %d}\n",
+              restamps, landmarks_marginalized, max_reeliminated);
+}
 
 TEST(FixedLagLinear, FuzzShort) {
   for (std::uint32_t seed = 1; seed <= 4; ++seed) {
