@@ -49,6 +49,11 @@ smart_factors:
   retriangulation_threshold: 1.0e-5
   prediction_gate_px: 6.0     # an observation this far from its landmark projected at the
                               # IMU-predicted pose is not added (a wrong association)
+  # A track still observed when its smart factor reaches the window edge becomes an explicit
+  # landmark L(track) (stereo projection factors, marginalized with its newest observation):
+  # one landmark per track however long it lives. false: the factor leaves with its oldest
+  # pose and the track restarts as a new smart factor.
+  landmark_continuity: true
 
 smoother:
   # iSAM2 fluid relinearization thresholds per state kind (x: rotation rad / translation m).

@@ -51,6 +51,7 @@ TEST(BackendParams, DefaultsFileEqualsBuiltInDefaults) {
   CANOPY_SAME(min_disparity_px);
   CANOPY_SAME(retriangulation_threshold);
   CANOPY_SAME(prediction_gate_px);
+  CANOPY_SAME(landmark_continuity);
   CANOPY_SAME(relin_rotation);
   CANOPY_SAME(relin_translation);
   CANOPY_SAME(relin_velocity);

@@ -9,9 +9,14 @@
 #include <cmath>
 #include <functional>
 #include <limits>
+#include <map>
+#include <sstream>
+#include <string>
+#include <unordered_map>
 #include <unordered_set>
 
 #include "core/batch/batch_solver.h"
+#include "smart_factors/stereo_projection_factor.h"
 #include "tests/vio/sim_driver.h"
 
 namespace canopy::vio {
@@ -202,6 +207,85 @@ TEST(Backend, WindowHoldsNoSmartFactorOnMarginalizedPoses) {
     ASSERT_LE(poses, 6);
   }
   EXPECT_GT(b->numKeyframes(), 20u);
+}
+
+// Tracks that outlive the window (no track length limit: a track lives 5 s on average, the
+// window is 2 s) with landmark_continuity on and off, on the same simulated sequence. On:
+// smart factors reaching the window edge become landmarks L(track), which are observed,
+// stamped with the time of their oldest observing pose in the window (re-stamped as those
+// leave), and marginalized with their newest observation; no observed track restarts as a
+// new smart factor; the state stays finite and the ATE is no worse than off. Off: the
+// tracks restart at the edge and no landmark exists.
+TEST(Backend, LandmarkContinuityKeepsOneLandmarkPerLongTrack) {
+  struct Totals {
+    int new_landmarks = 0, observations = 0, marginalized = 0, restarted = 0, max_live = 0;
+    int restamps = 0;
+    std::unordered_map<Key, std::int64_t> stamps;
+  };
+  auto run = [](bool continuity, Totals* totals) {
+    datasets::SimulatorConfig config;
+    config.max_track_length_frames = 0;
+    datasets::Simulator sim =
+        datasets::Simulator::create(test::proceduralWithStill("lissajous", 12.0, 0.0), config, 21,
+                                    12.0)
+            .value();
+    BackendParams p = shortWindow();
+    p.landmark_continuity = continuity;
+    test::SimRunOptions o;
+    o.on_output = [totals](const Backend& b, const KeyframeOutput& out) {
+      const BackendStats& s = out.stats;
+      totals->new_landmarks += s.new_landmarks;
+      totals->observations += s.landmark_observations;
+      totals->marginalized += s.marginalized_landmarks;
+      totals->restarted += s.restarted_tracks;
+      totals->max_live = std::max(totals->max_live, s.explicit_landmarks);
+      const FixedLagSmoother& sm = b.smoother();
+      int landmarks = 0;
+      for (const auto& [key, t] : sm.timestamps()) {
+        if (key.chr() != L(0).chr()) continue;
+        ++landmarks;
+        EXPECT_TRUE(sm.estimate().at<Eigen::Vector3d>(key).allFinite()) << key;
+        // The stamp is that of the oldest pose with a projection factor on the landmark.
+        std::int64_t oldest = std::numeric_limits<std::int64_t>::max();
+        for (FactorSlot slot : sm.isam2().factorsOf(key)) {
+          const auto* f = dynamic_cast<const StereoProjectionFactor*>(sm.factors().at(slot));
+          if (f != nullptr) oldest = std::min(oldest, sm.timestamps().at(f->keys()[0]));
+        }
+        EXPECT_EQ(t, oldest) << key << " at keyframe " << out.index;
+        auto [it, is_new] = totals->stamps.try_emplace(key, t);
+        if (!is_new && it->second != t) ++totals->restamps;
+        it->second = t;
+      }
+      EXPECT_EQ(landmarks, s.explicit_landmarks) << "keyframe " << out.index;
+      EXPECT_TRUE(out.T_w_b.translation().allFinite() && out.v_w.allFinite());
+    };
+    return test::runSimulation(&sim, p, o);
+  };
+  Totals on, off;
+  const test::SimRun with = run(true, &on);
+  const test::SimRun without = run(false, &off);
+  ASSERT_GE(with.outputs.size(), 59u);
+  EXPECT_EQ(with.outputs.size(), without.outputs.size());
+  for (const KeyframeOutput& o : with.outputs) {
+    EXPECT_NE(o.keyframe_status, KeyframeStatus::kFailed) << o.index;
+  }
+  EXPECT_GT(on.new_landmarks, 50);
+  EXPECT_GT(on.observations, 5 * on.new_landmarks);
+  EXPECT_GT(on.restamps, on.new_landmarks);
+  EXPECT_GT(on.marginalized, 20);
+  EXPECT_GT(on.max_live, 20);
+  EXPECT_EQ(on.restarted, 0);
+  EXPECT_GT(off.restarted, 50);
+  EXPECT_EQ(off.new_landmarks + off.observations + off.max_live, 0);
+  EXPECT_LE(with.ate_rmse_m, without.ate_rmse_m);
+  EXPECT_LT(with.max_position_error_m, 0.1);
+  std::printf(
+      "{\"test\": \"landmark_continuity\", \"keyframes\": %zu, \"ate_on_m\": %.4f, "
+      "\"ate_off_m\": %.4f, \"new_landmarks\": %d, \"landmark_observations\": %d, "
+      "\"restamps\": %d, \"marginalized_landmarks\": %d, \"max_live_landmarks\": %d, "
+      "\"restarted_off\": %d}\n",
+      with.outputs.size(), with.ate_rmse_m, without.ate_rmse_m, on.new_landmarks,
+      on.observations, on.restamps, on.marginalized, on.max_live, off.restarted);
 }
 
 TEST(Backend, CovarianceOnRequestIsConsistent) {
@@ -478,6 +562,72 @@ TEST(BackendRecovery, FewerFailuresThanTheLimitKeepTheWindow) {
     EXPECT_EQ(out[i].index, i - 2) << i;
     EXPECT_LT((out[i].T_w_b.translation() - truth[i].T_w_b.translation()).norm(), 0.1) << i;
   }
+}
+
+// Landmarks through failures, a re-initialization and still stretches (landmark_continuity
+// with tracks longer than the window): a failed keyframe leaves the landmarks as they were
+// (the same keys, timestamps and estimates); the restarted window drops them with the old
+// smoother (the tracks start again on smart factors, and make new landmarks at the new
+// window's edge); keyframes without motion (the first 5 s are still) make and extend
+// landmarks like any other.
+TEST(BackendRecovery, LandmarksThroughFailuresRestartsAndStillness) {
+  datasets::SimulatorConfig config;
+  config.max_track_length_frames = 0;
+  datasets::Simulator sim =
+      datasets::Simulator::create(test::proceduralWithStill("circle", 14.0, 5.0), config, 23, 14.0)
+          .value();
+  BackendParams p = shortWindow();
+  p.landmark_continuity = true;
+  p.max_consecutive_failures = 3;
+  std::vector<datasets::GroundTruthState> truth;
+  constexpr std::size_t kFailAt = 40;
+  std::string before_failures;
+  auto landmarkState = [](const Backend& b) {
+    std::ostringstream out;
+    std::map<Key, std::int64_t> stamps;
+    for (const auto& [key, t] : b.smoother().timestamps()) {
+      if (key.chr() == L(0).chr()) stamps[key] = t;
+    }
+    for (const auto& [key, t] : stamps) {
+      out << key << " " << t << " " << b.smoother().estimate().at<Eigen::Vector3d>(key).transpose()
+          << "\n";
+    }
+    return out.str();
+  };
+  const std::vector<KeyframeOutput> out = feedAll(
+      &sim, p,
+      [&](Backend* b, const std::vector<KeyframeOutput>& so_far) {
+        if (so_far.size() == kFailAt && before_failures.empty()) {
+          before_failures = landmarkState(*b);
+          b->injectUpdateFailures(3);
+        } else if (so_far.size() == kFailAt + 2) {
+          // Two keyframes failed: nothing changed.
+          EXPECT_EQ(landmarkState(*b), before_failures);
+        }
+      },
+      &truth);
+  ASSERT_GE(out.size(), 69u);
+  EXPECT_FALSE(before_failures.empty());  // there were landmarks to keep
+  int still_with_landmarks = 0, made_after_restart = 0;
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    const KeyframeOutput& o = out[i];
+    if (i >= kFailAt && i < kFailAt + 3) {
+      EXPECT_EQ(o.keyframe_status, KeyframeStatus::kFailed) << i;
+      continue;
+    }
+    EXPECT_NE(o.keyframe_status, KeyframeStatus::kFailed) << i;
+    if (o.keyframe_status == KeyframeStatus::kZeroMotion) {
+      still_with_landmarks += o.stats.new_landmarks + o.stats.landmark_observations > 0;
+    }
+    if (i == kFailAt + 3) {
+      EXPECT_EQ(o.keyframe_status, KeyframeStatus::kReinitialized);
+      EXPECT_EQ(o.stats.explicit_landmarks, 0);
+    }
+    if (i > kFailAt + 3) made_after_restart += o.stats.new_landmarks;
+    EXPECT_LT((o.T_w_b.translation() - truth[i].T_w_b.translation()).norm(), 0.3) << i;
+  }
+  EXPECT_GT(still_with_landmarks, 5);
+  EXPECT_GT(made_after_restart, 10);
 }
 
 TEST(BackendRecovery, ResetReturnsToAFreshBackend) {

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -42,6 +43,8 @@ struct SimRunOptions {
   // observations displaced by the same 20 px in a direction that depends on the id (a
   // front end's wrong association that persists).
   int outlier_track_every = 0;
+  // Called with the back end after each keyframe's output (e.g. to look into its smoother).
+  std::function<void(const Backend&, const KeyframeOutput&)> on_output;
 };
 
 inline ImuParams imuParamsOf(const datasets::Simulator& sim) {
@@ -141,6 +144,7 @@ inline SimRun runSimulation(datasets::Simulator* sim, const BackendParams& param
       run.truth.push_back(step.state);
       run.rejected_tracks += out.stats.rejected_tracks;
       run.gated_observations += out.stats.gated_observations;
+      if (options.on_output) options.on_output(*backend, out);
       run.outputs.push_back(out);
     }
   }

@@ -11,6 +11,7 @@
 #include "core/common/timing.h"
 #include "core/graph/between_factor.h"
 #include "core/graph/prior_factor.h"
+#include "smart_factors/stereo_projection_factor.h"
 #include "vio/imu/bias_between_factor.h"
 #include "vio/imu/combined_imu_factor.h"
 #include "vio/imu/constant_velocity_factor.h"
@@ -88,6 +89,7 @@ Backend::Backend(const BackendParams& params, const ImuParams& imu, const Stereo
       imu_(imu),
       camera_(camera),
       smart_params_(params.smartParams()),
+      landmark_noise_(observationNoise(smart_params_).value()),  // params validated by create()
       keyframe_policy_(params.keyframeCriteria(), camera.calibration(),
                        camera.bodyToCamera().rotation()),
       kf_rotation_pim_(imu, ImuBias(), ImuPreintegrator::Mode::kConstantBias),
@@ -105,7 +107,9 @@ Backend::Backend(const BackendParams& params, const ImuParams& imu, const Stereo
       Eigen::Vector3d::Constant(params.relin_translation);
   tv.setConstant(params.relin_velocity);
   tb.setConstant(params.relin_bias);
-  options.isam2.relinearize_thresholds = {{'x', tx}, {'v', tv}, {'b', tb}};
+  // Landmarks (landmark_continuity) relinearize at the poses' translation threshold.
+  const Eigen::VectorXd tl = Eigen::Vector3d::Constant(params.relin_translation);
+  options.isam2.relinearize_thresholds = {{'x', tx}, {'v', tv}, {'b', tb}, {'l', tl}};
   smoother_ = std::make_unique<FixedLagSmoother>(options);
 }
 
@@ -427,8 +431,10 @@ void Backend::reset() { *this = Backend(params_, imu_, camera_); }
 
 void Backend::restartWindow(const StartSigmas& sigmas) {
   smoother_ = std::make_unique<FixedLagSmoother>(smoother_options_);
+  // The landmarks go with the smoother that held them: the new window starts on smart factors.
   tracks_.clear();
   slot_track_.clear();
+  live_landmarks_ = 0;
   last_kf_pixels_.clear();
   window_start_ = next_index_;
   start_sigmas_ = sigmas;
@@ -476,11 +482,13 @@ Status Backend::plan(const StereoFrame& frame, bool recovery, Plan* p) const {
   const std::int64_t stamp = keyStamp(k, frame.t_ns);
   p->timestamps = {{X(k), stamp}, {V(k), stamp}, {B(k), stamp}};
 
-  // Smart factors on a pose about to leave the window are not extended: the marginalization
-  // takes each of them whole into the prior on the remaining window (Isam2::marginalizeLeaves
-  // deletes every factor on a marginalized key and keeps its information, linearized at the
-  // current estimate, in the marginal), and its track continues as a new factor. The
-  // smoother's own rule says which keys leave; a factor's oldest pose is its first key.
+  // Smart factors on a pose about to leave the window are not extended. With
+  // landmark_continuity an observed track's factor becomes its landmark L(track) instead
+  // (planLandmarkObservation). Otherwise the marginalization takes each of them whole into
+  // the prior on the remaining window (Isam2::marginalizeLeaves deletes every factor on a
+  // marginalized key and keeps its information, linearized at the current estimate, in the
+  // marginal), and its track continues as a new factor. The smoother's own rule says which
+  // keys leave; a factor's oldest pose is its first key.
   const std::vector<Key> leaving = smoother_->keysLeaving(p->timestamps);
   auto leaves = [&](Key key) { return std::binary_search(leaving.begin(), leaving.end(), key); };
 
@@ -492,11 +500,33 @@ Status Backend::plan(const StereoFrame& frame, bool recovery, Plan* p) const {
     const Track* track = it == tracks_.end() ? nullptr : &it->second;
     if (track != nullptr && track->rejected) continue;
     const StereoObservation obs{X(k), StereoMeasurement(o.u_left, o.u_right, o.v_left)};
+    if (track != nullptr && track->landmark) {
+      const Eigen::Vector3d& p_w = estimate.at<Eigen::Vector3d>(L(o.track_id));
+      if (!planLandmarkObservation(o.track_id, obs, p_w, p)) ++p->gated;
+      continue;
+    }
     const SmartStereoFactor* f = nullptr;
     if (track != nullptr && track->slot) {
       f = dynamic_cast<const SmartStereoFactor*>(smoother_->factors().at(*track->slot));
       CANOPY_CHECK(f != nullptr) << "slot " << *track->slot << " of track " << o.track_id;
       if (std::any_of(f->keys().begin(), f->keys().end(), leaves)) {
+        // At the window edge: the landmark, triangulated at the current estimate, becomes a
+        // variable (with the new observation when it passes the gate). A factor without a
+        // valid landmark leaves as without continuity, and so does one whose poses all leave
+        // (its landmark would leave too).
+        if (params_.landmark_continuity && !track->landmark_gone &&
+            !std::all_of(f->keys().begin(), f->keys().end(), leaves)) {
+          Expected<SmartStereoFactor::State> state = f->triangulate(estimate);
+          if (state.isOk() && *state == SmartStereoFactor::State::kValid) {
+            const Key l = L(o.track_id);
+            CANOPY_RETURN_IF_ERROR(p->values.insert(l, f->point()));
+            f->addProjectionFactors(l, &p->graph);
+            p->remove.push_back(*track->slot);
+            p->converted.push_back({o.track_id, *track->slot, f->keys()});
+            if (!planLandmarkObservation(o.track_id, obs, f->point(), p)) ++p->gated;
+            continue;
+          }
+        }
         p->frozen.push_back(o.track_id);
         f = nullptr;
       }
@@ -504,18 +534,9 @@ Status Backend::plan(const StereoFrame& frame, bool recovery, Plan* p) const {
     if (f != nullptr) {
       // The gate needs a good prediction: none across an IMU gap (the triangulation's
       // outlier test still applies).
-      if (f->state() == SmartStereoFactor::State::kValid && !interval_.imu_gap) {
-        StereoMeasurement z;
-        bool ok = camera_.project(T_pred, f->point(), &z);
-        if (ok) {
-          Eigen::Vector3d d = z - obs.z;
-          if (isMono(obs.z)) d[1] = 0.0;
-          ok = d.norm() <= params_.prediction_gate_px;
-        }
-        if (!ok) {
-          ++p->gated;
-          continue;
-        }
+      if (f->state() == SmartStereoFactor::State::kValid && !passesGate(f->point(), obs.z)) {
+        ++p->gated;
+        continue;
       }
       p->extended.push_back({o.track_id, *track->slot, obs});
       continue;
@@ -558,6 +579,8 @@ Status Backend::plan(const StereoFrame& frame, bool recovery, Plan* p) const {
     p->pending.push_back({o.track_id, std::move(pending)});
   }
 
+  stampLandmarks(leaves, stamp, p);
+
   // Inertial factors, priors.
   if (startsWindow()) {
     addPriors(k, current_prediction_, current_bias_, start_sigmas_, &p->graph);
@@ -577,6 +600,51 @@ Status Backend::plan(const StereoFrame& frame, bool recovery, Plan* p) const {
   CANOPY_RETURN_IF_ERROR(p->values.insert(V(k), current_prediction_.velocity()));
   CANOPY_RETURN_IF_ERROR(p->values.insert(B(k), current_bias_));
   return Status::ok();
+}
+
+bool Backend::passesGate(const Eigen::Vector3d& p_w, const StereoMeasurement& z) const {
+  if (interval_.imu_gap) return true;
+  StereoMeasurement zhat;
+  if (!camera_.project(current_prediction_.pose(), p_w, &zhat)) return false;
+  Eigen::Vector3d d = zhat - z;
+  if (isMono(z)) d[1] = 0.0;
+  return d.norm() <= params_.prediction_gate_px;
+}
+
+bool Backend::planLandmarkObservation(std::int64_t id, const StereoObservation& obs,
+                                      const Eigen::Vector3d& p_w, Plan* p) const {
+  if (!passesGate(p_w, obs.z)) return false;
+  p->graph.emplace<StereoProjectionFactor>(
+      obs.pose, L(id), usedMeasurement(obs.z, smart_params_.triangulation.min_disparity),
+      camera_, landmark_noise_);
+  p->landmark_observations.emplace_back(id, obs);
+  return true;
+}
+
+template <class Leaves>
+void Backend::stampLandmarks(const Leaves& leaves, std::int64_t stamp, Plan* p) const {
+  const KeyTimestamps& stamps = smoother_->timestamps();
+  const auto observed_now = [&](std::int64_t id) {
+    return std::any_of(p->landmark_observations.begin(), p->landmark_observations.end(),
+                       [id](const auto& o) { return o.first == id; });
+  };
+  const auto restamp = [&](std::int64_t id, const std::vector<Key>& poses, bool is_new) {
+    std::optional<std::int64_t> t;
+    for (Key pose : poses) {
+      if (!leaves(pose)) {
+        t = stamps.at(pose);
+        break;
+      }
+    }
+    if (!t && observed_now(id)) t = stamp;
+    // A new landmark has a pose that stays (plan() checked it).
+    if (!t) return;
+    if (is_new || stamps.at(L(id)) != *t) p->timestamps[L(id)] = *t;
+  };
+  for (const Plan::Converted& c : p->converted) restamp(c.track, c.poses, true);
+  for (const auto& [id, track] : tracks_) {
+    if (track.landmark) restamp(id, track.landmark_poses, false);
+  }
 }
 
 KeyframeOutput Backend::processKeyframe(const StereoFrame& frame) {
@@ -630,7 +698,7 @@ KeyframeOutput Backend::processKeyframe(const StereoFrame& frame) {
     out.reason = interval_.gap_reason;
   } else if (zero_motion) {
     out.keyframe_status = KeyframeStatus::kZeroMotion;
-  } else if (p.added.empty() && p.extended.empty()) {
+  } else if (p.added.empty() && p.extended.empty() && p.landmark_observations.empty()) {
     out.keyframe_status = KeyframeStatus::kImuOnly;
   }
   if (params_.keep_history) recordHistory(frame, p, out);
@@ -729,7 +797,7 @@ Status Backend::planAndUpdate(const StereoFrame& frame, Plan* p, FixedLagResult*
     if (!st.isOk()) return st;
     const Clock::time_point t_update = Clock::now();
     applyExtensions(p);
-    *result = smoother_->update(std::move(p->graph), p->values, p->timestamps, {},
+    *result = smoother_->update(std::move(p->graph), p->values, p->timestamps, p->remove,
                                 p->extended_keys);
     stats->seconds_update += secondsSince(t_update);
     if (result->status.isOk()) {
@@ -770,6 +838,31 @@ void Backend::commitTracks(const StereoFrame& frame, const Plan& p, const FixedL
     auto it = tracks_.find(id);
     if (it != tracks_.end()) it->second.slot.reset();
   }
+  for (const Plan::Converted& c : p.converted) {
+    Track& t = tracks_[c.track];
+    slot_track_.erase(c.slot);
+    t.slot.reset();
+    t.landmark = true;
+    t.landmark_poses = c.poses;
+    ++live_landmarks_;
+    ++stats->new_landmarks;
+  }
+  for (const auto& [id, obs] : p.landmark_observations) {
+    tracks_[id].last_keyframe = k;
+    tracks_[id].landmark_poses.push_back(obs.pose);
+    if (params_.keep_history) history_tracks_[id].push_back(obs);
+    ++stats->landmark_observations;
+  }
+  for (Key key : result.marginalized_keys) {
+    if (key.chr() != L(0).chr()) continue;
+    auto it = tracks_.find(static_cast<std::int64_t>(key.index()));
+    if (it == tracks_.end() || !it->second.landmark) continue;
+    it->second.landmark = false;
+    it->second.landmark_gone = true;
+    it->second.landmark_poses.clear();
+    --live_landmarks_;
+    ++stats->marginalized_landmarks;
+  }
   for (const Added& a : p.added) {
     Track& t = tracks_[a.track];
     const FactorSlot slot = result.new_factor_slots[a.index];
@@ -804,17 +897,23 @@ void Backend::commitTracks(const StereoFrame& frame, const Plan& p, const FixedL
     if (it != tracks_.end()) it->second.last_keyframe = k;
   }
   // Tracks not seen in this keyframe have ended (ids are never reused); a track with a live
-  // factor is kept until the factor leaves with the window. A slot that no longer holds the
-  // track's factor (marginalized): the track restarts with its next observation.
+  // factor or landmark is kept until it leaves with the window. A slot that no longer holds
+  // the track's factor (marginalized): the track restarts with its next observation.
   for (auto it = tracks_.begin(); it != tracks_.end();) {
     Track& t = it->second;
     if (t.slot && slot_track_.count(*t.slot) == 0) t.slot.reset();
-    if (t.last_keyframe < k && !t.slot) {
+    // The landmark's poses that left with this update (the oldest: marginalized in order).
+    std::vector<Key>& poses = t.landmark_poses;
+    std::size_t gone = 0;
+    while (gone < poses.size() && !smoother_->estimate().exists(poses[gone])) ++gone;
+    poses.erase(poses.begin(), poses.begin() + static_cast<std::ptrdiff_t>(gone));
+    if (t.last_keyframe < k && !t.slot && !t.landmark) {
       it = tracks_.erase(it);
     } else {
       ++it;
     }
   }
+  stats->restarted_tracks = static_cast<int>(p.frozen.size());
   stats->rejected_tracks = static_cast<int>(p.rejected.size());
   stats->gated_observations = p.gated;
 }
@@ -829,6 +928,7 @@ void Backend::writeOutput(const FixedLagResult& result, KeyframeOutput* out) {
   BackendStats& stats = out->stats;
   stats.factors = static_cast<int>(smoother_->factors().size());
   stats.smart_factors = static_cast<int>(slot_track_.size());
+  stats.explicit_landmarks = live_landmarks_;
   for (const auto& [slot, id] : slot_track_) {
     const auto* f = static_cast<const SmartStereoFactor*>(smoother_->factors().at(slot));
     if (f != nullptr && f->state() == SmartStereoFactor::State::kValid) ++stats.landmarks;

@@ -18,10 +18,17 @@
 //   2. no-motion check (IMU still and tracks not moving): zero-velocity prior on V(k) and an
 //      identity BetweenFactor X(k-1) → X(k);
 //   3. a smart factor on a pose about to leave the window (FixedLagSmoother::keysLeaving) is
-//      not extended: the marginalization takes it whole into the prior on the remaining
-//      window, and its track continues as a new factor;
-//   4. tracks: an observation extends its track's smart factor (the old slot is removed and
-//      the extended factor added in the same update), after a gate against the landmark
+//      not extended. With landmark_continuity, when its track is observed again (and the
+//      observation passes the gate) it becomes an explicit landmark L(track): the smart
+//      factor is removed and a StereoProjectionFactor per observation added in the same
+//      update (the leaving pose's one goes into the marginal, on L and the remaining window).
+//      L is stamped with the time of its oldest observation still in the window, re-stamped
+//      when that pose leaves, so that it is eliminated before the poses that saw it (as the
+//      smart factor's Schur complement eliminates it) and leaves with its newest observation
+//      (stampLandmarks). Otherwise the marginalization takes the smart factor whole into the
+//      prior on the remaining window, and its track continues as a new factor;
+//   4. tracks: an observation extends its track's smart factor (in place), or adds a
+//      projection factor on its landmark L(track), after a gate against the landmark
 //      projected at the predicted pose; a track becomes a factor once it has
 //      min_track_observations keyframes and triangulates without outliers; tracks that fail
 //      are rejected for good;
@@ -97,8 +104,16 @@ struct BackendStats {
   int factors = 0;        // live factors in the smoother (incl. frozen and marginal)
   int smart_factors = 0;  // live smart factors
   int landmarks = 0;      // live smart factors with a valid triangulation
+  // landmark_continuity: live landmark variables L(track); those created (from a smart factor
+  // at the window edge) and marginalized by this keyframe; its observations added to them.
+  int explicit_landmarks = 0;
+  int new_landmarks = 0, marginalized_landmarks = 0, landmark_observations = 0;
   // frozen_tracks: smart factors that left with the window (marginalized into the prior).
   int new_tracks = 0, extended_tracks = 0, frozen_tracks = 0, rejected_tracks = 0;
+  // Observed tracks whose factor left with the window: each restarts as a new smart factor
+  // (the same landmark twice); with landmark_continuity only when the landmark could not be
+  // made a variable (no valid triangulation, or its observation was gated).
+  int restarted_tracks = 0;
   int gated_observations = 0;
   // Observations of the keyframe's frame used as monocular because their disparity was not
   // positive; pixels outside the image refused (a left one drops the observation, a right one
@@ -220,6 +235,13 @@ class Backend {
     std::optional<FactorSlot> slot;          // its live smart factor
     std::uint64_t last_keyframe = 0;
     bool rejected = false;
+    // L(id) is a variable of the smoother (landmark_continuity); it is kept, with the track,
+    // until the smoother marginalizes it.
+    bool landmark = false;
+    std::vector<Key> landmark_poses;  // the poses in the window that observed L, oldest first
+    // Its landmark left the window while the track went on: it continues on smart factors
+    // (a key is not brought back once marginalized).
+    bool landmark_gone = false;
   };
   // Prior standard deviations on the first state of a window.
   struct StartSigmas {
@@ -264,6 +286,16 @@ class Backend {
     std::vector<std::pair<FactorSlot, Key>> extended_keys;  // of the applied extensions
     std::vector<std::pair<std::int64_t, std::vector<StereoObservation>>> pending;
     std::vector<std::int64_t> frozen;    // observed tracks whose factor leaves with the window
+    // Tracks whose smart factor becomes L(track) in this update: its slot (removed) and poses.
+    struct Converted {
+      std::int64_t track = 0;
+      FactorSlot slot = 0;
+      std::vector<Key> poses;
+    };
+    std::vector<Converted> converted;
+    std::vector<FactorSlot> remove;
+    // New projection factors on landmarks (converted or live): track and observation.
+    std::vector<std::pair<std::int64_t, StereoObservation>> landmark_observations;
     std::vector<std::int64_t> rejected;  // tracks rejected in this update
     int gated = 0;
     bool zero_motion = false;
@@ -309,6 +341,21 @@ class Backend {
   // 3.-4. The factors, values and smart-factor extensions of the keyframe (recovery: with
   // the weak priors).
   Status plan(const StereoFrame& frame, bool recovery, Plan* p) const;
+  // Whether observation `z` passes the prediction gate of a landmark at `p_w`, projected at
+  // the predicted pose of the keyframe (no gate across an IMU gap: no good prediction).
+  bool passesGate(const Eigen::Vector3d& p_w, const StereoMeasurement& z) const;
+  // plan() for a track with a landmark (live, or made at the window edge): the projection
+  // factor of `obs` on L(id), after the gate; false when gated (nothing added).
+  bool planLandmarkObservation(std::int64_t id, const StereoObservation& obs,
+                               const Eigen::Vector3d& p_w, Plan* p) const;
+  // The landmarks' timestamps after p's observations (new landmarks, and re-stamps): the time
+  // of the oldest observing pose that stays in the window (`leaves` tells the leaving keys;
+  // `stamp` is the new keyframe's). A landmark whose observations all leave keeps its stamp,
+  // which is then that of a leaving pose: it leaves with its newest observation. Eliminated
+  // with its oldest pose's group, a landmark adds fill only among the poses that saw it; with
+  // its newest observation's time it would sit in the top of the tree, on every separator.
+  template <class Leaves>
+  void stampLandmarks(const Leaves& leaves, std::int64_t stamp, Plan* p) const;
   // Adds the observations of p->extended to their factors (those that refuse one are left
   // out) and lists them in p->extended_keys; undoExtensions takes them back.
   void applyExtensions(Plan* p);
@@ -345,6 +392,7 @@ class Backend {
   ImuParams imu_;  // inflated
   StereoCamera camera_;
   SmartStereoParams smart_params_;
+  NoiseModel landmark_noise_;  // of a projection factor on L(track): the smart factors' own
   FixedLagSmootherOptions smoother_options_;
   std::unique_ptr<FixedLagSmoother> smoother_;
 
@@ -390,6 +438,7 @@ class Backend {
   ImuPreintegrator kf_rotation_pim_;  // scratch of decideKeyframe: the gyro since the keyframe
   std::unordered_map<std::int64_t, Track> tracks_;
   std::unordered_map<FactorSlot, std::int64_t> slot_track_;
+  int live_landmarks_ = 0;  // tracks with landmark set
   ImuPreintegrator pim_;
   ImuRatePropagator rate_;  // the IMU-rate state from the newest keyframe
   NavState current_prediction_;  // of the keyframe being processed

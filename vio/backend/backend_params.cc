@@ -87,6 +87,7 @@ std::vector<Entry> entries() {
       number("smart_factors", "min_disparity_px", &P::min_disparity_px),
       number("smart_factors", "retriangulation_threshold", &P::retriangulation_threshold),
       number("smart_factors", "prediction_gate_px", &P::prediction_gate_px),
+      boolean("smart_factors", "landmark_continuity", &P::landmark_continuity),
       number("smoother", "relinearize_rotation", &P::relin_rotation),
       number("smoother", "relinearize_translation", &P::relin_translation),
       number("smoother", "relinearize_velocity", &P::relin_velocity),

@@ -70,6 +70,12 @@ struct BackendParams {
   double prediction_gate_px = 6.0;          // a new observation this far from the
                                             // landmark projected at the predicted pose is
                                             // not added (the track goes on)
+  // Landmark continuity (issue 16, section 1): a track whose smart factor reaches the window
+  // edge (a pose of it is about to leave) while it is still observed becomes an explicit
+  // landmark variable L(track) with a StereoProjectionFactor per observation, so one track is
+  // one landmark for as long as it lives. false: the factor leaves whole with its pose and
+  // the track restarts as a new, independent smart factor.
+  bool landmark_continuity = true;
 
   // --- smoother (Isam2 inside the FixedLagSmoother)
   double relin_rotation = 0.01;     // rad, X rotation
