@@ -52,8 +52,11 @@ smart_factors:
   # A track still observed when its smart factor reaches the window edge becomes an explicit
   # landmark L(track) (stereo projection factors, marginalized with its newest observation):
   # one landmark per track however long it lives. false: the factor leaves with its oldest
-  # pose and the track restarts as a new smart factor.
-  landmark_continuity: true
+  # pose and the track restarts as a new smart factor. Off: more accurate on tracks longer
+  # than the window, but the marginal prior becomes dense over all live landmarks (+31 %
+  # instructions per keyframe on long simulated tracks, 13x on the standing real clip with a
+  # 1 s window; backend_params.h has the figures).
+  landmark_continuity: false
 
 smoother:
   # iSAM2 fluid relinearization thresholds per state kind (x: rotation rad / translation m).

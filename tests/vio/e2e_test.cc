@@ -222,7 +222,8 @@ TEST(VioReplay, WritesTrajectoriesSummaryAndPlots) {
   const std::string header = rows.substr(0, rows.find('\n'));
   for (const char* column :
        {"preintegrate_ms", "tracks_ms", "update_ms", "relinearize_ms", "ordering_ms",
-        "eliminate_ms", "backsubstitute_ms", "marginalize_ms", "output_ms", "backend_ms"}) {
+        "eliminate_ms", "backsubstitute_ms", "marginalize_ms", "output_ms", "backend_ms",
+        "explicit_landmarks", "new_landmarks", "marginalized_landmarks", "restarted_tracks"}) {
     EXPECT_NE(header.find(column), std::string::npos) << column << " in " << header;
   }
 

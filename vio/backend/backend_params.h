@@ -74,8 +74,14 @@ struct BackendParams {
   // edge (a pose of it is about to leave) while it is still observed becomes an explicit
   // landmark variable L(track) with a StereoProjectionFactor per observation, so one track is
   // one landmark for as long as it lives. false: the factor leaves whole with its pose and
-  // the track restarts as a new, independent smart factor.
-  bool landmark_continuity = true;
+  // the track restarts as a new, independent smart factor. Off by default, by measurement:
+  // exact marginalization leaves a prior that is dense over every live landmark, so the cost
+  // grows with their number. On simulated tracks without a length limit (60 s lissajous) the
+  // fixed-lag ATE falls from 1.52x / 3.5x the batch optimum to 1.19x / 1.93x (seeds 7 / 8),
+  // at +31 % instructions per keyframe (callgrind, 20 s); on the real clip with a 1 s window
+  // (standing MAV: every track outlives it) the median keyframe takes 13x as long. With the
+  // simulator's default 40-frame tracks nothing reaches the edge (+0.003 %).
+  bool landmark_continuity = false;
 
   // --- smoother (Isam2 inside the FixedLagSmoother)
   double relin_rotation = 0.01;     // rad, X rotation

@@ -129,7 +129,8 @@ void writeKeyframesCsv(const std::vector<Row>& rows, std::ostream& os) {
   os << "# t_ns,index,status,px,py,pz,qw,qx,qy,qz,vx,vy,vz,bax,bay,baz,bgx,bgy,bgz,"
         "latency_ms,preintegrate_ms,tracks_ms,update_ms,relinearize_ms,ordering_ms,"
         "eliminate_ms,backsubstitute_ms,marginalize_ms,output_ms,backend_ms,factors,"
-        "smart_factors,landmarks,new_tracks,extended_tracks,frozen_tracks,rejected_tracks,gated,"
+        "smart_factors,landmarks,explicit_landmarks,new_landmarks,marginalized_landmarks,"
+        "new_tracks,extended_tracks,frozen_tracks,restarted_tracks,rejected_tracks,gated,"
         "mono_disparity,outside_image,cliques,relinearized,reeliminated,marginalized,nees,reason\n";
   char buf[1024];
   for (const Row& o : rows) {
@@ -140,7 +141,7 @@ void writeKeyframesCsv(const std::vector<Row>& rows, std::ostream& os) {
         buf, sizeof(buf),
         "%lld,%llu,%s,%.9f,%.9f,%.9f,%.9f,%.9f,%.9f,%.9f,%.6f,%.6f,%.6f,%.6g,%.6g,%.6g,%.6g,"
         "%.6g,%.6g,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%d,%d,%d,%d,%d,%d,%d,"
-        "%d,%d,%d,%d,%d,%d,%d,%.4g,%s\n",
+        "%d,%d,%d,%d,%d,%d,%d,%d,%d,%d,%d,%.4g,%s\n",
         static_cast<long long>(o.t_ns), static_cast<unsigned long long>(o.index),
         toString(o.keyframe_status), p.x(), p.y(), p.z(), q.w(), q.x(), q.y(), q.z(), o.v_w.x(),
         o.v_w.y(), o.v_w.z(), o.bias.acc.x(), o.bias.acc.y(), o.bias.acc.z(), o.bias.gyro.x(),
@@ -148,8 +149,9 @@ void writeKeyframesCsv(const std::vector<Row>& rows, std::ostream& os) {
         s.seconds_tracks * 1e3, s.seconds_update * 1e3, s.seconds_isam2_relinearize * 1e3,
         s.seconds_isam2_ordering * 1e3, s.seconds_isam2_eliminate * 1e3,
         s.seconds_isam2_backsubstitute * 1e3, s.seconds_marginalize * 1e3, s.seconds_output * 1e3,
-        s.seconds_total * 1e3, s.factors, s.smart_factors, s.landmarks, s.new_tracks,
-        s.extended_tracks, s.frozen_tracks, s.rejected_tracks, s.gated_observations,
+        s.seconds_total * 1e3, s.factors, s.smart_factors, s.landmarks, s.explicit_landmarks,
+        s.new_landmarks, s.marginalized_landmarks, s.new_tracks, s.extended_tracks,
+        s.frozen_tracks, s.restarted_tracks, s.rejected_tracks, s.gated_observations,
         s.mono_disparity_observations, s.outside_image_observations, s.cliques, s.relinearized,
         s.reeliminated, s.marginalized, o.nees, toString(o.keyframe_reason));
     os << buf;
