@@ -78,6 +78,7 @@ struct BackendParams {
   // exact marginalization leaves a prior that is dense over every live landmark, so the cost
   // grows with their number. On simulated tracks without a length limit (60 s lissajous) the
   // fixed-lag ATE falls from 1.52x / 3.5x the batch optimum to 1.19x / 1.93x (seeds 7 / 8),
+  // but not everywhere (along EuRoC V1_02's ground truth 12.5 -> 13.2 mm, V2_01 6.2 -> 6.0),
   // at +31 % instructions per keyframe (callgrind, 20 s); on the real clip with a 1 s window
   // (standing MAV: every track outlives it) the median keyframe takes 13x as long. With the
   // simulator's default 40-frame tracks nothing reaches the edge (+0.003 %).
