@@ -249,7 +249,8 @@ Status SmartStereoFactor::updateTriangulation(const Values& values) const {
   return Status::ok();
 }
 
-Status SmartStereoFactor::evaluate(const Values& values, bool jacobians, double* error) const {
+Status SmartStereoFactor::evaluate(const Values& values, const Values* first_estimates,
+                                   bool jacobians, double* error) const {
   CANOPY_RETURN_IF_ERROR(updateTriangulation(values));
   *error = 0.0;
   if (triangulation_state_ != State::kValid) {
@@ -260,10 +261,26 @@ Status SmartStereoFactor::evaluate(const Values& values, bool jacobians, double*
   double total = 0.0;
   for (int i = 0; i < numViews(); ++i) {
     ViewBlock& blk = s.blocks[i];
+    // The pose's first estimate, where the Jacobians are taken instead (header comment).
+    const Pose3* T_bar = nullptr;
+    if (jacobians && first_estimates != nullptr && first_estimates->exists(observations_[i].pose)) {
+      T_bar = first_estimates->find<Pose3>(observations_[i].pose);
+      if (T_bar == nullptr) {
+        const Status st = first_estimates->check<Pose3>(observations_[i].pose);
+        return Status(st.code(), "smart stereo factor on" + keyList(keys()) +
+                                     ": first estimate: " + st.message());
+      }
+    }
+    const bool here = jacobians && T_bar == nullptr;
     StereoMeasurement zhat;
-    if (!camera_.project(s.T_w_b[i], point_, &zhat, jacobians ? &blk.F : nullptr,
-                         jacobians ? &blk.E : nullptr)) {
+    if (!camera_.project(s.T_w_b[i], point_, &zhat, here ? &blk.F : nullptr,
+                         here ? &blk.E : nullptr)) {
       state_ = State::kBehindCamera;  // the cached point is behind a camera at these poses
+      return Status::ok();
+    }
+    StereoMeasurement zhat_bar;
+    if (T_bar != nullptr && !camera_.project(*T_bar, point_, &zhat_bar, &blk.F, &blk.E)) {
+      state_ = State::kBehindCamera;  // ... or at the first estimate of this pose
       return Status::ok();
     }
     Eigen::Vector3d r = inv_sigma_ * (zhat - z_[i]);
@@ -295,12 +312,12 @@ Status SmartStereoFactor::evaluate(const Values& values, bool jacobians, double*
 }
 
 Status SmartStereoFactor::error(const Values& values, double* error) const {
-  return evaluate(values, false, error);
+  return evaluate(values, nullptr, false, error);
 }
 
 Expected<SmartStereoFactor::State> SmartStereoFactor::triangulate(const Values& values) const {
   double e = 0.0;
-  const Status st = evaluate(values, false, &e);
+  const Status st = evaluate(values, nullptr, false, &e);
   if (!st.isOk()) return st;
   return state_;
 }
@@ -323,8 +340,32 @@ void SmartStereoFactor::degenerateSchur(SchurFactor* out) const {
 }
 
 Status SmartStereoFactor::linearizeSchur(const Values& values, SchurFactor* out) const {
+  return linearizeSchurAt(values, nullptr, out);
+}
+
+Status SmartStereoFactor::linearizeSchurFej(const Values& values, const Values& first_estimates,
+                                            SchurFactor* out) const {
+  return linearizeSchurAt(values, &first_estimates, out);
+}
+
+Status SmartStereoFactor::linearizeHessianFej(const Values& values,
+                                              const Values& first_estimates,
+                                              HessianFactor* out) const {
+  SchurFactor& schur = scratch(numViews()).schur;
+  CANOPY_RETURN_IF_ERROR(linearizeSchurAt(values, &first_estimates, &schur));
+  schur.toHessian(out);
+  return Status::ok();
+}
+
+Status SmartStereoFactor::linearizeFej(const Values& values, const Values& first_estimates,
+                                       JacobianFactor* out) const {
+  return linearizeJacobianAt(values, &first_estimates, out);
+}
+
+Status SmartStereoFactor::linearizeSchurAt(const Values& values, const Values* first_estimates,
+                                           SchurFactor* out) const {
   double e = 0.0;
-  CANOPY_RETURN_IF_ERROR(evaluate(values, true, &e));
+  CANOPY_RETURN_IF_ERROR(evaluate(values, first_estimates, true, &e));
   if (state_ != State::kValid) {
     degenerateSchur(out);
     return Status::ok();
@@ -370,8 +411,13 @@ Status SmartStereoFactor::linearizeHessian(const Values& values, HessianFactor* 
 }
 
 Status SmartStereoFactor::linearize(const Values& values, JacobianFactor* out) const {
+  return linearizeJacobianAt(values, nullptr, out);
+}
+
+Status SmartStereoFactor::linearizeJacobianAt(const Values& values, const Values* first_estimates,
+                                              JacobianFactor* out) const {
   double e = 0.0;
-  CANOPY_RETURN_IF_ERROR(evaluate(values, true, &e));
+  CANOPY_RETURN_IF_ERROR(evaluate(values, first_estimates, true, &e));
   if (state_ != State::kValid) {
     degenerateJacobian(out);
     return Status::ok();

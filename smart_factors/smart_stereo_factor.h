@@ -37,6 +37,17 @@
 //
 // When the landmark is not usable (state() other than kValid) the factor contributes no
 // error, and its linearization follows SmartStereoParams::degeneracy; never an exception.
+//
+// First-estimate Jacobians (factor.h, linearizeFej and the like): the landmark is not a
+// variable, so it has no first estimate; it stays the point p triangulated at the current
+// poses x (as Basalt keeps landmarks at their current value, linearizing only the poses).
+// With x̄ the poses at their first estimates, the linear model about (x, p) is
+//   r_i(x_i ⊞ δ_i, p + δp) ≈ r_i(x_i, p) + F_i(x̄_i, p)·δ_i + E_i(x̄_i, p)·δp,
+// i.e. F, E evaluated at (x̄, p) and b = -r at (x, p); the landmark is eliminated from that
+// model exactly as above (the same G, g, f and Q_N formulas, Q_N from this E). The robust
+// weights are those of the residuals at x. At x̄ = x this is the plain linearization
+// (EᵀE·δp = -Eᵀb then holds δp ≈ 0 at the triangulated point; with FEJ Eᵀb ≠ 0 and the
+// elimination carries that term into g).
 #pragma once
 
 #include <Eigen/Core>
@@ -119,6 +130,13 @@ class SmartStereoFactor final : public NonlinearFactor {
   // The same Schur complement in factored form: O(m) storage, never the (6m+1)² matrix.
   bool hasSchurForm() const override;
   Status linearizeSchur(const Values& values, SchurFactor* out) const override;
+  // The same three with first-estimate Jacobians (see the header comment).
+  Status linearizeFej(const Values& values, const Values& first_estimates,
+                      JacobianFactor* out) const override;
+  Status linearizeHessianFej(const Values& values, const Values& first_estimates,
+                             HessianFactor* out) const override;
+  Status linearizeSchurFej(const Values& values, const Values& first_estimates,
+                           SchurFactor* out) const override;
 
   // The factor's linearization at `values` (in its linearForm()), as a linear factor on its
   // pose keys that remembers `values` as its linearization point: used in place of this
@@ -159,8 +177,15 @@ class SmartStereoFactor final : public NonlinearFactor {
   SmartStereoFactor(const std::vector<StereoObservation>& observations, const StereoCamera& camera,
                     const SmartStereoParams& params, NoiseModel noise);
   // Looks up the poses, re-triangulates when needed, and evaluates the whitened residuals
-  // (and blocks F, E, b when `jacobians`); *error gets the factor's error.
-  Status evaluate(const Values& values, bool jacobians, double* error) const;
+  // (and blocks F, E, b when `jacobians`, F and E at the poses' first estimates where
+  // `first_estimates` is given and holds them); *error gets the factor's error.
+  Status evaluate(const Values& values, const Values* first_estimates, bool jacobians,
+                  double* error) const;
+  // The linearizations, with first-estimate Jacobians when `first_estimates` is given.
+  Status linearizeSchurAt(const Values& values, const Values* first_estimates,
+                          SchurFactor* out) const;
+  Status linearizeJacobianAt(const Values& values, const Values* first_estimates,
+                             JacobianFactor* out) const;
   Status updateTriangulation(const Values& values) const;
   // Checks a new observation: kInvalidArgument for a non-finite u_left or v, kAlreadyExists
   // when `observations` already has its pose.

@@ -62,6 +62,31 @@ class NonlinearFactor {
   virtual bool hasSchurForm() const { return false; }
   virtual Status linearizeSchur(const Values& values, SchurFactor* out) const;
 
+  // First-estimate Jacobians (FEJ: Huang, Mourikis & Roumeliotis, "A first-estimates
+  // Jacobian EKF for improving SLAM consistency", ISER 2008; in a sliding-window smoother as
+  // Basalt does it, Usenko et al., "Visual-inertial mapping with non-linear factor
+  // recovery", RA-L 2020, on marginalization): the same three linearizations with the
+  // Jacobian point apart from the residual point,
+  //   r(x ⊞ δ) ≈ r(x) + J(x̄)·δ,
+  // x = `values`, x̄ the mixed point that takes each key `first_estimates` holds from there
+  // and every other key from `values` (so that all Jacobians on a key with a first estimate
+  // are taken at that one point, whatever the current estimate). When x̄ = x (first_estimates
+  // holds none of the keys, or the same values) they equal linearize(), linearizeHessian(),
+  // linearizeSchur(). Linear factors are their own FEJ linearization. The default
+  // linearizeFej() linearizes twice, at x̄ (for J) and at x (for r), through a Values of the
+  // factor's keys (it allocates); FixedSizeFactor, LinearizedFactor and SmartStereoFactor do
+  // it in place. The default linearizeHessianFej() forms the Hessian from linearizeFej(),
+  // and linearizeSchurFej() refuses like linearizeSchur().
+  virtual Status linearizeFej(const Values& values, const Values& first_estimates,
+                              JacobianFactor* out) const;
+  virtual Status linearizeHessianFej(const Values& values, const Values& first_estimates,
+                                     HessianFactor* out) const;
+  virtual Status linearizeSchurFej(const Values& values, const Values& first_estimates,
+                                   SchurFactor* out) const;
+  // Whether `first_estimates` holds one of keys() (when not, the FEJ linearization is the
+  // plain one).
+  bool hasFirstEstimate(const Values& first_estimates) const;
+
  protected:
   // For constructors: records why the arguments are unusable (see construction()).
   void refuse(Status status) { construction_ = std::move(status); }

@@ -47,7 +47,14 @@ class FixedSizeFactor : public NonlinearFactor {
   }
   Status linearize(const Values& values, JacobianFactor* out) const override {
     CANOPY_RETURN_IF_ERROR(construction());
-    return linearizeImpl(values, out, std::index_sequence_for<Vs...>());
+    return linearizeImpl(values, nullptr, out, std::index_sequence_for<Vs...>());
+  }
+  // The residual (and its robust weight) at `values`, the Jacobians from one more
+  // evaluate() at the first estimates (factor.h); one evaluate() when no key has one.
+  Status linearizeFej(const Values& values, const Values& first_estimates,
+                      JacobianFactor* out) const override {
+    CANOPY_RETURN_IF_ERROR(construction());
+    return linearizeImpl(values, &first_estimates, out, std::index_sequence_for<Vs...>());
   }
 
  private:
@@ -66,6 +73,29 @@ class FixedSizeFactor : public NonlinearFactor {
   Status lookupOne(const Values& values, const V** out) const {
     *out = values.find<V>(keys()[I]);
     if (*out == nullptr) return values.check<V>(keys()[I]);
+    return Status::ok();
+  }
+  // ptrs[i] replaced by the i-th key's first estimate where `first_estimates` holds one
+  // (*any set then); a first estimate of another type is an error.
+  template <std::size_t... I>
+  Status lookupFirstEstimates(const Values& first_estimates, std::tuple<const Vs*...>* ptrs,
+                              bool* any, std::index_sequence<I...>) const {
+    Status status;
+    ((status.isOk() ? (status = firstEstimateOne<I>(first_estimates, &std::get<I>(*ptrs), any), 0)
+                    : 0),
+     ...);
+    return status;
+  }
+  template <std::size_t I, class V>
+  Status firstEstimateOne(const Values& first_estimates, const V** out, bool* any) const {
+    if (!first_estimates.exists(keys()[I])) return Status::ok();
+    const V* v = first_estimates.find<V>(keys()[I]);
+    if (v == nullptr) {
+      const Status st = first_estimates.check<V>(keys()[I]);
+      return Status(st.code(), "first estimate: " + st.message());
+    }
+    *out = v;
+    *any = true;
     return Status::ok();
   }
 
@@ -89,17 +119,27 @@ class FixedSizeFactor : public NonlinearFactor {
     return Status::ok();
   }
 
+  // At `values`, or with the Jacobians at the first estimates when given (factor.h).
   template <std::size_t... I>
-  Status linearizeImpl(const Values& values, JacobianFactor* out,
+  Status linearizeImpl(const Values& values, const Values* first_estimates, JacobianFactor* out,
                        std::index_sequence<I...> seq) const {
     std::tuple<const Vs*...> x;
     CANOPY_RETURN_IF_ERROR(lookup(values, &x, seq));
+    std::tuple<const Vs*...> x_bar = x;
+    bool fej = false;
+    if (first_estimates != nullptr) {
+      CANOPY_RETURN_IF_ERROR(lookupFirstEstimates(*first_estimates, &x_bar, &fej, seq));
+    }
     static const std::vector<int> kDims = {ManifoldTraits<Vs>::kDim...};
     out->reset(keys(), kDims, kResidualDim);
     Residual r;
     std::tuple<Jacobian<Vs>...> J;
-    if (!derived().evaluate(*std::get<I>(x)..., &r, &std::get<I>(J)...)) {
-      // Undefined here: contributes nothing (a zero factor).
+    // Undefined at x (or, with first estimates, at x̄): contributes nothing (a zero factor).
+    const bool defined =
+        fej ? derived().evaluate(*std::get<I>(x)..., &r, static_cast<Jacobian<Vs>*>(nullptr)...) &&
+                  evaluateJacobians(x_bar, &J, seq)
+            : derived().evaluate(*std::get<I>(x)..., &r, &std::get<I>(J)...);
+    if (!defined) {
       out->matrix().setZero();
       return Status::ok();
     }
@@ -110,6 +150,13 @@ class FixedSizeFactor : public NonlinearFactor {
     noiseModel().whitenInPlace(Eigen::Ref<Eigen::MatrixXd>(out->matrix()));
     if (noiseModel().isRobust()) out->matrix() *= noiseModel().robustScale(out->b().squaredNorm());
     return Status::ok();
+  }
+  // The Jacobians at x̄ (its residual unused).
+  template <std::size_t... I>
+  bool evaluateJacobians(const std::tuple<const Vs*...>& x_bar, std::tuple<Jacobian<Vs>...>* J,
+                         std::index_sequence<I...>) const {
+    Residual unused;
+    return derived().evaluate(*std::get<I>(x_bar)..., &unused, &std::get<I>(*J)...);
   }
 };
 

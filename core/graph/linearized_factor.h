@@ -5,8 +5,9 @@
 // δ = x ⊟ x₀ (the right-perturbation boxminus of each key's type):
 //   Jacobian form:  ½‖A·δ - b‖²,          relinearized as A, b - A·δ;
 //   Hessian form:   ½(δᵀGδ - 2gᵀδ + f),   relinearized as G, g - G·δ, f - 2gᵀδ + δᵀGδ.
-// The Jacobian of boxminus is taken as the identity (first-estimate semantics): the keys
-// it touches should stay at x₀, which the smoother arranges by never relinearizing them.
+// The Jacobian of boxminus is taken as the identity (first-estimate semantics): exact when
+// the keys stay at x₀ (FixedLagSmoother's kFrozen), first order when they move (kFree, and
+// kFej, where the other factors on these keys keep their Jacobians at x₀ as well).
 #pragma once
 
 #include <memory>
@@ -32,6 +33,16 @@ class LinearizedFactor final : public NonlinearFactor {
   Status linearize(const Values& values, JacobianFactor* out) const override;
   LinearForm linearForm() const override;
   Status linearizeHessian(const Values& values, HessianFactor* out) const override;
+  // Its Jacobian is fixed at x₀ whatever the point: the FEJ linearization (factor.h) is the
+  // plain one, b - A·(x ⊟ x₀) at the current x.
+  Status linearizeFej(const Values& values, const Values& /*first_estimates*/,
+                      JacobianFactor* out) const override {
+    return linearize(values, out);
+  }
+  Status linearizeHessianFej(const Values& values, const Values& /*first_estimates*/,
+                             HessianFactor* out) const override {
+    return linearizeHessian(values, out);
+  }
 
   // x₀ of the factor's keys.
   const Values& linearizationPoint() const { return x0_; }

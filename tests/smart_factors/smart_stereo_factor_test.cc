@@ -223,6 +223,115 @@ TEST(SmartStereoFactor, GradientIsTheNumericalGradientOfTheError) {
   }
 }
 
+// First-estimate Jacobians (smart_stereo_factor.h): F and E at the poses' first estimates x̄
+// and the point p triangulated at the current poses x, b = -r at (x, p), then the landmark
+// eliminated. Checked against that model built from numerical derivatives of the stereo
+// projection (so the analytic F_i, E_i at x̄ are checked too) and eliminated densely; the
+// null-space (Jacobian) form must give the same quadratic.
+DenseSchur numericalFejSchur(const test::Scene& s, const Values& x, const Values& x_bar,
+                             const Eigen::Vector3d& p_w, double sigma) {
+  const int m = static_cast<int>(s.measured.size());
+  const int n = 6 * m;
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(3 * m, n + 3);
+  Eigen::VectorXd b = Eigen::VectorXd::Zero(3 * m);
+  for (int i = 0; i < m; ++i) {
+    const StereoMeasurement& z = s.measured[i];
+    const bool mono = std::isnan(z[1]);
+    auto residual = [&](const Pose3& T, const Eigen::Vector3d& p) {
+      StereoMeasurement zhat;
+      EXPECT_TRUE(s.camera.project(T, p, &zhat));
+      Eigen::Vector3d r = (zhat - z) / sigma;
+      if (mono) r[1] = 0.0;
+      return r;
+    };
+    const Pose3& T_bar = x_bar.exists(X(i)) ? x_bar.at<Pose3>(X(i)) : x.at<Pose3>(X(i));
+    A.block(3 * i, 6 * i, 3, 6) = test::numericalJacobian<Eigen::Vector3d>(
+        [&](const Pose3& T) { return residual(T, p_w); }, T_bar);
+    A.block(3 * i, n, 3, 3) = test::numericalJacobian<Eigen::Vector3d>(
+        [&](const Eigen::Vector3d& p) { return residual(T_bar, p); }, p_w);
+    b.segment<3>(3 * i) = -residual(x.at<Pose3>(X(i)), p_w);
+  }
+  DenseSchur out;
+  out.H_full = A.transpose() * A;
+  out.g_full = A.transpose() * b;
+  const Eigen::MatrixXd Hpp_inv = out.H_full.bottomRightCorner(3, 3).inverse();
+  const Eigen::MatrixXd Hxp = out.H_full.topRightCorner(n, 3);
+  out.G = out.H_full.topLeftCorner(n, n) - Hxp * Hpp_inv * Hxp.transpose();
+  out.g = out.g_full.head(n) - Hxp * Hpp_inv * out.g_full.tail(3);
+  out.f = b.squaredNorm() - out.g_full.tail(3).dot(Hpp_inv * out.g_full.tail(3));
+  return out;
+}
+
+TEST(SmartStereoFactor, FirstEstimateJacobiansMatchTheNumericalModel) {
+  std::mt19937 rng(27);
+  for (int m : {2, 5, 8}) {
+    const Case c = makeCase(rng, m);
+    // First estimates for every other pose, a few centimetres and centiradians off.
+    Values x_bar;
+    for (int i = 0; i < m; i += 2) {
+      ASSERT_TRUE(
+          x_bar.insert(X(i), c.values.at<Pose3>(X(i)).boxplus(test::randomVector<6>(rng, 0.03)))
+              .isOk());
+    }
+    SmartStereoParams params;
+    params.pixel_sigma = 0.7;
+    const auto factor = makeFactor(c.scene, params);
+    HessianFactor h;
+    ASSERT_TRUE(factor->linearizeHessianFej(c.values, x_bar, &h).isOk());
+    ASSERT_EQ(factor->state(), SmartStereoFactor::State::kValid) << "m " << m;
+    SCOPED_TRACE("m = " + std::to_string(m));
+    const DenseSchur ref = numericalFejSchur(c.scene, c.values, x_bar, factor->point(), 0.7);
+    expectHessianMatches(h, ref, 1e-7);
+    // Not the plain linearization: the Jacobians moved.
+    HessianFactor plain;
+    ASSERT_TRUE(factor->linearizeHessian(c.values, &plain).isOk());
+    const int n = h.cols();
+    EXPECT_GT((plain.augmentedInformation().topLeftCorner(n, n) - ref.G).cwiseAbs().maxCoeff(),
+              1e-4 * scaleOf(ref.G));
+    // The null-space form of the same model: AᵀA = G, Aᵀb = g, bᵀb = f.
+    SmartStereoParams jp = params;
+    jp.linearization = SmartStereoParams::Linearization::kJacobian;
+    const auto jfactor = makeFactor(c.scene, jp);
+    JacobianFactor jf;
+    ASSERT_TRUE(jfactor->linearizeFej(c.values, x_bar, &jf).isOk());
+    const Eigen::MatrixXd Aj = jf.matrix().leftCols(n);
+    EXPECT_LT((Aj.transpose() * Aj - ref.G).cwiseAbs().maxCoeff(), 1e-7 * scaleOf(ref.G));
+    EXPECT_LT((Aj.transpose() * jf.b() - ref.g).cwiseAbs().maxCoeff(), 1e-7 * scaleOf(ref.g));
+    EXPECT_NEAR(jf.b().squaredNorm(), ref.f, 1e-7 * std::max(1.0, ref.f));
+  }
+}
+
+// Where the first estimates are the current values (or hold none of the poses), the FEJ
+// linearizations are the plain ones, bit for bit, in all three forms.
+TEST(SmartStereoFactor, FirstEstimateLinearizationIsPlainAtCoincidingPoints) {
+  std::mt19937 rng(28);
+  for (int m : {2, 6}) {
+    const Case c = makeCase(rng, m);
+    Values unrelated;
+    ASSERT_TRUE(unrelated.insert(X(100), Pose3()).isOk());
+    for (const Values* x_bar : {&c.values, static_cast<const Values*>(&unrelated)}) {
+      const auto factor = makeFactor(c.scene);
+      HessianFactor h, h_fej;
+      ASSERT_TRUE(factor->linearizeHessian(c.values, &h).isOk());
+      ASSERT_TRUE(factor->linearizeHessianFej(c.values, *x_bar, &h_fej).isOk());
+      EXPECT_TRUE((h.augmentedInformation().array() == h_fej.augmentedInformation().array()).all());
+      SchurFactor sf, sf_fej;
+      ASSERT_TRUE(factor->linearizeSchur(c.values, &sf).isOk());
+      ASSERT_TRUE(factor->linearizeSchurFej(c.values, *x_bar, &sf_fej).isOk());
+      HessianFactor from_sf, from_sf_fej;
+      sf.toHessian(&from_sf);
+      sf_fej.toHessian(&from_sf_fej);
+      EXPECT_TRUE(
+          (from_sf.augmentedInformation().array() == from_sf_fej.augmentedInformation().array())
+              .all());
+      JacobianFactor j, j_fej;
+      ASSERT_TRUE(factor->linearize(c.values, &j).isOk());
+      ASSERT_TRUE(factor->linearizeFej(c.values, *x_bar, &j_fej).isOk());
+      EXPECT_TRUE((j.matrix().array() == j_fej.matrix().array()).all());
+    }
+  }
+}
+
 TEST(SmartStereoFactor, LinearFormFollowsTheParameters) {
   std::mt19937 rng(25);
   const test::Scene s = test::makeScene(rng, 3);
