@@ -58,7 +58,10 @@ smoother:
   relinearize_bias: 0.001
   relinearize_skip: 1
   wildfire_threshold: 0.001
-  fix_marginal_linearization: true   # first-estimate Jacobians on the marginal's keys
+  # free | frozen | fej: how the keys a marginal touches are linearized afterwards (free:
+  # like any key; frozen: never again, residuals included; fej: Jacobians at their first
+  # estimate, residuals at the current one). fej measures best (backend_params.h).
+  marginal_linearization: fej
   threads: 1                   # linearization and elimination threads (same results for any)
 
 initialization:

@@ -418,7 +418,8 @@ Status Isam2::stageAndEliminate(Staged* st) {
     const bool existing = w < num_stale;
     const NonlinearFactor& f = existing ? *graph_.at(st->top_slots[i]) : *st->new_factors[i];
     CachedLinearization* out = existing ? &st->top_slot_linear[i] : &st->new_linear[i];
-    ws.linearize_status[w] = detail::linearizeFor(f, theta_, options_.factorization, out);
+    ws.linearize_status[w] = detail::linearizeFor(f, theta_, st->params->first_estimates,
+                                                  options_.factorization, out);
   };
   if (pool_ != nullptr) {
     pool_->parallelFor(static_cast<int>(work.size()), linearizeOne);

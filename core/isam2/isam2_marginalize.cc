@@ -203,7 +203,8 @@ Status Isam2::stageMarginalization(Staged* st) {
       return Status(f.status().code(), where() + ": " + f.status().message());
     }
     CachedLinearization linear;
-    const Status ls = detail::linearizeFor(*f.value(), theta_, options_.factorization, &linear);
+    const Status ls =
+        detail::linearizeFor(*f.value(), theta_, nullptr, options_.factorization, &linear);
     if (!ls.isOk()) return Status(ls.code(), where() + " does not linearize: " + ls.message());
     st->marginals.push_back(std::move(f).value());
     st->marginal_linear.push_back(std::move(linear));

@@ -88,6 +88,12 @@ struct Isam2UpdateParams {
   // When set (a set that outlives the update): keys never relinearized in this update,
   // whatever their δ.
   const std::unordered_set<Key>* no_relin_keys = nullptr;
+  // When set (values that outlive the update): first-estimate Jacobians (factor.h,
+  // linearizeFej): every factor linearized in this update that touches a key held here has
+  // its Jacobians taken at these values, its residual at θ. Cached linearizations are kept
+  // as usual, so a key's first estimate should only ever be set to its θ (e.g. when a
+  // marginal first takes it, FixedLagSmoother's kFej) or removed.
+  const Values* first_estimates = nullptr;
   // Re-eliminated even if no new factor touches them.
   std::vector<Key> extra_reelim_keys;
   // Check every variable for relinearization now, ignoring relinearize_skip.

@@ -13,7 +13,10 @@ namespace canopy::detail {
 // The form linearizeFor() gives `factor`.
 CachedLinearization::Form linearFormFor(const NonlinearFactor& factor, Factorization factorization);
 
-Status linearizeFor(const NonlinearFactor& factor, const Values& theta, Factorization factorization,
+// At θ; with first-estimate Jacobians (factor.h) when `first_estimates` is given and holds
+// one of the factor's keys.
+Status linearizeFor(const NonlinearFactor& factor, const Values& theta,
+                    const Values* first_estimates, Factorization factorization,
                     CachedLinearization* out);
 
 }  // namespace canopy::detail

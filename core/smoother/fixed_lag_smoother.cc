@@ -22,6 +22,18 @@ Isam2Options withSlotReuse(Isam2Options options) {
 
 }  // namespace
 
+const char* toString(MarginalLinearization policy) {
+  switch (policy) {
+    case MarginalLinearization::kFree:
+      return "free";
+    case MarginalLinearization::kFrozen:
+      return "frozen";
+    case MarginalLinearization::kFej:
+      return "fej";
+  }
+  return "unknown";
+}
+
 FixedLagSmoother::FixedLagSmoother(const FixedLagSmootherOptions& options)
     : options_(options),
       isam_(withSlotReuse(options.isam2)),
@@ -80,21 +92,34 @@ void FixedLagSmoother::addMarginalSlot(FactorSlot slot) {
   const std::vector<Key>& keys = isam_.factors().at(slot)->keys();
   marginal_slots_.emplace(slot, keys);
   for (Key k : keys) {
-    if (marginal_key_refs_[k]++ == 0) marginal_keys_.insert(k);
+    if (marginal_key_refs_[k]++ != 0) continue;
+    marginal_keys_.insert(k);
+    // The marginal was taken at θ (Isam2 marginalization): its x₀ for k, and, for a key no
+    // marginal touched before, the point every factor on k was last linearized at, so
+    // cached linearizations stay valid.
+    if (options_.marginal_linearization == MarginalLinearization::kFej) {
+      first_estimates_.insertOrAssign(k, *isam_.linearizationPoint().findValue(k));
+    }
   }
 }
 
-void FixedLagSmoother::eraseMarginalSlot(FactorSlot slot) {
+void FixedLagSmoother::releaseMarginalSlot(FactorSlot slot) {
   auto it = marginal_slots_.find(slot);
   if (it == marginal_slots_.end()) return;
-  for (Key k : it->second) {
+  released_keys_.insert(released_keys_.end(), it->second.begin(), it->second.end());
+  marginal_slots_.erase(it);
+}
+
+void FixedLagSmoother::unrefReleasedKeys() {
+  for (Key k : released_keys_) {
     auto r = marginal_key_refs_.find(k);
     if (--r->second == 0) {
       marginal_key_refs_.erase(r);
       marginal_keys_.erase(k);
+      first_estimates_.erase(k);
     }
   }
-  marginal_slots_.erase(it);
+  released_keys_.clear();
 }
 
 FixedLagResult FixedLagSmoother::update(FactorGraph&& new_factors, const Values& new_values,
@@ -139,7 +164,16 @@ FixedLagResult FixedLagSmoother::update(FactorGraph&& new_factors, const Values&
       if (isam_.linearizationPoint().exists(k)) params.extra_reelim_keys.push_back(k);
     }
   }
-  if (options_.fix_marginal_linearization) params.no_relin_keys = &marginal_keys_;
+  switch (options_.marginal_linearization) {
+    case MarginalLinearization::kFree:
+      break;
+    case MarginalLinearization::kFrozen:
+      params.no_relin_keys = &marginal_keys_;
+      break;
+    case MarginalLinearization::kFej:
+      params.first_estimates = &first_estimates_;
+      break;
+  }
   // The update and the marginalization are one Isam2 transaction: the marginal factors are
   // built from the tree the update is about to leave, before anything is committed, so a
   // failure of either leaves the solver untouched.
@@ -167,10 +201,14 @@ FixedLagResult FixedLagSmoother::update(FactorGraph&& new_factors, const Values&
   result.marginalized_keys = result.isam2.marginalized_keys;
   result.marginal_factor_slots = result.isam2.marginal_factor_slots;
   result.removed_factor_slots = result.isam2.marginalized_factor_slots;
-  for (FactorSlot s : remove_slots) eraseMarginalSlot(s);
+  // The removed marginals' slots go first (a new marginal may reuse one), their keys'
+  // references after the new marginals' are counted: a key that passes from an old marginal
+  // to a new one keeps its first estimate.
+  for (FactorSlot s : remove_slots) releaseMarginalSlot(s);
   for (Key k : result.isam2.unused_keys) eraseTimestamp(k);
-  for (FactorSlot s : result.removed_factor_slots) eraseMarginalSlot(s);
+  for (FactorSlot s : result.removed_factor_slots) releaseMarginalSlot(s);
   for (FactorSlot s : result.marginal_factor_slots) addMarginalSlot(s);
+  unrefReleasedKeys();
   for (Key k : result.marginalized_keys) eraseTimestamp(k);
   last_isam2_ = result.isam2;
   result.cliques = isam_.bayesTree().numCliques();
@@ -198,7 +236,8 @@ void FixedLagSmoother::writeState(std::ostream* out_ptr) const {
   const std::map<Key, int> refs(marginal_key_refs_.begin(), marginal_key_refs_.end());
   out << "marginal keys " << refs.size() << " " << marginal_keys_.size() << "\n";
   for (const auto& [key, n] : refs) {
-    out << "  " << key << " " << n << (marginal_keys_.count(key) != 0 ? "" : " unfrozen") << "\n";
+    out << "  " << key << " " << n << (marginal_keys_.count(key) != 0 ? "" : " unfrozen")
+        << (first_estimates_.exists(key) ? " first estimate" : "") << "\n";
   }
   out << "last isam2 update " << last_isam2_.status.toString() << " "
       << last_isam2_.new_factor_slots.size() << " new, " << last_isam2_.cliques << " cliques\n";

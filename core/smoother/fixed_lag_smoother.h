@@ -32,15 +32,31 @@ namespace canopy {
 
 using KeyTimestamps = std::unordered_map<Key, std::int64_t>;
 
+// How the keys a marginal factor touches (its linearization point x₀ for them) are
+// linearized afterwards. The marginal itself is a LinearizedFactor, evaluated through its
+// first-order model b - A·(x ⊟ x₀) wherever x is.
+enum class MarginalLinearization {
+  // They relinearize like any key, every factor on them at the current estimate: the
+  // marginal's Jacobians (at x₀) and the other factors' (at x) then disagree, and the prior
+  // can claim information it does not have about a moved state (e.g. about unobservable
+  // directions: Huang et al., IJRR 2010).
+  kFree,
+  // They are never relinearized (GTSAM's fixed variables): every factor on them stays
+  // linearized at x₀, residuals included, however far the estimate moves from it.
+  kFrozen,
+  // First-estimate Jacobians (Basalt): they relinearize, every factor on them is linearized
+  // with its Jacobians at the key's first estimate (the x₀ of the first marginal that took
+  // the key, kept while a marginal touches it) and its residual at the current estimate
+  // (NonlinearFactor::linearizeFej).
+  kFej,
+};
+const char* toString(MarginalLinearization policy);
+
 struct FixedLagSmootherOptions {
   std::int64_t lag_ns = 0;  // keys older than (newest - lag_ns) are marginalized
   Isam2Options isam2;       // find_unused_factor_slots is forced on
-  // First-estimate semantics (GTSAM's fixed variables; Basalt's linearization-point
-  // freeze): keys that a marginal factor touches are never relinearized, so every factor
-  // on them is linearized at the point the marginal was. When false they relinearize
-  // freely and the marginal is evaluated through its first-order model x ⊟ x₀, which can
-  // let the prior claim information it does not have about a moved state.
-  bool fix_marginal_linearization = true;
+  // kFej by measurement (issue 16 §2, vio/backend/backend_params.h).
+  MarginalLinearization marginal_linearization = MarginalLinearization::kFej;
 };
 
 struct FixedLagResult {
@@ -105,6 +121,8 @@ class FixedLagSmoother {
   NonlinearFactor* mutableFactor(FactorSlot slot) { return isam_.mutableFactor(slot); }
   const Isam2& isam2() const { return isam_; }
   const Isam2Result& lastIsam2Result() const { return last_isam2_; }
+  // The first estimates of the keys a marginal touches (kFej; empty otherwise).
+  const Values& firstEstimates() const { return first_estimates_; }
   // An exact text image of the whole state (Isam2::writeState, then the timestamps and their
   // time index, the marginal slots and key counts, the lag): for tests that compare states
   // bit for bit.
@@ -115,9 +133,12 @@ class FixedLagSmoother {
   // timestamps_ and by_time_ together.
   void setTimestamp(Key key, std::int64_t t);
   void eraseTimestamp(Key key);
-  // marginal_slots_ and marginal_keys_ together.
+  // marginal_slots_, marginal_key_refs_, marginal_keys_ and first_estimates_ together: a
+  // slot's keys are counted when it is added; when it is released its keys wait in
+  // released_keys_ until unrefReleasedKeys().
   void addMarginalSlot(FactorSlot slot);
-  void eraseMarginalSlot(FactorSlot slot);
+  void releaseMarginalSlot(FactorSlot slot);
+  void unrefReleasedKeys();
 
   FixedLagSmootherOptions options_;
   Isam2 isam_;
@@ -126,10 +147,13 @@ class FixedLagSmoother {
   std::int64_t latest_;
   Isam2Result last_isam2_;
   // Slots holding marginal factors, with their keys; and each key a marginal factor touches,
-  // with the number of marginal factors on it (the keys fix_marginal_linearization freezes).
+  // with the number of marginal factors on it (the keys kFrozen freezes), and under kFej its
+  // first estimate (its θ when the first of them was added).
   std::unordered_map<FactorSlot, std::vector<Key>> marginal_slots_;
   std::unordered_map<Key, int> marginal_key_refs_;
   std::unordered_set<Key> marginal_keys_;
+  Values first_estimates_;
+  std::vector<Key> released_keys_;
 };
 
 template <class T>

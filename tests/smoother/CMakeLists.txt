@@ -9,6 +9,9 @@ canopy_add_test(canopy_test_fixed_lag_long SOURCES fixed_lag_long_test.cc LABELS
 canopy_add_test(canopy_test_fixed_lag_cases SOURCES fixed_lag_cases_test.cc LABELS smoother unit)
 canopy_add_test(canopy_test_fixed_lag_nonlinear SOURCES fixed_lag_nonlinear_test.cc
                 LABELS smoother unit LIBS canopy::datasets)
+# First-estimate Jacobians and the three marginal linearizations (issue 16, section 2).
+canopy_add_test(canopy_test_fixed_lag_fej SOURCES fixed_lag_fej_test.cc
+                LABELS smoother unit LIBS canopy::datasets)
 canopy_add_test(canopy_test_fixed_lag_memory SOURCES fixed_lag_memory_test.cc LABELS smoother
                 LIBS canopy::datasets TIMEOUT 900)
 canopy_add_test(canopy_test_fixed_lag_locality SOURCES fixed_lag_locality_test.cc

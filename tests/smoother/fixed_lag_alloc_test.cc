@@ -15,6 +15,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cstdio>
 #include <cstdlib>
 #include <new>
 #include <random>
@@ -51,10 +52,14 @@ namespace {
 
 constexpr std::int64_t kPeriod = 100'000'000;  // 10 Hz
 
-TEST(FixedLagAllocation, SteadyStateUpdateAllocatesOnlyItsNewCliquesKeysAndMarginals) {
+// Under each marginal linearization (kFej also keeps the first estimates: one hash-map node
+// per key a marginal takes first).
+void countSteadyStateAllocations(MarginalLinearization policy) {
+  SCOPED_TRACE(toString(policy));
   constexpr int kLag = 10, kWarmup = 40, kKeyframes = 80;
   std::mt19937 rng(17);
   FixedLagSmootherOptions options;
+  options.marginal_linearization = policy;
   options.lag_ns = (kLag - 1) * kPeriod;
   options.isam2.relinearize_threshold = 1e-3;
   options.isam2.relinearize_skip = 1;
@@ -102,6 +107,15 @@ TEST(FixedLagAllocation, SteadyStateUpdateAllocatesOnlyItsNewCliquesKeysAndMargi
   EXPECT_EQ(smoother.isam2().checkInvariants(), "");
   EXPECT_LE(counted, kBoundPerUpdate * updates)
       << "per update: " << static_cast<double>(counted) / updates;
+  std::printf("{\"test\": \"fixed_lag_alloc\", \"policy\": \"%s\", \"per_update\": %.1f}\n",
+              toString(policy), static_cast<double>(counted) / updates);
+}
+
+TEST(FixedLagAllocation, SteadyStateUpdateAllocatesOnlyItsNewCliquesKeysAndMarginals) {
+  for (MarginalLinearization policy : {MarginalLinearization::kFrozen,
+                                       MarginalLinearization::kFree, MarginalLinearization::kFej}) {
+    countSteadyStateAllocations(policy);
+  }
 }
 
 }  // namespace

@@ -320,14 +320,17 @@ TEST(FixedLagCases, AccessorsAndResult) {
   EXPECT_EQ(s.lag(), 1000 * kMs);
 }
 
-// First-estimate semantics: with fix_marginal_linearization the keys a marginal factor
-// touches keep their linearization point; without it they relinearize. C (no timestamp,
-// poorly initialized) is linked to every pose, so every marginal factor touches it.
+// The three marginal linearizations: with kFrozen the keys a marginal factor touches keep
+// their linearization point; with kFree and kFej they relinearize, and under kFej their first
+// estimate stays the point the first marginal took them at. C (no timestamp, poorly
+// initialized) is linked to every pose, so every marginal factor touches it.
 TEST(FixedLagCases, MarginalKeysKeepTheirLinearizationPoint) {
-  for (bool fix : {true, false}) {
+  for (MarginalLinearization policy : {MarginalLinearization::kFrozen,
+                                       MarginalLinearization::kFree, MarginalLinearization::kFej}) {
+    SCOPED_TRACE(toString(policy));
     FixedLagSmootherOptions o;
     o.lag_ns = 250 * kMs;
-    o.fix_marginal_linearization = fix;
+    o.marginal_linearization = policy;
     o.isam2.relinearize_threshold = 1e-9;
     FixedLagSmoother s(o);
     std::mt19937 rng(7);
@@ -335,6 +338,7 @@ TEST(FixedLagCases, MarginalKeysKeepTheirLinearizationPoint) {
     const Key C('c', 0);
     Pose3 truth;
     std::vector<Pose3> theta_c;  // θ of C after each update with a marginal factor on it
+    std::vector<Pose3> first_c;  // and its first estimate (kFej)
     for (int k = 0; k < 12; ++k) {
       FactorGraph g;
       Values v;
@@ -356,15 +360,28 @@ TEST(FixedLagCases, MarginalKeysKeepTheirLinearizationPoint) {
       EXPECT_EQ(s.isam2().checkInvariants(), "");
       if (!r.marginal_factor_slots.empty() || !theta_c.empty()) {
         theta_c.push_back(s.isam2().linearizationPoint().at<Pose3>(C));
+        if (policy == MarginalLinearization::kFej) {
+          first_c.push_back(s.firstEstimates().at<Pose3>(C));
+        } else {
+          EXPECT_TRUE(s.firstEstimates().empty());
+        }
       }
     }
     ASSERT_GE(theta_c.size(), 5u);
     double largest = 0.0;
     for (const Pose3& t : theta_c) largest = std::max(largest, t.boxminus(theta_c.front()).norm());
-    if (fix) {
+    if (policy == MarginalLinearization::kFrozen) {
       EXPECT_LT(largest, 1e-15) << "a key of a marginal factor was relinearized";
     } else {
       EXPECT_GT(largest, 1e-6) << "C never relinearized";
+    }
+    if (policy == MarginalLinearization::kFej) {
+      // The first estimate is θ of the update that first marginalized onto C, bit for bit,
+      // and it stays there while C moves.
+      ASSERT_EQ(first_c.size(), theta_c.size());
+      for (const Pose3& f : first_c) {
+        EXPECT_TRUE(identical(Value(f), Value(theta_c.front())));
+      }
     }
   }
 }

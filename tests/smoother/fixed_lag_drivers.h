@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <functional>
 #include <random>
 
 #include "tests/smoother/smoother_twin.h"
@@ -19,10 +20,14 @@ using Factors = std::vector<std::unique_ptr<LinearTestFactor>>;
 // An "IMU-like" chain: one `dim`-dimensional state per keyframe (every 100 ms), a full-rank
 // factor between consecutive states, and cross factors on 2–4 states reaching back up to
 // the whole window. Checked after every update against the full history and the window.
+// `configure`, when given, adjusts the smoother's options (SmootherTwin::options()).
 inline void runChain(int dim, int keyframes, int window, Factorization fz, bool full_history,
-                     std::uint32_t seed) {
+                     std::uint32_t seed,
+                     const std::function<void(FixedLagSmootherOptions*)>& configure = {}) {
   std::mt19937 rng(seed);
-  SmootherTwin twin((window - 1) * 100 * kMs, full_history, fz);
+  FixedLagSmootherOptions options = SmootherTwin::options((window - 1) * 100 * kMs, fz);
+  if (configure) configure(&options);
+  SmootherTwin twin(options, full_history);
   for (int k = 0; k < keyframes; ++k) {
     Factors f;
     if (k == 0) {

@@ -67,11 +67,12 @@ TEST(VioWindowFactors, JacobiansMatchNumerical) {
   }
 }
 
-// With fix_marginal_linearization off, the smoother and the batch solver minimize the same
-// function (the marginals through their first-order model), so they agree to the solver
-// tolerance; with it on (the default), the keys of the marginals stay at their first
-// estimate, which moves the optimum by a small fraction of the noise.
-void runVioWindow(bool fix_marginals, double pose_tol) {
+// With kFree, the smoother and the batch solver minimize the same function (the marginals
+// through their first-order model), so they agree to the solver tolerance; with kFrozen the
+// keys of the marginals stay at their first estimate, and with kFej the Jacobians on them do
+// (the smoother's fixed point is J(x̄)ᵀr(x) = 0, not J(x)ᵀr(x) = 0), which moves the optimum by
+// a small fraction of the noise.
+void runVioWindow(MarginalLinearization policy, double pose_tol) {
   VioWindowStreamOptions so;
   so.lag_keyframes = 8;
   so.multi_pose_factors = 15;
@@ -82,7 +83,7 @@ void runVioWindow(bool fix_marginals, double pose_tol) {
   o.isam2.relinearize_threshold = 1e-7;
   o.isam2.relinearize_skip = 1;
   o.isam2.wildfire_threshold = 0.0;
-  o.fix_marginal_linearization = fix_marginals;
+  o.marginal_linearization = policy;
   FixedLagSmoother smoother(o);
   for (int k = 0; k < 40; ++k) {
     VioWindowStep step = stream.next();
@@ -124,10 +125,16 @@ void runVioWindow(bool fix_marginals, double pose_tol) {
   }
 }
 
-TEST(FixedLagNonlinear, VioWindowMatchesBatchOfTheSameWindow) { runVioWindow(false, 2e-6); }
+TEST(FixedLagNonlinear, VioWindowMatchesBatchOfTheSameWindow) {
+  runVioWindow(MarginalLinearization::kFree, 2e-6);
+}
 
-TEST(FixedLagNonlinear, VioWindowWithFirstEstimateMarginalsIsNearBatch) {
-  runVioWindow(true, 2e-3);
+TEST(FixedLagNonlinear, VioWindowWithFrozenMarginalKeysIsNearBatch) {
+  runVioWindow(MarginalLinearization::kFrozen, 2e-3);
+}
+
+TEST(FixedLagNonlinear, VioWindowWithFirstEstimateJacobiansIsNearBatch) {
+  runVioWindow(MarginalLinearization::kFej, 2e-3);
 }
 
 }  // namespace

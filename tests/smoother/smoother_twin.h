@@ -29,6 +29,9 @@ class SmootherTwin {
                std::function<Status(const std::vector<Key>&)> marginalization_fault = {})
       : smoother_(options(lag_ns, factorization, std::move(marginalization_fault))),
         keep_full_(keep_full_history) {}
+  // With the smoother's options given (e.g. options() with another marginal linearization).
+  SmootherTwin(const FixedLagSmootherOptions& smoother_options, bool keep_full_history)
+      : smoother_(smoother_options), keep_full_(keep_full_history) {}
 
   static FixedLagSmootherOptions options(
       std::int64_t lag_ns, Factorization factorization,

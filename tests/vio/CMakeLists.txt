@@ -16,6 +16,9 @@ if(TARGET vio_keyframe_policy_test)
 endif()
 canopy_add_test(vio_backend_test SOURCES backend_test.cc LABELS vio unit
                 LIBS canopy::vio canopy::datasets TIMEOUT 120)
+# Recovery from a poor linearization point under first-estimate Jacobians (issue 16, section 2).
+canopy_add_test(vio_fej_recovery_test SOURCES fej_recovery_test.cc LABELS vio e2e
+                LIBS canopy::vio canopy::datasets TIMEOUT 300)
 canopy_add_test(vio_e2e_test SOURCES e2e_test.cc LABELS vio e2e
                 LIBS canopy_vio_replay canopy::datasets TIMEOUT 300)
 # Keyframe selection (issue 17, section 3): the adaptive policy against the fixed interval on

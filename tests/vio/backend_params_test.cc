@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <utility>
 
 namespace canopy::vio {
 namespace {
@@ -57,7 +58,7 @@ TEST(BackendParams, DefaultsFileEqualsBuiltInDefaults) {
   CANOPY_SAME(relin_bias);
   CANOPY_SAME(relinearize_skip);
   CANOPY_SAME(wildfire_threshold);
-  CANOPY_SAME(fix_marginal_linearization);
+  CANOPY_SAME(marginal_linearization);
   CANOPY_SAME(threads);
   CANOPY_SAME(init_rotation_sigma);
   CANOPY_SAME(init_position_sigma);
@@ -185,6 +186,38 @@ TEST(BackendParams, NumbersAreStrictAndTheConfigIsAFile) {
   ASSERT_FALSE(d.isOk());
   EXPECT_NE(d.status().message().find("is a folder, not a file"), std::string::npos)
       << d.status().message();
+}
+
+// smoother.marginal_linearization: free | frozen | fej; the boolean it replaced is an error
+// that names the new key.
+TEST(BackendParams, MarginalLinearizationIsReadAndTheOldKeyNamesTheNewOne) {
+  const std::pair<const char*, MarginalLinearization> cases[] = {
+      {"free", MarginalLinearization::kFree},
+      {"frozen", MarginalLinearization::kFrozen},
+      {"fej", MarginalLinearization::kFej}};
+  for (const auto& [word, policy] : cases) {
+    const std::string yaml = writeTemp("canopy_backend_marginal.yaml",
+                                       std::string("smoother:\n  marginal_linearization: ") +
+                                           word + "\n");
+    Expected<BackendParams> p = loadBackendParams(yaml);
+    ASSERT_TRUE(p.isOk()) << p.status().toString();
+    EXPECT_EQ(p->marginal_linearization, policy) << word;
+    EXPECT_STREQ(toString(policy), word);
+  }
+  const std::string bad =
+      writeTemp("canopy_backend_marginal_bad.yaml", "smoother:\n  marginal_linearization: yes\n");
+  Expected<BackendParams> b = loadBackendParams(bad);
+  ASSERT_FALSE(b.isOk());
+  EXPECT_NE(b.status().message().find("free, frozen or fej"), std::string::npos)
+      << b.status().message();
+  const std::string old = writeTemp("canopy_backend_marginal_old.yaml",
+                                    "smoother:\n  fix_marginal_linearization: true\n");
+  Expected<BackendParams> o = loadBackendParams(old);
+  ASSERT_FALSE(o.isOk());
+  EXPECT_NE(o.status().message().find("canopy_backend_marginal_old.yaml:2"), std::string::npos)
+      << o.status().message();
+  EXPECT_NE(o.status().message().find("smoother.marginal_linearization"), std::string::npos)
+      << o.status().message();
 }
 
 TEST(BackendParams, KeyframeRulesAreCheckedAndRead) {

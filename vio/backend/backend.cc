@@ -96,7 +96,7 @@ Backend::Backend(const BackendParams& params, const ImuParams& imu, const Stereo
             static_cast<std::int64_t>(params.imu_max_gap_s * 1e9)) {
   FixedLagSmootherOptions& options = smoother_options_;
   options.lag_ns = params.smootherLag();
-  options.fix_marginal_linearization = params.fix_marginal_linearization;
+  options.marginal_linearization = params.marginal_linearization;
   options.isam2.relinearize_skip = params.relinearize_skip;
   options.isam2.wildfire_threshold = params.wildfire_threshold;
   options.isam2.threads = params.threads;

@@ -94,7 +94,6 @@ std::vector<Entry> entries() {
       integer("smoother", "relinearize_skip", &P::relinearize_skip),
       number("smoother", "wildfire_threshold", &P::wildfire_threshold),
       integer("smoother", "threads", &P::threads),
-      boolean("smoother", "fix_marginal_linearization", &P::fix_marginal_linearization),
       number("initialization", "rotation_sigma", &P::init_rotation_sigma),
       number("initialization", "position_sigma", &P::init_position_sigma),
       number("initialization", "velocity_sigma", &P::init_velocity_sigma),
@@ -147,6 +146,29 @@ std::vector<Entry> entries() {
          }
          return Status::ok();
        }});
+  e.push_back(
+      {"smoother", "marginal_linearization", [](const YamlDocument& doc, const YamlNode& n, P* p) {
+         Expected<std::string> v = doc.getString(n, "marginal_linearization");
+         if (!v.isOk()) return v.status();
+         if (*v == "free") {
+           p->marginal_linearization = MarginalLinearization::kFree;
+         } else if (*v == "frozen") {
+           p->marginal_linearization = MarginalLinearization::kFrozen;
+         } else if (*v == "fej") {
+           p->marginal_linearization = MarginalLinearization::kFej;
+         } else {
+           return doc.error(*n.find("marginal_linearization"),
+                            "must be free, frozen or fej, not '" + *v + "'");
+         }
+         return Status::ok();
+       }});
+  // The boolean this replaced: true was frozen, false free.
+  e.push_back({"smoother", "fix_marginal_linearization",
+               [](const YamlDocument& doc, const YamlNode& n, P*) {
+                 return doc.error(*n.find("fix_marginal_linearization"),
+                                  "is no longer read: use smoother.marginal_linearization: "
+                                  "free | frozen | fej (true was frozen, false free)");
+               }});
   return e;
 }
 

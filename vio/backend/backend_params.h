@@ -9,6 +9,7 @@
 
 #include "core/common/expected.h"
 #include "core/common/status.h"
+#include "core/smoother/fixed_lag_smoother.h"
 #include "smart_factors/smart_stereo_factor.h"
 #include "vio/backend/keyframe_policy.h"
 #include "vio/imu/imu_params.h"
@@ -78,7 +79,15 @@ struct BackendParams {
   double relin_bias = 0.001;        // bias (acc m/s², gyro rad/s)
   int relinearize_skip = 1;
   double wildfire_threshold = 0.001;
-  bool fix_marginal_linearization = true;
+  // How the keys a marginal touches are linearized afterwards (FixedLagSmootherOptions;
+  // yaml smoother.marginal_linearization: free | frozen | fej). fej by measurement (issue 16
+  // §2; canopy_bench_vio, 30 s of the eight EuRoC trajectories with simulated IMU, six with
+  // the recorded IMU, and the demo): mean fixed-lag/batch ATE ratio 1.278 against 1.293
+  // (frozen) and 1.294 (free), the same pose NEES (1.16 / 1.17 / 1.16 per dof), on the
+  // demo's sequence ATE 0.0177 m against 0.0179 (frozen) and 0.0196 (free); recovery after 3 s
+  // on the IMU alone 1.47x the clean run (frozen 1.49x); 4.9 % more instructions per keyframe
+  // than frozen (one seed per sequence: the margin over frozen is small).
+  MarginalLinearization marginal_linearization = MarginalLinearization::kFej;
   // Threads for the smoother's linearization and elimination (Isam2Options::threads;
   // results are identical for any count).
   int threads = 1;
