@@ -86,7 +86,9 @@ struct BackendParams {
   // (frozen) and 1.294 (free), the same pose NEES (1.16 / 1.17 / 1.16 per dof), on the
   // demo's sequence ATE 0.0177 m against 0.0179 (frozen) and 0.0196 (free); recovery after 3 s
   // on the IMU alone 1.47x the clean run (frozen 1.49x); 4.9 % more instructions per keyframe
-  // than frozen (one seed per sequence: the margin over frozen is small).
+  // than frozen (one seed per sequence: the margin over frozen is small; on the demo's
+  // trajectory over seeds 1-5, mean ATE 0.0210 m fej, 0.0213 free, 0.0219 frozen, fej ahead
+  // of frozen on every seed).
   MarginalLinearization marginal_linearization = MarginalLinearization::kFej;
   // Threads for the smoother's linearization and elimination (Isam2Options::threads;
   // results are identical for any count).
