@@ -214,10 +214,10 @@ TEST(SmartFactorsSmoother, LandmarkThroughTheWindowEdgeEqualsOneLandmarkBatch) {
     options.lag_ns = 3 * kSecond;
     options.isam2.relinearize_threshold = 1e-3;
     options.isam2.relinearize_skip = 1;
-    // Relinearized freely: with fix_marginal_linearization L stays at its triangulation of
-    // the window edge (5 mm from the batch point here, and the poses 1.7 mm), the policy that
-    // issue 16 §2 replaces; this test is about the structure (one landmark), not that policy.
-    options.fix_marginal_linearization = false;
+    // Relinearized freely: frozen, L stays at its triangulation of the window edge (5 mm from
+    // the batch point here, and the poses 1.7 mm); this test is about the structure (one
+    // landmark), not the marginal linearization policy.
+    options.marginal_linearization = MarginalLinearization::kFree;
     FixedLagSmoother smoother(options);
     std::optional<FactorSlot> smart_slot;
     bool converted = false;
