@@ -10,9 +10,10 @@
 //     keyframe: only while the back end processes the keyframes after the first
 //     ReplayOptions::warmup_keyframes, with the inputs read into memory beforehand
 //     (ReplayOptions::preload), so neither file reading nor the replay's own bookkeeping is
-//     counted; beside them all malloc calls in the same span (operator new's and Eigen's; glibc
-//     only, else 0); and, for comparison, the operator new calls of the whole replay (reading
-//     the files and the evaluation included: the figure this bench printed before).
+//     counted; beside them all malloc calls in the same span (operator new's and Eigen's); and,
+//     for comparison, the operator new calls of the whole replay (reading the files and the
+//     evaluation included: the figure this bench printed before). Counted by
+//     tests/support/allocation_counter.h (glibc only, never under a sanitizer: else all 0).
 //
 //   canopy_bench_vio [--duration S] [--seed N] [--trajectory NAME] [--config FILE]
 //                    [--max-track-length N] [--groundtruth FILE [--imu FILE]]
@@ -24,12 +25,9 @@
 // instead of a simulated one; --mode batch also solves the batch optimum of the same factors
 // (batch_ate_rmse_m), --nees-every the pose NEES and the bias check (vio/tools/replay.h).
 #include <algorithm>
-#include <atomic>
 #include <cstdio>
-#include <cstdlib>
 #include <cstring>
 #include <filesystem>
-#include <new>
 #include <string>
 
 #include "core/common/parse_number.h"
@@ -37,68 +35,8 @@
 #include "datasets/simulator/procedural_trajectory.h"
 #include "datasets/simulator/simulation_writer.h"
 #include "datasets/simulator/simulator.h"
+#include "tests/support/allocation_counter.h"
 #include "vio/tools/replay.h"
-
-namespace {
-
-// Every operator new of this program, and those (and all malloc calls) while g_steady is set.
-std::atomic<long long> g_allocations{0};
-std::atomic<long long> g_steady_allocations{0}, g_steady_bytes{0}, g_steady_mallocs{0};
-std::atomic<bool> g_steady{false};
-
-void count(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (g_steady.load(std::memory_order_relaxed)) {
-    g_steady_allocations.fetch_add(1, std::memory_order_relaxed);
-    g_steady_bytes.fetch_add(static_cast<long long>(size), std::memory_order_relaxed);
-  }
-}
-
-void countMalloc() {
-  if (g_steady.load(std::memory_order_relaxed)) {
-    g_steady_mallocs.fetch_add(1, std::memory_order_relaxed);
-  }
-}
-
-}  // namespace
-
-#ifdef __GLIBC__
-// malloc itself is counted too: Eigen's dynamic matrices (and C code) allocate with malloc, not
-// operator new. glibc's own entry points do the work.
-extern "C" void* __libc_malloc(std::size_t size);
-extern "C" void* __libc_calloc(std::size_t n, std::size_t size);
-extern "C" void* __libc_realloc(void* p, std::size_t size);
-extern "C" void* malloc(std::size_t size) {
-  countMalloc();
-  return __libc_malloc(size);
-}
-extern "C" void* calloc(std::size_t n, std::size_t size) {
-  countMalloc();
-  return __libc_calloc(n, size);
-}
-extern "C" void* realloc(void* p, std::size_t size) {
-  countMalloc();
-  return __libc_realloc(p, size);
-}
-#endif
-
-// The replaceable global forms: the array and nothrow forms of libstdc++ forward to these two.
-void* operator new(std::size_t size) {
-  count(size);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void* operator new(std::size_t size, std::align_val_t align) {
-  count(size);
-  void* p = nullptr;
-  const std::size_t a = std::max(static_cast<std::size_t>(align), sizeof(void*));
-  if (posix_memalign(&p, a, size == 0 ? 1 : size) == 0) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
 
 namespace {
 
@@ -204,13 +142,21 @@ int main(int argc, char** argv) {
   options.batch = batch;
   options.nees_every_n = nees_every;
   const int warmup = options.warmup_keyframes;
-  options.before_backend = [warmup](int keyframes_out) {
-    g_steady.store(keyframes_out >= warmup, std::memory_order_relaxed);
+  // The span counts only inside the back end, from the first steady keyframe on.
+  bool steady = false;
+  options.before_backend = [warmup, &steady](int keyframes_out) {
+    if (keyframes_out < warmup) return;
+    if (!steady) {
+      test::beginSpan();
+    } else {
+      test::resumeSpan();
+    }
+    steady = true;
   };
-  options.after_backend = [] { g_steady.store(false, std::memory_order_relaxed); };
-  const long long allocations_before = g_allocations.load();
+  options.after_backend = [] { test::endSpan(); };
+  const long long allocations_before = test::operatorNewCalls();
   Expected<vio::ReplaySummary> s = vio::runReplay(options);
-  const long long allocations = g_allocations.load() - allocations_before;
+  const long long allocations = test::operatorNewCalls() - allocations_before;
   std::filesystem::remove_all(dir, ec);
   if (!s.isOk()) return fail(s.status());
 
@@ -245,15 +191,17 @@ int main(int argc, char** argv) {
   std::printf("{\"bench\": \"vio_phases_ms_p99\", %s}\n",
               vio::phaseJsonFields(s->phase_ms_p99).c_str());
   const int outputs = s->keyframes + s->failed_keyframes;
-  const int steady = std::max(1, outputs - warmup);
+  const int steady_keyframes = std::max(1, outputs - warmup);
+  const test::AllocationSpan counted = test::span();
   std::printf(
       "{\"bench\": \"vio_allocations\", \"warmup_keyframes\": %d, \"steady_keyframes\": %d, "
       "\"per_keyframe_steady\": %.1f, \"bytes_per_keyframe_steady\": %.0f, "
       "\"malloc_calls_per_keyframe_steady\": %.1f, \"allocations_whole_replay\": %lld, "
       "\"per_keyframe_whole_replay\": %.0f}\n",
-      warmup, outputs - warmup, static_cast<double>(g_steady_allocations.load()) / steady,
-      static_cast<double>(g_steady_bytes.load()) / steady,
-      static_cast<double>(g_steady_mallocs.load()) / steady, allocations,
+      warmup, outputs - warmup,
+      static_cast<double>(counted.operator_new_calls) / steady_keyframes,
+      static_cast<double>(counted.operator_new_bytes) / steady_keyframes,
+      static_cast<double>(counted.malloc_calls) / steady_keyframes, allocations,
       static_cast<double>(allocations) / std::max(1, s->keyframes));
   return 0;
 }

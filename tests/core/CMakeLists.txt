@@ -19,8 +19,8 @@ canopy_add_test(canopy_test_sparse_normal_equations SOURCES sparse_normal_equati
                 LABELS core unit)
 canopy_add_test(canopy_test_batch_solver SOURCES batch_solver_test.cc  LABELS core unit
                 LIBS canopy::datasets)
-# Replaces glibc's malloc to count allocations (see the file's header).
+# Counts allocations (tests/support/allocation_counter.h).
 canopy_add_test(canopy_test_batch_solver_alloc SOURCES batch_solver_alloc_test.cc
-                LABELS core unit LIBS canopy::datasets)
+                LABELS core unit LIBS canopy::datasets canopy_allocation_counter)
 canopy_add_test(canopy_test_yaml SOURCES yaml_test.cc LABELS core unit realdata)
 canopy_add_test(canopy_test_parse_number SOURCES parse_number_test.cc LABELS core unit)

@@ -7,12 +7,7 @@ canopy_add_test(canopy_test_triangulation SOURCES triangulation_test.cc
 canopy_add_test(canopy_test_smart_stereo_factor SOURCES smart_stereo_factor_test.cc
                 LABELS smart_factors unit LIBS canopy::smart_factors)
 canopy_add_test(canopy_test_smart_factor_alloc SOURCES smart_factor_alloc_test.cc
-                LABELS smart_factors unit LIBS canopy::smart_factors)
-# The test replaces the global operator new/delete with malloc/free to count allocations;
-# GCC 12 cannot see that the pair matches and warns (-Wmismatched-new-delete) at -O1.
-if(TARGET canopy_test_smart_factor_alloc)  # not built when the labels leave it out
-  target_compile_options(canopy_test_smart_factor_alloc PRIVATE -Wno-mismatched-new-delete)
-endif()
+                LABELS smart_factors unit LIBS canopy::smart_factors canopy_allocation_counter)
 canopy_add_test(canopy_test_freeze SOURCES freeze_test.cc
                 LABELS smart_factors unit LIBS canopy::smart_factors)
 canopy_add_test(canopy_test_smart_factors_realdata SOURCES smart_factors_realdata_test.cc

@@ -1,28 +1,14 @@
 // Re-linearizing a smart factor (Hessian and Jacobian modes, with re-triangulation) must not
 // touch the heap once its output factor has the right shape (STYLE.md §5). This executable
-// replaces the global operator new to count every allocation, Eigen's and the standard
-// library's alike.
+// links the allocation counter (tests/support/allocation_counter.h): every operator new is
+// counted, Eigen's and the standard library's alike; skipped under the sanitizers.
 #include <gtest/gtest.h>
 
-#include <atomic>
-#include <cstdlib>
-#include <new>
 #include <random>
 
 #include "smart_factors/smart_stereo_factor.h"
 #include "tests/smart_factors/scene.h"
-
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-void* operator new(std::size_t size) {
-  ++g_allocations;
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#include "tests/support/allocation_counter.h"
 
 namespace canopy {
 namespace {
@@ -41,27 +27,30 @@ void checkNoAllocation(SmartStereoParams::Linearization mode) {
   const bool hessian = mode == SmartStereoParams::Linearization::kHessian;
   ASSERT_TRUE((hessian ? factor->linearizeHessian(a, &h) : factor->linearize(a, &j)).isOk());
   double e = 0.0;
-  const long before = g_allocations.load();
+  const long long before = test::operatorNewCalls();
   for (int it = 0; it < 10; ++it) {
     const Values& v = it % 2 == 0 ? b : a;
     const Status st = hessian ? factor->linearizeHessian(v, &h) : factor->linearize(v, &j);
     const Status se = factor->error(v, &e);
     if (!st.isOk() || !se.isOk()) break;
   }
-  const long after = g_allocations.load();
+  const long long after = test::operatorNewCalls();
   EXPECT_EQ(after - before, 0);
   EXPECT_EQ(factor->state(), SmartStereoFactor::State::kValid);
 }
 
 TEST(SmartStereoFactorAllocation, HessianRelinearizationDoesNotAllocate) {
+  CANOPY_SKIP_WITHOUT_ALLOCATION_COUNTER();
   checkNoAllocation(SmartStereoParams::Linearization::kHessian);
 }
 
 TEST(SmartStereoFactorAllocation, JacobianRelinearizationDoesNotAllocate) {
+  CANOPY_SKIP_WITHOUT_ALLOCATION_COUNTER();
   checkNoAllocation(SmartStereoParams::Linearization::kJacobian);
 }
 
 TEST(SmartStereoFactorAllocation, SchurRelinearizationDoesNotAllocate) {
+  CANOPY_SKIP_WITHOUT_ALLOCATION_COUNTER();
   // The factored form Isam2 asks for under Cholesky: the same SchurFactor relinearized in
   // place at alternating points, re-triangulating each time.
   std::mt19937 rng(37);
@@ -74,11 +63,11 @@ TEST(SmartStereoFactorAllocation, SchurRelinearizationDoesNotAllocate) {
   const Values b = test::poseValues(rng, s, 0.01);
   SchurFactor sf;
   ASSERT_TRUE(factor->linearizeSchur(a, &sf).isOk());
-  const long before = g_allocations.load();
+  const long long before = test::operatorNewCalls();
   for (int it = 0; it < 10; ++it) {
     if (!factor->linearizeSchur(it % 2 == 0 ? b : a, &sf).isOk()) break;
   }
-  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_EQ(test::operatorNewCalls() - before, 0);
   EXPECT_EQ(factor->state(), SmartStereoFactor::State::kValid);
 }
 
@@ -86,6 +75,7 @@ TEST(SmartStereoFactorAllocation, SchurRelinearizationDoesNotAllocate) {
 // smaller one and back without the heap (Isam2's linearization buffers circulate between
 // factors of different sizes, and a smart factor gains a view per keyframe).
 TEST(SmartStereoFactorAllocation, SchurFactorKeepsItsStorageAcrossShapes) {
+  CANOPY_SKIP_WITHOUT_ALLOCATION_COUNTER();
   auto keysOf = [](int n) {
     std::vector<Key> keys;
     for (int i = 0; i < n; ++i) keys.push_back(X(i));
@@ -95,13 +85,13 @@ TEST(SmartStereoFactorAllocation, SchurFactorKeepsItsStorageAcrossShapes) {
   const std::vector<int> d8(8, 6), d5(5, 6), d6(6, 6);
   SchurFactor sf;
   sf.reset(k8, d8);
-  const long before = g_allocations.load();
+  const long long before = test::operatorNewCalls();
   sf.reset(k5, d5);
   sf.setZero();
   sf.reset(k8, d8);
   sf.setZero();
   sf.reset(k6, d6);
-  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_EQ(test::operatorNewCalls() - before, 0);
   EXPECT_EQ(sf.cols(), 36);
   EXPECT_EQ(sf.U().rows(), 37);
 }
@@ -110,6 +100,7 @@ TEST(SmartStereoFactorAllocation, SchurFactorKeepsItsStorageAcrossShapes) {
 // reserved at creation) and relinearized into a SchurFactor that has held as many views
 // allocates nothing, the re-triangulation included.
 TEST(SmartStereoFactorAllocation, InPlaceExtensionDoesNotAllocate) {
+  CANOPY_SKIP_WITHOUT_ALLOCATION_COUNTER();
   std::mt19937 rng(41);
   const test::Scene s = test::makeScene(rng, 8, 0.5);
   const std::vector<StereoObservation> all = test::observationsOf(s);
@@ -121,7 +112,7 @@ TEST(SmartStereoFactorAllocation, InPlaceExtensionDoesNotAllocate) {
   ASSERT_TRUE(SmartStereoFactor::create(all, s.camera, params).value()->linearizeSchur(a, &sf).isOk());
   const auto factor = SmartStereoFactor::create({all.begin(), all.begin() + 3}, s.camera, params).value();
   ASSERT_TRUE(factor->linearizeSchur(a, &sf).isOk());
-  const long before = g_allocations.load();
+  const long long before = test::operatorNewCalls();
   for (std::size_t i = 3; i < all.size(); ++i) {
     if (!factor->addObservation(all[i]).isOk() || !factor->linearizeSchur(a, &sf).isOk()) break;
     if (i == 5) {
@@ -129,17 +120,18 @@ TEST(SmartStereoFactorAllocation, InPlaceExtensionDoesNotAllocate) {
       if (!factor->addObservation(all[i]).isOk()) break;
     }
   }
-  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_EQ(test::operatorNewCalls() - before, 0);
   EXPECT_EQ(factor->numViews(), 8);
   EXPECT_EQ(factor->state(), SmartStereoFactor::State::kValid);
 }
 
 // The counter itself works (so the tests above can fail).
 TEST(SmartStereoFactorAllocation, CounterSeesAllocations) {
-  const long before = g_allocations.load();
+  CANOPY_SKIP_WITHOUT_ALLOCATION_COUNTER();
+  const long long before = test::operatorNewCalls();
   HessianFactor h;
   h.reset({X(0), X(1)}, {6, 6});
-  EXPECT_GT(g_allocations.load() - before, 0);
+  EXPECT_GT(test::operatorNewCalls() - before, 0);
 }
 
 }  // namespace

@@ -16,10 +16,7 @@ canopy_add_test(canopy_test_fixed_lag_locality SOURCES fixed_lag_locality_test.c
 canopy_add_test(canopy_test_fixed_lag_transaction SOURCES fixed_lag_transaction_test.cc
                 LABELS smoother isam2 faults unit)
 canopy_add_test(canopy_test_fixed_lag_alloc SOURCES fixed_lag_alloc_test.cc
-                LABELS smoother unit)
-if(TARGET canopy_test_fixed_lag_alloc)  # not built when the labels leave it out
-  target_compile_options(canopy_test_fixed_lag_alloc PRIVATE -Wno-mismatched-new-delete)
-endif()
+                LABELS smoother unit LIBS canopy_allocation_counter)
 canopy_add_test(canopy_test_fixed_lag_fuzz SOURCES fixed_lag_fuzz_test.cc LABELS smoother faults)
 # The same fuzz at benchmark length (100 000 updates by default), one JSON line; in bin/ with
 # the other benchmarks.

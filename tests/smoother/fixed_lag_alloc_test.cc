@@ -1,7 +1,8 @@
 // Heap allocations of a steady-state fixed-lag smoother update (issue 14, STYLE.md §5): on
 // a pose chain with sparse local loop factors (lag 10), the operator new calls made inside
 // FixedLagSmoother::update (the new factors and values are built before counting) are
-// counted by replacing the global operator new in this executable, over 40 updates after a
+// counted by the allocation counter linked into this executable
+// (tests/support/allocation_counter.h; skipped under the sanitizers), over 40 updates after a
 // 40-update warm-up. The scratch of an update (its staging, the Bayes tree's walks, key map
 // and back-substitution, the linearization buffers, the cliques themselves, recycled from
 // the removed top) allocates nothing once warm. What still allocates (about 89 per update;
@@ -13,38 +14,14 @@
 // per update, holds that; before this work the same updates made 179.
 #include <gtest/gtest.h>
 
-#include <algorithm>
-#include <atomic>
-#include <cstdlib>
-#include <new>
 #include <random>
 #include <vector>
 
 #include "core/graph/between_factor.h"
 #include "core/graph/prior_factor.h"
 #include "core/smoother/fixed_lag_smoother.h"
+#include "tests/support/allocation_counter.h"
 #include "tests/support/random.h"
-
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-void* operator new(std::size_t size) {
-  ++g_allocations;
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void* operator new(std::size_t size, std::align_val_t align) {
-  ++g_allocations;
-  void* p = nullptr;
-  const std::size_t a = std::max(static_cast<std::size_t>(align), sizeof(void*));
-  if (posix_memalign(&p, a, size == 0 ? 1 : size) == 0) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
 
 namespace canopy {
 namespace {
@@ -52,6 +29,7 @@ namespace {
 constexpr std::int64_t kPeriod = 100'000'000;  // 10 Hz
 
 TEST(FixedLagAllocation, SteadyStateUpdateAllocatesOnlyItsNewCliquesKeysAndMarginals) {
+  CANOPY_SKIP_WITHOUT_ALLOCATION_COUNTER();
   constexpr int kLag = 10, kWarmup = 40, kKeyframes = 80;
   std::mt19937 rng(17);
   FixedLagSmootherOptions options;
@@ -63,7 +41,7 @@ TEST(FixedLagAllocation, SteadyStateUpdateAllocatesOnlyItsNewCliquesKeysAndMargi
   const NoiseModel loop = NoiseModel::isotropic(6, 0.05).value();
   std::vector<Pose3> truth;
   constexpr long kBoundPerUpdate = 100;
-  long counted = 0;
+  long long counted = 0;
   int updates = 0;
   for (int k = 0; k < kKeyframes; ++k) {
     // A helix: yaw 0.05 rad and 0.3 m forward per keyframe.
@@ -89,9 +67,9 @@ TEST(FixedLagAllocation, SteadyStateUpdateAllocatesOnlyItsNewCliquesKeysAndMargi
     }
     ASSERT_TRUE(values.insert(X(k), guess).isOk());
     const std::unordered_map<Key, std::int64_t> times = {{X(k), k * kPeriod}};
-    const long before = g_allocations.load();
+    const long long before = test::operatorNewCalls();
     const FixedLagResult r = smoother.update(std::move(graph), values, times);
-    const long allocations = g_allocations.load() - before;
+    const long long allocations = test::operatorNewCalls() - before;
     ASSERT_TRUE(r.status.isOk()) << "keyframe " << k << ": " << r.status.toString();
     if (k < kWarmup) continue;
     ++updates;

@@ -6,14 +6,9 @@ if(TARGET vio_backend_params_test)  # not built when the labels leave it out
   target_compile_definitions(vio_backend_params_test PRIVATE
     CANOPY_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 endif()
-# The keyframe rules (issue 17, section 3).
-# It replaces the global operator new/delete with malloc/free to count allocations (as
-# canopy_test_smart_factor_alloc; GCC's -Wmismatched-new-delete misreads the pair).
+# The keyframe rules (issue 17, section 3); counts allocations (tests/support/allocation_counter.h).
 canopy_add_test(vio_keyframe_policy_test SOURCES keyframe_policy_test.cc LABELS vio unit
-                LIBS canopy::vio TIMEOUT 60)
-if(TARGET vio_keyframe_policy_test)
-  target_compile_options(vio_keyframe_policy_test PRIVATE -Wno-mismatched-new-delete)
-endif()
+                LIBS canopy::vio canopy_allocation_counter TIMEOUT 60)
 canopy_add_test(vio_backend_test SOURCES backend_test.cc LABELS vio unit
                 LIBS canopy::vio canopy::datasets TIMEOUT 120)
 canopy_add_test(vio_e2e_test SOURCES e2e_test.cc LABELS vio e2e

@@ -5,26 +5,11 @@
 
 #include <gtest/gtest.h>
 
-#include <atomic>
 #include <cstdint>
-#include <cstdlib>
-#include <new>
 #include <vector>
 
+#include "tests/support/allocation_counter.h"
 #include "vio/backend/backend.h"
-
-namespace {
-std::atomic<long long> g_allocations{0};
-}  // namespace
-
-// Every operator new of this test program is counted (the no-allocation test below).
-void* operator new(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 namespace canopy::vio {
 namespace {
@@ -167,6 +152,7 @@ TEST(KeyframePolicy, RotationAtItsEdge) {
 }
 
 TEST(KeyframePolicy, DecidesWithoutAllocatingOnceWarm) {
+  CANOPY_SKIP_WITHOUT_ALLOCATION_COUNTER();
   KeyframeCriteria c;
   c.interval_s = 0.5;
   c.min_interval_s = 0.1;
@@ -178,10 +164,10 @@ TEST(KeyframePolicy, DecidesWithoutAllocatingOnceWarm) {
   const std::vector<TrackObservation> obs = seen(px, 0, 200, {2, 1});
   const Rot3 R = Rot3::exp(Eigen::Vector3d(0.01, 0.02, 0.0));
   policy.decide(obs, px, R, 200 * kMs);  // warm: the median's buffer grows once
-  const long long before = g_allocations.load();
+  const long long before = test::operatorNewCalls();
   KeyframeReason reason = KeyframeReason::kInterval;
   for (int i = 0; i < 100; ++i) reason = policy.decide(obs, px, R, 200 * kMs).reason;
-  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_EQ(test::operatorNewCalls() - before, 0);
   EXPECT_EQ(reason, KeyframeReason::kNone);
 }
 
