@@ -672,12 +672,18 @@ void Isam2::removeFromVariableIndex(const std::unordered_set<FactorSlot>& slots,
   std::sort(keys->begin(), keys->end());
 }
 
+void Isam2::deleteFactor(FactorSlot slot) {
+  std::unique_ptr<NonlinearFactor> factor;
+  (void)graph_.remove(slot, &factor);
+  if (removed_factor_sink_ && factor != nullptr) removed_factor_sink_(std::move(factor));
+}
+
 void Isam2::commit(Staged* st, Isam2Result* result) {
   // Factors: removals, then additions (which may reuse the freed slots).
   removeFromVariableIndex(st->removed, &result->keys_with_removed_factors);
   for (FactorSlot s : st->removed) {
     linear_valid_[s] = 0;
-    (void)graph_.remove(s);
+    deleteFactor(s);
   }
   for (const auto& [s, k] : st->params->extended_factor_keys) variable_index_[k].push_back(s);
   for (std::size_t i = 0; i < st->top_slots.size(); ++i) {

@@ -127,6 +127,13 @@ class Isam2 {
   // Slots of the factors on `key` (empty when the key is unknown).
   const std::vector<FactorSlot>& factorsOf(Key key) const;
 
+  // Where the factors this solver deletes go (removed slots, the factors on marginalized
+  // keys) once the update or marginalization that deletes them has committed (a failed one
+  // hands nothing over): e.g. a pool that reuses their storage (SmartStereoFactor::recycle).
+  // Without a sink (the default) they are destroyed.
+  using FactorSink = std::function<void(std::unique_ptr<NonlinearFactor>)>;
+  void setRemovedFactorSink(FactorSink sink) { removed_factor_sink_ = std::move(sink); }
+
  private:
   struct Staged;
   Status validate(const FactorGraph& new_factors, const Values& new_values,
@@ -170,6 +177,8 @@ class Isam2 {
   void refreshEstimate(const Keys& keys);
   // Dogleg step from newton_ into delta_ (§C.12); returns the radius and trials in *result.
   void doglegStep(Isam2Result* result);
+  // Empties `slot` of graph_ (it holds a factor), its factor to removed_factor_sink_.
+  void deleteFactor(FactorSlot slot);
 
   Isam2Options options_;
   FactorGraph graph_;
@@ -222,6 +231,7 @@ class Isam2 {
   TopWorkspace top_ws_;
   std::unique_ptr<Staged> staged_;    // update()'s, empty between updates
   std::unique_ptr<ThreadPool> pool_;  // with options_.threads > 1
+  FactorSink removed_factor_sink_;
 };
 
 }  // namespace canopy

@@ -234,7 +234,7 @@ void Isam2::commitMarginalization(Staged* st, const std::vector<Clique*>& fresh,
       slots.erase(std::remove(slots.begin(), slots.end(), s), slots.end());
     }
     linear_valid_[s] = 0;
-    (void)graph_.remove(s);
+    deleteFactor(s);
   }
   for (const Staged::MargRoot& r : st->marg_roots) {
     tree_.recycle(tree_.detach(r.kept != nullptr ? const_cast<Clique*>(r.kept) : fresh[r.fresh]));

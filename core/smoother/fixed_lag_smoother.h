@@ -103,6 +103,8 @@ class FixedLagSmoother {
   const FactorGraph& factors() const { return isam_.factors(); }
   // See Isam2::mutableFactor.
   NonlinearFactor* mutableFactor(FactorSlot slot) { return isam_.mutableFactor(slot); }
+  // See Isam2::setRemovedFactorSink (removed slots and marginalized factors alike).
+  void setRemovedFactorSink(Isam2::FactorSink sink) { isam_.setRemovedFactorSink(std::move(sink)); }
   const Isam2& isam2() const { return isam_; }
   const Isam2Result& lastIsam2Result() const { return last_isam2_; }
   // An exact text image of the whole state (Isam2::writeState, then the timestamps and their

@@ -7,8 +7,10 @@
 
 #include <memory>
 #include <random>
+#include <set>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "core/graph/vector_factors.h"
 #include "core/isam2/isam2.h"
@@ -138,6 +140,53 @@ TEST(FixedLagTransaction, FailedMarginalizationChangesNothing) {
     EXPECT_EQ(failing.isam2().checkInvariants(), "");
     expectSameEstimate(failing, clean);
   }
+}
+
+// The factors an update deletes (removed slots, the factors on marginalized keys) reach the
+// removed-factor sink (Isam2::setRemovedFactorSink) when, and only when, the update commits:
+// each step hands over exactly the factors that left the graph, and a failed update none.
+TEST(FixedLagTransaction, DeletedFactorsReachTheSinkOnlyWhenCommitted) {
+  bool fail = false;
+  FixedLagSmoother smoother = makeSmoother(&fail);
+  std::vector<std::unique_ptr<NonlinearFactor>> sunk;  // kept alive: addresses stay unique
+  smoother.setRemovedFactorSink(
+      [&sunk](std::unique_ptr<NonlinearFactor> f) { sunk.push_back(std::move(f)); });
+  auto live = [&smoother] {
+    std::set<const NonlinearFactor*> factors;
+    for (FactorSlot s = 0; s < smoother.factors().numSlots(); ++s) {
+      if (smoother.factors().at(s) != nullptr) factors.insert(smoother.factors().at(s));
+    }
+    return factors;
+  };
+  int removed = 0, marginalized = 0;
+  for (int k = 0; k < 12; ++k) {
+    std::vector<FactorSlot> remove;
+    if (k == 8) remove.push_back(smoother.isam2().factorsOf(x(k - 1)).back());  // a cross factor
+    const std::set<const NonlinearFactor*> before = live();
+    if (k == 7 || k == 8) {  // fails first (a marginalizing update), changes and hands over nothing
+      fail = true;
+      ASSERT_FALSE(step(&smoother, k, 200 + k, remove).status.isOk());
+      fail = false;
+      EXPECT_TRUE(sunk.empty()) << "keyframe " << k;
+      EXPECT_EQ(live(), before) << "keyframe " << k;
+    }
+    const FixedLagResult r = step(&smoother, k, 200 + k, remove);
+    ASSERT_TRUE(r.status.isOk()) << "keyframe " << k << ": " << r.status.toString();
+    const std::set<const NonlinearFactor*> after = live();
+    std::set<const NonlinearFactor*> gone;
+    for (const NonlinearFactor* f : before) {
+      if (after.count(f) == 0) gone.insert(f);
+    }
+    std::set<const NonlinearFactor*> handed;
+    for (const auto& f : sunk) handed.insert(f.get());
+    EXPECT_EQ(handed.size(), sunk.size());
+    EXPECT_EQ(handed, gone) << "keyframe " << k;
+    removed += static_cast<int>(remove.size());
+    if (!r.marginalized_keys.empty()) ++marginalized;
+    sunk.clear();
+  }
+  EXPECT_EQ(removed, 1);
+  EXPECT_GE(marginalized, 4);  // the steps above deleted factors by marginalization too
 }
 
 TEST(FixedLagTransaction, Isam2MarginalizeLeavesUndoesItsReelimination) {
