@@ -83,9 +83,32 @@ Expected<std::unique_ptr<SmartStereoFactor>> SmartStereoFactor::create(
   for (std::size_t i = 0; i < observations.size(); ++i) {
     CANOPY_RETURN_IF_ERROR(checkObservation(observations, i, observations[i]));
   }
+  std::vector<std::unique_ptr<SmartStereoFactor>>& pooled = pool();
+  if (!pooled.empty()) {
+    std::unique_ptr<SmartStereoFactor> f = std::move(pooled.back());
+    pooled.pop_back();
+    f->assign(observations, camera, params, std::move(noise).value());
+    return f;
+  }
   return std::unique_ptr<SmartStereoFactor>(
       new SmartStereoFactor(observations, camera, params, std::move(noise).value()));
 }
+
+std::vector<std::unique_ptr<SmartStereoFactor>>& SmartStereoFactor::pool() {
+  thread_local std::vector<std::unique_ptr<SmartStereoFactor>> pooled;
+  return pooled;
+}
+
+void SmartStereoFactor::recycle(std::unique_ptr<NonlinearFactor> factor) {
+  auto* smart = dynamic_cast<SmartStereoFactor*>(factor.get());
+  std::vector<std::unique_ptr<SmartStereoFactor>>& pooled = pool();
+  if (smart == nullptr || pooled.size() >= static_cast<std::size_t>(kPoolCapacity)) return;
+  if (pooled.capacity() == 0) pooled.reserve(kPoolCapacity);
+  factor.release();
+  pooled.emplace_back(smart);
+}
+
+int SmartStereoFactor::pooledFactors() { return static_cast<int>(pool().size()); }
 
 Status SmartStereoFactor::checkObservation(const std::vector<StereoObservation>& observations,
                                            std::size_t count, const StereoObservation& o) {
@@ -156,37 +179,48 @@ Expected<std::unique_ptr<SmartStereoFactor>> SmartStereoFactor::withObservation(
   return f;
 }
 
-namespace {
-std::vector<Key> poseKeys(const std::vector<StereoObservation>& observations) {
-  std::vector<Key> keys;
-  keys.reserve(observations.size());
-  for (const StereoObservation& o : observations) keys.push_back(o.pose);
-  return keys;
-}
-}  // namespace
-
 SmartStereoFactor::SmartStereoFactor(const std::vector<StereoObservation>& observations,
                                      const StereoCamera& camera, const SmartStereoParams& params,
                                      NoiseModel noise)
-    : NonlinearFactor(poseKeys(observations), std::move(noise)),
-      observations_(observations),
-      dims_(observations.size(), 6),
-      camera_(camera),
-      params_(params),
-      inv_sigma_(1.0 / params.pixel_sigma) {
+    : NonlinearFactor({}, noise), camera_(camera) {
+  assign(observations, camera, params, std::move(noise));
+}
+
+void SmartStereoFactor::assign(const std::vector<StereoObservation>& observations,
+                               const StereoCamera& camera, const SmartStereoParams& params,
+                               NoiseModel noise) {
+  reinitialize(std::move(noise));
+  camera_ = camera;
+  params_ = params;
+  inv_sigma_ = 1.0 / params.pixel_sigma;
   const std::size_t capacity =
       std::max(observations.size(), static_cast<std::size_t>(std::max(params.view_capacity, 0)));
   reserveKeys(capacity);
+  for (const StereoObservation& o : observations) appendKey(o.pose);
   observations_.reserve(capacity);
+  observations_.assign(observations.begin(), observations.end());
   dims_.reserve(capacity);
+  dims_.assign(observations.size(), 6);
   z_.reserve(capacity);
-  T_w_c_triangulated_.reserve(capacity);
-  saved_.T_w_c_triangulated.reserve(capacity);
+  z_.clear();
+  rows_ = 0;
   for (const StereoObservation& o : observations) {
     z_.push_back(usedMeasurement(o));
     rows_ += isMono(z_.back()) ? 2 : 3;
   }
-  T_w_c_triangulated_.resize(observations.size());
+  T_w_c_triangulated_.reserve(capacity);
+  T_w_c_triangulated_.assign(observations.size(), Pose3());
+  state_ = State::kUntriangulated;
+  triangulation_state_ = State::kUntriangulated;
+  point_ = Eigen::Vector3d::Zero();
+  has_seed_ = false;
+  saved_.valid = false;
+  saved_.state = State::kUntriangulated;
+  saved_.triangulation_state = State::kUntriangulated;
+  saved_.point = Eigen::Vector3d::Zero();
+  saved_.has_seed = false;
+  saved_.T_w_c_triangulated.reserve(capacity);
+  saved_.T_w_c_triangulated.clear();
 }
 
 StereoMeasurement SmartStereoFactor::usedMeasurement(const StereoObservation& o) const {

@@ -37,6 +37,11 @@
 //
 // When the landmark is not usable (state() other than kValid) the factor contributes no
 // error, and its linearization follows SmartStereoParams::degeneracy; never an exception.
+//
+// A new track's factor need not allocate either: recycle() takes back a factor the solver
+// deleted (Isam2::setRemovedFactorSink) into a small pool of the calling thread, and create()
+// re-initializes a pooled factor in place (its storage kept, every other member as a new
+// factor's) before it allocates a new one.
 #pragma once
 
 #include <Eigen/Core>
@@ -94,6 +99,14 @@ class SmartStereoFactor final : public NonlinearFactor {
   static Expected<std::unique_ptr<SmartStereoFactor>> create(
       const std::vector<StereoObservation>& observations, const StereoCamera& camera,
       const SmartStereoParams& params = SmartStereoParams());
+
+  // A factor nobody holds any more: a SmartStereoFactor joins this thread's pool, whose
+  // factors create() reuses, unless the pool already holds kPoolCapacity; anything else (and
+  // a factor the full pool does not take) is destroyed. Fits Isam2::FactorSink.
+  static void recycle(std::unique_ptr<NonlinearFactor> factor);
+  // Factors in this thread's pool (for tests).
+  static int pooledFactors();
+  static constexpr int kPoolCapacity = 64;
 
   // This factor with one more observation; kAlreadyExists when `observation.pose` is already
   // observed.
@@ -158,6 +171,12 @@ class SmartStereoFactor final : public NonlinearFactor {
 
   SmartStereoFactor(const std::vector<StereoObservation>& observations, const StereoCamera& camera,
                     const SmartStereoParams& params, NoiseModel noise);
+  // This thread's pool of recycled factors.
+  static std::vector<std::unique_ptr<SmartStereoFactor>>& pool();
+  // Everything a factor holds, as the constructor sets it (keys and storage of a pooled
+  // factor reused): `observations` checked by create().
+  void assign(const std::vector<StereoObservation>& observations, const StereoCamera& camera,
+              const SmartStereoParams& params, NoiseModel noise);
   // Looks up the poses, re-triangulates when needed, and evaluates the whitened residuals
   // (and blocks F, E, b when `jacobians`); *error gets the factor's error.
   Status evaluate(const Values& values, bool jacobians, double* error) const;

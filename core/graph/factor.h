@@ -71,6 +71,13 @@ class NonlinearFactor {
   void appendKey(Key key) { keys_.push_back(key); }
   void popKey() { keys_.pop_back(); }
   void reserveKeys(std::size_t n) { keys_.reserve(n); }
+  // For a factor re-initialized in place (a pooled factor given new contents): no keys (their
+  // storage kept), `noise`, no construction error.
+  void reinitialize(NoiseModel noise) {
+    keys_.clear();
+    noise_ = std::move(noise);
+    construction_ = Status::ok();
+  }
 
  private:
   std::vector<Key> keys_;

@@ -125,6 +125,32 @@ TEST(SmartStereoFactorAllocation, InPlaceExtensionDoesNotAllocate) {
   EXPECT_EQ(factor->state(), SmartStereoFactor::State::kValid);
 }
 
+// A new track's factor from the pool (a factor the solver deleted, SmartStereoFactor::recycle)
+// allocates nothing when the pooled one held as many views: create() re-initializes it in
+// place, and its first linearization into a SchurFactor that has held as many views does not
+// allocate either.
+TEST(SmartStereoFactorAllocation, FactorFromThePoolDoesNotAllocate) {
+  CANOPY_SKIP_WITHOUT_ALLOCATION_COUNTER();
+  std::mt19937 rng(43);
+  const test::Scene s = test::makeScene(rng, 6, 0.5);
+  const std::vector<StereoObservation> all = test::observationsOf(s);
+  SmartStereoParams params;
+  params.view_capacity = 8;
+  const Values a = test::poseValues(rng, s, 0.01);
+  SchurFactor sf;
+  auto used = SmartStereoFactor::create(all, s.camera, params).value();
+  ASSERT_TRUE(used->linearizeSchur(a, &sf).isOk());
+  SmartStereoFactor::recycle(std::move(used));
+  const std::vector<StereoObservation> four(all.begin(), all.begin() + 4);
+  const long long before = test::operatorNewCalls();
+  Expected<std::unique_ptr<SmartStereoFactor>> f = SmartStereoFactor::create(four, s.camera, params);
+  const bool linearized = f.isOk() && (*f)->linearizeSchur(a, &sf).isOk();
+  const long long allocations = test::operatorNewCalls() - before;
+  ASSERT_TRUE(linearized);
+  EXPECT_EQ(allocations, 0);
+  EXPECT_EQ((*f)->numViews(), 4);
+}
+
 // The counter itself works (so the tests above can fail).
 TEST(SmartStereoFactorAllocation, CounterSeesAllocations) {
   CANOPY_SKIP_WITHOUT_ALLOCATION_COUNTER();

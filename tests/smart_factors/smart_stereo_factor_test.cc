@@ -446,5 +446,104 @@ TEST(SmartStereoFactor, StateNames) {
   EXPECT_STREQ(toString(SmartStereoFactor::State::kBehindCamera), "behind camera");
 }
 
+// The pool behind create() (SmartStereoFactor::recycle) keeps storage, never state: a factor
+// used to the full (other camera, noise, robust loss, linearization mode, view capacity;
+// triangulated, relinearized, extended in place) and recycled comes back from create() as
+// what a new factor of the new arguments is: the same keys, views, state, parameters and
+// bit for bit the same triangulation, error and linearization, and nothing to undo.
+TEST(SmartStereoFactor, RecycledFactorIsANewFactor) {
+  std::mt19937 rng(53);
+  const test::Scene used = test::makeScene(rng, 9, 0.5, {1});
+  const test::Scene s = test::makeScene(rng, 4, 0.5, {2});
+  SmartStereoParams used_params;
+  used_params.pixel_sigma = 2.5;
+  used_params.robust = RobustLoss::huber(1.2);
+  used_params.linearization = SmartStereoParams::Linearization::kJacobian;
+  used_params.view_capacity = 12;
+  const std::vector<StereoObservation> used_obs = test::observationsOf(used);
+  auto old = SmartStereoFactor::create({used_obs.begin(), used_obs.end() - 1},
+                                       StereoCamera(StereoCalibration::create(400, 410, 0, 300,
+                                                                              200, 0.2)
+                                                        .value()),
+                                       used_params)
+                 .value();
+  const Values used_values = test::poseValues(rng, used, 0.01);
+  JacobianFactor j;
+  ASSERT_TRUE(old->linearize(used_values, &j).isOk());
+  ASSERT_TRUE(old->addObservation(used_obs.back()).isOk());  // something to undo
+  ASSERT_TRUE(old->triangulate(used_values).isOk());
+  const SmartStereoFactor* address = old.get();
+  while (SmartStereoFactor::pooledFactors() > 0) {  // an empty pool: `old` comes back next
+    ASSERT_TRUE(SmartStereoFactor::create(test::observationsOf(s), s.camera).isOk());
+  }
+  SmartStereoFactor::recycle(std::move(old));
+  ASSERT_EQ(SmartStereoFactor::pooledFactors(), 1);
+
+  const std::vector<StereoObservation> obs = test::observationsOf(s);
+  SmartStereoParams params;
+  params.view_capacity = 5;
+  auto reused = SmartStereoFactor::create(obs, s.camera, params).value();
+  EXPECT_EQ(reused.get(), address);  // from the pool
+  EXPECT_EQ(SmartStereoFactor::pooledFactors(), 0);
+  auto fresh = SmartStereoFactor::create(obs, s.camera, params).value();  // pool empty: new
+  EXPECT_NE(fresh.get(), address);
+
+  reused->undoAddObservation();  // nothing to undo: no change
+  EXPECT_EQ(reused->keys(), fresh->keys());
+  EXPECT_EQ(reused->numViews(), 4);
+  EXPECT_EQ(reused->state(), SmartStereoFactor::State::kUntriangulated);
+  EXPECT_EQ(reused->point(), fresh->point());
+  EXPECT_EQ(reused->residualDim(), fresh->residualDim());
+  EXPECT_TRUE(reused->noiseModel().sqrtInformation() == fresh->noiseModel().sqrtInformation());
+  EXPECT_EQ(reused->noiseModel().robustLoss().kind, RobustLoss::Kind::kNone);
+  EXPECT_EQ(reused->linearForm(), NonlinearFactor::LinearForm::kHessian);
+  EXPECT_EQ(reused->camera().calibration().fx, s.camera.calibration().fx);
+  EXPECT_EQ(reused->params().pixel_sigma, params.pixel_sigma);
+  EXPECT_TRUE(reused->construction().isOk());
+  for (std::size_t i = 0; i < obs.size(); ++i) {
+    EXPECT_EQ(reused->observations()[i].pose, obs[i].pose);
+  }
+
+  const Values values = test::poseValues(rng, s, 0.01);
+  ASSERT_EQ(reused->triangulate(values).value(), fresh->triangulate(values).value());
+  EXPECT_EQ(reused->point(), fresh->point());
+  double er = 0.0, ef = 0.0;
+  ASSERT_TRUE(reused->error(values, &er).isOk());
+  ASSERT_TRUE(fresh->error(values, &ef).isOk());
+  EXPECT_EQ(er, ef);
+  HessianFactor hr, hf;
+  ASSERT_TRUE(reused->linearizeHessian(values, &hr).isOk());
+  ASSERT_TRUE(fresh->linearizeHessian(values, &hf).isOk());
+  EXPECT_EQ(hr.keys(), hf.keys());
+  EXPECT_TRUE(hr.augmentedInformation() == hf.augmentedInformation());
+  // Extended in place as a new factor is, and taken back.
+  const StereoObservation more{X(9), obs.back().z};
+  ASSERT_TRUE(reused->addObservation(more).isOk());
+  ASSERT_TRUE(fresh->addObservation(more).isOk());
+  EXPECT_EQ(reused->keys(), fresh->keys());
+  reused->undoAddObservation();
+  fresh->undoAddObservation();
+  EXPECT_EQ(reused->keys(), fresh->keys());
+  EXPECT_EQ(reused->state(), fresh->state());
+}
+
+// recycle() destroys what it does not pool: other factors, and smart factors beyond its
+// capacity.
+TEST(SmartStereoFactor, PoolHoldsOnlySmartFactorsUpToItsCapacity) {
+  std::mt19937 rng(59);
+  const test::Scene s = test::makeScene(rng, 3);
+  const int before = SmartStereoFactor::pooledFactors();
+  SmartStereoFactor::recycle(
+      std::make_unique<StereoProjectionFactor>(X(0), Key('l', 0), s.measured[0], s.camera,
+                                               NoiseModel::isotropic(3, 1.0).value()));
+  EXPECT_EQ(SmartStereoFactor::pooledFactors(), before);
+  std::vector<std::unique_ptr<SmartStereoFactor>> factors;
+  for (int i = 0; i < SmartStereoFactor::kPoolCapacity + 3; ++i) {
+    factors.push_back(SmartStereoFactor::create(test::observationsOf(s), s.camera).value());
+  }
+  for (auto& f : factors) SmartStereoFactor::recycle(std::move(f));
+  EXPECT_EQ(SmartStereoFactor::pooledFactors(), SmartStereoFactor::kPoolCapacity);
+}
+
 }  // namespace
 }  // namespace canopy
