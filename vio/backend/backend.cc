@@ -106,7 +106,12 @@ Backend::Backend(const BackendParams& params, const ImuParams& imu, const Stereo
   tv.setConstant(params.relin_velocity);
   tb.setConstant(params.relin_bias);
   options.isam2.relinearize_thresholds = {{'x', tx}, {'v', tv}, {'b', tb}};
-  smoother_ = std::make_unique<FixedLagSmoother>(options);
+  newSmoother();
+}
+
+void Backend::newSmoother() {
+  smoother_ = std::make_unique<FixedLagSmoother>(smoother_options_);
+  smoother_->setRemovedFactorSink(&SmartStereoFactor::recycle);
 }
 
 Status Backend::initialize(std::int64_t t_ns, const NavState& state, const ImuBias& bias) {
@@ -364,20 +369,6 @@ KeyframeDecision Backend::decideKeyframe(const StereoFrame& frame) {
   return keyframe_policy_.decide(frame.observations, last_kf_pixels_, R_kf_now, dt_ns);
 }
 
-double Backend::medianPixelMotion(const StereoFrame& frame) const {
-  std::vector<double> motion;
-  motion.reserve(frame.observations.size());
-  for (const TrackObservation& o : frame.observations) {
-    const Eigen::Vector2d* last = lastKeyframePixel(o.track_id);
-    if (last == nullptr) continue;
-    motion.push_back((Eigen::Vector2d(o.u_left, o.v_left) - *last).norm());
-  }
-  if (motion.empty()) return std::nan("");
-  auto mid = motion.begin() + static_cast<std::ptrdiff_t>(motion.size() / 2);
-  std::nth_element(motion.begin(), mid, motion.end());
-  return *mid;
-}
-
 void Backend::finish() {
   const std::size_t pending = frames_.size();
   processReadyFrames(pending);
@@ -426,7 +417,7 @@ void Backend::pushOutput(KeyframeOutput out) {
 void Backend::reset() { *this = Backend(params_, imu_, camera_); }
 
 void Backend::restartWindow(const StartSigmas& sigmas) {
-  smoother_ = std::make_unique<FixedLagSmoother>(smoother_options_);
+  newSmoother();
   tracks_.clear();
   slot_track_.clear();
   last_kf_pixels_.clear();
@@ -703,7 +694,7 @@ std::string Backend::imuGap(std::int64_t t_begin, std::int64_t t_end) const {
          " s from " + ns(prev) + " to " + ns(it->t_ns);
 }
 
-bool Backend::isZeroMotion(const StereoFrame& frame) const {
+bool Backend::isZeroMotion(const StereoFrame& frame) {
   if (startsWindow() || interval_.imu_gap || !params_.zero_motion_enabled) return false;
   Eigen::Vector3d acc, gyro;
   // Sample by sample: a hovering platform's means can be as still as a standing one's, its
@@ -712,7 +703,8 @@ bool Backend::isZeroMotion(const StereoFrame& frame) const {
   const bool still = (gyro - last_bias_.gyro).norm() < params_.zero_motion_max_gyro &&
                      std::abs((acc - last_bias_.acc).norm() - imu_.gravity_w.norm()) <
                          params_.zero_motion_max_acc;
-  const double pixels = medianPixelMotion(frame);
+  // The median left-pixel motion of the tracks also seen in the previous keyframe.
+  const double pixels = keyframe_policy_.medianPixelMotion(frame.observations, last_kf_pixels_);
   return still && (std::isnan(pixels) || pixels < params_.zero_motion_max_pixel_motion);
 }
 

@@ -303,9 +303,12 @@ class Backend {
   bool startsWindow() const { return next_index_ == window_start_; }
   // A new smoother (empty window) whose first keyframe is the next one.
   void restartWindow(const StartSigmas& sigmas);
+  // smoother_ anew from smoother_options_; the smart factors it deletes go back to their
+  // pool for the next tracks (SmartStereoFactor::recycle).
+  void newSmoother();
   void pushOutput(KeyframeOutput out);
   // 2. IMU still and tracks not moving since the previous keyframe.
-  bool isZeroMotion(const StereoFrame& frame) const;
+  bool isZeroMotion(const StereoFrame& frame);
   // 3.-4. The factors, values and smart-factor extensions of the keyframe (recovery: with
   // the weak priors).
   Status plan(const StereoFrame& frame, bool recovery, Plan* p) const;
@@ -333,8 +336,6 @@ class Backend {
   // (block_ns 1: each sample).
   bool imuMeans(std::int64_t t_begin, std::int64_t t_end, std::int64_t block_ns,
                 Eigen::Vector3d* mean_acc, Eigen::Vector3d* mean_gyro) const;
-  // Median left-pixel motion of the tracks also seen in the previous keyframe (NaN: none).
-  double medianPixelMotion(const StereoFrame& frame) const;
   std::int64_t keyStamp(std::uint64_t k, std::int64_t t_ns) const;
   void trimImu(std::int64_t keep_from_ns);
   void addPriors(std::uint64_t k, const NavState& state, const ImuBias& bias,

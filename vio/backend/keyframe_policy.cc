@@ -82,11 +82,7 @@ KeyframeDecision KeyframePolicy::decide(const std::vector<TrackObservation>& obs
   if (!keyframe_pixels.empty()) {
     d.track_fraction = static_cast<double>(d.tracked) / static_cast<double>(keyframe_pixels.size());
   }
-  if (!parallax_.empty()) {
-    const auto mid = parallax_.begin() + static_cast<std::ptrdiff_t>(parallax_.size() / 2);
-    std::nth_element(parallax_.begin(), mid, parallax_.end());
-    d.parallax_px = *mid;
-  }
+  if (!parallax_.empty()) d.parallax_px = medianOfBuffer();
   if (d.tracked < criteria_.min_tracked_features) {
     d.reason = KeyframeReason::kTrackCount;
   } else if (d.track_fraction < criteria_.min_track_fraction) {
@@ -97,6 +93,23 @@ KeyframeDecision KeyframePolicy::decide(const std::vector<TrackObservation>& obs
     d.reason = KeyframeReason::kRotation;
   }
   return d;
+}
+
+double KeyframePolicy::medianPixelMotion(const std::vector<TrackObservation>& observations,
+                                         const KeyframePixels& keyframe_pixels) {
+  parallax_.clear();
+  for (const TrackObservation& o : observations) {
+    const Eigen::Vector2d* kf = findKeyframePixel(keyframe_pixels, o.track_id);
+    if (kf != nullptr) parallax_.push_back((Eigen::Vector2d(o.u_left, o.v_left) - *kf).norm());
+  }
+  return medianOfBuffer();
+}
+
+double KeyframePolicy::medianOfBuffer() {
+  if (parallax_.empty()) return std::nan("");
+  const auto mid = parallax_.begin() + static_cast<std::ptrdiff_t>(parallax_.size() / 2);
+  std::nth_element(parallax_.begin(), mid, parallax_.end());
+  return *mid;
 }
 
 }  // namespace canopy::vio

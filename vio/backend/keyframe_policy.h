@@ -100,8 +100,16 @@ class KeyframePolicy {
            dt_ns >= criteria_.earliestNs() && dt_ns < criteria_.intervalNs();
   }
   const KeyframeCriteria& criteria() const { return criteria_; }
+  // The median left-pixel motion (not rotation-compensated) of the tracks in `observations`
+  // also in `keyframe_pixels`; NaN when there are none. In decide()'s buffer: no allocation
+  // once it has held the largest frame.
+  double medianPixelMotion(const std::vector<TrackObservation>& observations,
+                           const KeyframePixels& keyframe_pixels);
 
  private:
+  // The median of parallax_ (reordered); NaN when empty.
+  double medianOfBuffer();
+
   KeyframeCriteria criteria_;
   StereoCalibration K_;
   Rot3 R_b_c_;
