@@ -11,6 +11,9 @@ canopy_add_test(vio_keyframe_policy_test SOURCES keyframe_policy_test.cc LABELS 
                 LIBS canopy::vio canopy_allocation_counter TIMEOUT 60)
 canopy_add_test(vio_backend_test SOURCES backend_test.cc LABELS vio unit
                 LIBS canopy::vio canopy::datasets TIMEOUT 120)
+# Allocations per steady-state keyframe (tests/support/allocation_counter.h).
+canopy_add_test(vio_backend_alloc_test SOURCES backend_alloc_test.cc LABELS vio unit
+                LIBS canopy::vio canopy::datasets canopy_allocation_counter TIMEOUT 120)
 canopy_add_test(vio_e2e_test SOURCES e2e_test.cc LABELS vio e2e
                 LIBS canopy_vio_replay canopy::datasets TIMEOUT 300)
 # Keyframe selection (issue 17, section 3): the adaptive policy against the fixed interval on

@@ -1,0 +1,87 @@
+// Heap allocations of the back end per steady-state keyframe (issue 14; STYLE.md §5): the
+// back end at its default parameters on 30 s of the simulated "lissajous" sequence (tracks of
+// at most 40 frames, as canopy_bench_vio's default), driven in memory. Only Backend::addImu
+// and Backend::addFrame are counted (tests/support/allocation_counter.h), from the 50th
+// keyframe output on; the frames are built before. The figure is canopy_bench_vio's
+// vio_allocations.per_keyframe_steady on a shorter run (`--duration 30`: 419 per keyframe;
+// 372 over the bench's default 100 s, where the warm-up weighs less).
+//
+// What still allocates (backtraces of canopy_bench_vio): the
+// keyframe's plan and track bookkeeping in Backend::plan / commitTracks (observation vectors,
+// the track map, the values: ~130), the smart factors that plan() creates and drops
+// (degenerate triangulations: ~23), Isam2's staging and result vectors, the marginalization's
+// linear factors, the smoother's bookkeeping. The bound, 450 per keyframe, holds that (419);
+// before the smart-factor pool (SmartStereoFactor::recycle), canopy_bench_vio --duration 30
+// made 505.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <memory>
+#include <string>
+
+#include "tests/support/allocation_counter.h"
+#include "tests/vio/sim_driver.h"
+
+namespace canopy::vio {
+namespace {
+
+TEST(BackendAllocation, SteadyStateKeyframeAllocatesLessThanTheBound) {
+  CANOPY_SKIP_WITHOUT_ALLOCATION_COUNTER();
+  constexpr double kDurationS = 30.0;
+  constexpr int kWarmup = 50;
+  constexpr double kBoundPerKeyframe = 450.0;
+  datasets::SimulatorConfig config;
+  datasets::Simulator sim =
+      datasets::Simulator::create(
+          datasets::proceduralTrajectory("lissajous", kDurationS + 1.0,
+                                         static_cast<std::int64_t>(config.knot_spacing_s * 1e9))
+              .value(),
+          config, 7, kDurationS)
+          .value();
+  std::unique_ptr<Backend> backend =
+      Backend::create(BackendParams(), test::imuParamsOf(sim), test::cameraOf(sim)).value();
+  datasets::SimulationStep step;
+  bool started = false;
+  int outputs = 0, counted_outputs = 0;
+  bool counting = false;
+  KeyframeOutput out;
+  while (sim.next(&step)) {
+    const ImuSample imu{step.imu.t_ns, step.imu.acc, step.imu.gyro};
+    const StereoFrame frame =
+        step.has_frame ? test::toBackendFrame(step.frame, false) : StereoFrame();
+    if (step.has_frame && !started) {
+      ASSERT_TRUE(backend
+                      ->initialize(step.state.t_ns, NavState(step.state.T_w_b, step.state.v_w),
+                                   ImuBias(step.state.bias_acc, step.state.bias_gyro))
+                      .isOk());
+      started = true;
+    }
+    if (outputs >= kWarmup) {
+      if (counting) {
+        canopy::test::resumeSpan();
+      } else {
+        canopy::test::beginSpan();
+        counting = true;
+      }
+    }
+    Status st = backend->addImu(imu);
+    if (st.isOk() && step.has_frame) st = backend->addFrame(frame);
+    canopy::test::endSpan();
+    ASSERT_TRUE(st.isOk()) << st.toString();
+    while (backend->popOutput(&out)) {
+      ASSERT_TRUE(out.status.isOk()) << out.status.toString();
+      if (counting) ++counted_outputs;
+      ++outputs;
+    }
+  }
+  ASSERT_GE(counted_outputs, 90);  // 5 keyframes per second
+  const double per_keyframe =
+      static_cast<double>(canopy::test::span().operator_new_calls) / counted_outputs;
+  EXPECT_LE(per_keyframe, kBoundPerKeyframe);
+  EXPECT_GT(per_keyframe, 0.0);  // the counter counts (a test that can fail both ways)
+  RecordProperty("allocations_per_keyframe", std::to_string(per_keyframe));
+  std::printf("allocations per steady keyframe: %.1f\n", per_keyframe);
+}
+
+}  // namespace
+}  // namespace canopy::vio
