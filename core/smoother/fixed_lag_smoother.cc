@@ -78,23 +78,33 @@ void FixedLagSmoother::eraseTimestamp(Key key) {
 
 void FixedLagSmoother::addMarginalSlot(FactorSlot slot) {
   const std::vector<Key>& keys = isam_.factors().at(slot)->keys();
-  marginal_slots_.emplace(slot, keys);
-  for (Key k : keys) {
+  if (marginal_slot_.size() <= slot) {
+    marginal_slot_.resize(slot + 1, 0);
+    marginal_slot_keys_.resize(slot + 1);
+  }
+  marginal_slot_[slot] = 1;
+  marginal_slot_keys_[slot].assign(keys.begin(), keys.end());
+  ++num_marginal_slots_;
+}
+
+void FixedLagSmoother::referenceMarginalKeys(FactorSlot slot) {
+  for (Key k : isam_.factors().at(slot)->keys()) {
     if (marginal_key_refs_[k]++ == 0) marginal_keys_.insert(k);
   }
 }
 
 void FixedLagSmoother::eraseMarginalSlot(FactorSlot slot) {
-  auto it = marginal_slots_.find(slot);
-  if (it == marginal_slots_.end()) return;
-  for (Key k : it->second) {
+  if (slot >= marginal_slot_.size() || marginal_slot_[slot] == 0) return;
+  for (Key k : marginal_slot_keys_[slot]) {
     auto r = marginal_key_refs_.find(k);
     if (--r->second == 0) {
       marginal_key_refs_.erase(r);
       marginal_keys_.erase(k);
     }
   }
-  marginal_slots_.erase(it);
+  marginal_slot_[slot] = 0;
+  marginal_slot_keys_[slot].clear();
+  --num_marginal_slots_;
 }
 
 FixedLagResult FixedLagSmoother::update(FactorGraph&& new_factors, const Values& new_values,
@@ -167,6 +177,9 @@ FixedLagResult FixedLagSmoother::update(FactorGraph&& new_factors, const Values&
   result.marginalized_keys = result.isam2.marginalized_keys;
   result.marginal_factor_slots = result.isam2.marginal_factor_slots;
   result.removed_factor_slots = result.isam2.marginalized_factor_slots;
+  // The new marginals' keys are counted before the replaced marginals release theirs: a key on
+  // both (most are) keeps its entries instead of losing and regaining them every update.
+  for (FactorSlot s : result.marginal_factor_slots) referenceMarginalKeys(s);
   for (FactorSlot s : remove_slots) eraseMarginalSlot(s);
   for (Key k : result.isam2.unused_keys) eraseTimestamp(k);
   for (FactorSlot s : result.removed_factor_slots) eraseMarginalSlot(s);
@@ -187,12 +200,11 @@ void FixedLagSmoother::writeState(std::ostream* out_ptr) const {
   for (const auto& [key, t] : stamps) out << "  " << key << " " << t << "\n";
   out << "by time " << by_time_.size() << "\n";
   for (const auto& [t, key] : by_time_) out << "  " << t << " " << key << "\n";
-  const std::map<FactorSlot, std::vector<Key>> slots(marginal_slots_.begin(),
-                                                     marginal_slots_.end());
-  out << "marginal slots " << slots.size() << "\n";
-  for (const auto& [slot, keys] : slots) {
+  out << "marginal slots " << num_marginal_slots_ << "\n";
+  for (FactorSlot slot = 0; slot < marginal_slot_.size(); ++slot) {
+    if (marginal_slot_[slot] == 0) continue;
     out << "  " << slot;
-    for (Key k : keys) out << " " << k;
+    for (Key k : marginal_slot_keys_[slot]) out << " " << k;
     out << "\n";
   }
   const std::map<Key, int> refs(marginal_key_refs_.begin(), marginal_key_refs_.end());

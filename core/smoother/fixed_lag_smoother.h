@@ -117,7 +117,10 @@ class FixedLagSmoother {
   // timestamps_ and by_time_ together.
   void setTimestamp(Key key, std::int64_t t);
   void eraseTimestamp(Key key);
-  // marginal_slots_ and marginal_keys_ together.
+  // A marginal factor's slot: referenceMarginalKeys counts its keys (marginal_key_refs_,
+  // marginal_keys_), addMarginalSlot records the slot and its keys (marginal_slot_,
+  // marginal_slot_keys_); eraseMarginalSlot undoes both.
+  void referenceMarginalKeys(FactorSlot slot);
   void addMarginalSlot(FactorSlot slot);
   void eraseMarginalSlot(FactorSlot slot);
 
@@ -127,9 +130,12 @@ class FixedLagSmoother {
   std::set<std::pair<std::int64_t, Key>> by_time_;  // timestamps_ ordered by time
   std::int64_t latest_;
   Isam2Result last_isam2_;
-  // Slots holding marginal factors, with their keys; and each key a marginal factor touches,
+  // By slot: whether it holds a marginal factor, and that factor's keys (by slot, so that a
+  // slot's next marginal factor reuses the storage); and each key a marginal factor touches,
   // with the number of marginal factors on it (the keys fix_marginal_linearization freezes).
-  std::unordered_map<FactorSlot, std::vector<Key>> marginal_slots_;
+  std::vector<char> marginal_slot_;
+  std::vector<std::vector<Key>> marginal_slot_keys_;
+  std::size_t num_marginal_slots_ = 0;
   std::unordered_map<Key, int> marginal_key_refs_;
   std::unordered_set<Key> marginal_keys_;
 };
