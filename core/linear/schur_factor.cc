@@ -6,34 +6,10 @@
 
 namespace canopy {
 
-namespace {
-
-// The storage to allocate for `need` when `have` is held: `have` when enough, else at least
-// twice it (so that a size growing by one each time reallocates only a logarithmic number
-// of times).
-Eigen::Index grown(Eigen::Index have, Eigen::Index need) {
-  return need <= have ? have : std::max(need, 2 * have);
-}
-
-template <class T>
-void assignGrowing(const std::vector<T>& from, std::vector<T>* to) {
-  if (to->capacity() < from.size()) {
-    to->reserve(static_cast<std::size_t>(grown(static_cast<Eigen::Index>(to->capacity()),
-                                               static_cast<Eigen::Index>(from.size()))));
-  }
-  to->assign(from.begin(), from.end());
-}
-
-}  // namespace
-
 void SchurFactor::reset(const std::vector<Key>& keys, const std::vector<int>& dims) {
   CANOPY_CHECK(keys.size() == dims.size()) << keys.size() << " keys but " << dims.size() << " dims";
-  assignGrowing(keys, &keys_);
-  assignGrowing(dims, &dims_);
-  if (offsets_.capacity() < keys.size() + 1) {
-    offsets_.reserve(static_cast<std::size_t>(grown(static_cast<Eigen::Index>(offsets_.capacity()),
-                                                    static_cast<Eigen::Index>(keys.size() + 1))));
-  }
+  keys_ = keys;
+  dims_ = dims;
   offsets_.resize(keys.size() + 1);
   offsets_[0] = 0;
   int max_dim = 0;
@@ -42,10 +18,10 @@ void SchurFactor::reset(const std::vector<Key>& keys, const std::vector<int>& di
     max_dim = std::max(max_dim, dims[i]);
   }
   if (D_.rows() < cols() || D_.cols() < max_dim) {
-    D_.resize(grown(D_.rows(), cols()), std::max<Eigen::Index>(D_.cols(), max_dim));
+    D_.resize(std::max<Eigen::Index>(D_.rows(), cols()), std::max<Eigen::Index>(D_.cols(), max_dim));
   }
-  if (d_.size() < cols()) d_.resize(grown(d_.size(), cols()));
-  if (U_.rows() < cols() + 1) U_.resize(grown(U_.rows(), cols() + 1), kRank);
+  if (d_.size() < cols()) d_.resize(cols());
+  if (U_.rows() < cols() + 1) U_.resize(cols() + 1, kRank);
 }
 
 void SchurFactor::setZero() {

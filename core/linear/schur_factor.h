@@ -30,10 +30,8 @@ class SchurFactor {
 
   SchurFactor() = default;
   // Shape the factor for keys of tangent dimensions `dims`; contents unspecified. Storage
-  // only grows, and then to at least twice what it held: it is reused for any shape up to
-  // the largest one so far (factors that relinearize in place allocate nothing), and a
-  // factor that gains a key per update (a smart factor's track) reallocates a logarithmic
-  // number of times, not at every key.
+  // only grows: it is reused for any shape up to the largest one so far (factors that
+  // relinearize in place, or gain a key in place, allocate nothing).
   void reset(const std::vector<Key>& keys, const std::vector<int>& dims);
   // Sets every entry to zero (a factor that carries no information on its keys).
   void setZero();
