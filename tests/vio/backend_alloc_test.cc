@@ -3,14 +3,14 @@
 // at most 40 frames, as canopy_bench_vio's default), driven in memory. Only Backend::addImu
 // and Backend::addFrame are counted (tests/support/allocation_counter.h), from the 50th
 // keyframe output on; the frames are built before. The figure is canopy_bench_vio's
-// vio_allocations.per_keyframe_steady on a shorter run (`--duration 30`: 419 per keyframe;
-// 372 over the bench's default 100 s, where the warm-up weighs less).
+// vio_allocations.per_keyframe_steady on a shorter run (`--duration 30`; 355 over the bench's
+// default 100 s, where the warm-up weighs less).
 //
 // What still allocates (backtraces of canopy_bench_vio): the
 // keyframe's plan and track bookkeeping in Backend::plan / commitTracks (observation vectors,
 // the track map, the values: ~130), the smart factors that plan() creates and drops
 // (degenerate triangulations: ~23), Isam2's staging and result vectors, the marginalization's
-// linear factors, the smoother's bookkeeping. The bound, 450 per keyframe, holds that (419);
+// linear factors, the smoother's bookkeeping. The bound, 450 per keyframe, holds that (405);
 // before the smart-factor pool (SmartStereoFactor::recycle), canopy_bench_vio --duration 30
 // made 505.
 #include <gtest/gtest.h>
