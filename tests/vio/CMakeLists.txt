@@ -6,19 +6,17 @@ if(TARGET vio_backend_params_test)  # not built when the labels leave it out
   target_compile_definitions(vio_backend_params_test PRIVATE
     CANOPY_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 endif()
-# The keyframe rules (issue 17, section 3).
-# It replaces the global operator new/delete with malloc/free to count allocations (as
-# canopy_test_smart_factor_alloc; GCC's -Wmismatched-new-delete misreads the pair).
+# The keyframe rules (issue 17, section 3); counts allocations (tests/support/allocation_counter.h).
 canopy_add_test(vio_keyframe_policy_test SOURCES keyframe_policy_test.cc LABELS vio unit
-                LIBS canopy::vio TIMEOUT 60)
-if(TARGET vio_keyframe_policy_test)
-  target_compile_options(vio_keyframe_policy_test PRIVATE -Wno-mismatched-new-delete)
-endif()
+                LIBS canopy::vio canopy_allocation_counter TIMEOUT 60)
 canopy_add_test(vio_backend_test SOURCES backend_test.cc LABELS vio unit
                 LIBS canopy::vio canopy::datasets TIMEOUT 120)
 # Recovery from a poor linearization point under first-estimate Jacobians (issue 16, section 2).
 canopy_add_test(vio_fej_recovery_test SOURCES fej_recovery_test.cc LABELS vio e2e
                 LIBS canopy::vio canopy::datasets TIMEOUT 300)
+# Allocations per steady-state keyframe (tests/support/allocation_counter.h).
+canopy_add_test(vio_backend_alloc_test SOURCES backend_alloc_test.cc LABELS vio unit
+                LIBS canopy::vio canopy::datasets canopy_allocation_counter TIMEOUT 120)
 canopy_add_test(vio_e2e_test SOURCES e2e_test.cc LABELS vio e2e
                 LIBS canopy_vio_replay canopy::datasets TIMEOUT 300)
 # Keyframe selection (issue 17, section 3): the adaptive policy against the fixed interval on
