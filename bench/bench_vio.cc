@@ -27,6 +27,8 @@
 // --window full keeps every keyframe in the window (no marginalization: iSAM2 on all factors
 // so far), so that the per-keyframe estimate is the causal optimum that the fixed-lag one
 // approximates, and its final (smoothed) estimate the batch optimum.
+#include <unistd.h>
+
 #include <algorithm>
 #include <cstdio>
 #include <cstring>
@@ -115,7 +117,8 @@ int main(int argc, char** argv) {
     }
   }
   const std::string dir =
-      (std::filesystem::temp_directory_path() / ("canopy_bench_vio_" + std::to_string(seed)))
+      (std::filesystem::temp_directory_path() /
+       ("canopy_bench_vio_" + std::to_string(seed) + "_" + std::to_string(getpid())))
           .string();
   std::error_code ec;
   std::filesystem::remove_all(dir, ec);
