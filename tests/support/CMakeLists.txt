@@ -4,6 +4,7 @@
 # counting functions: an executable that calls them always links the replacement.
 add_library(canopy_allocation_counter STATIC allocation_counter.cc)
 target_include_directories(canopy_allocation_counter PUBLIC ${PROJECT_SOURCE_DIR})
+target_compile_features(canopy_allocation_counter PUBLIC cxx_std_17)  # (clang's default is C++14)
 # GCC 12 cannot see that operator new's malloc and operator delete's free match and warns
 # (-Wmismatched-new-delete) where it inlines them.
 target_compile_options(canopy_allocation_counter PRIVATE
