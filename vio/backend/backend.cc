@@ -570,7 +570,8 @@ Status Backend::plan(const StereoFrame& frame, bool recovery, Plan* p) const {
     p->pending.push_back({o.track_id, std::move(pending)});
   }
 
-  stampLandmarks(leaves, stamp, p);
+  // (a walk over the tracks: only when there are landmarks to stamp)
+  if (live_landmarks_ > 0 || !p->converted.empty()) stampLandmarks(leaves, stamp, p);
 
   // Inertial factors, priors.
   if (startsWindow()) {
