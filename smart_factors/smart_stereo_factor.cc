@@ -394,8 +394,7 @@ Status SmartStereoFactor::linearizeSchurFej(const Values& values, const Values& 
   return linearizeSchurAt(values, &first_estimates, out);
 }
 
-Status SmartStereoFactor::linearizeHessianFej(const Values& values,
-                                              const Values& first_estimates,
+Status SmartStereoFactor::linearizeHessianFej(const Values& values, const Values& first_estimates,
                                               HessianFactor* out) const {
   SchurFactor& schur = scratch(numViews()).schur;
   CANOPY_RETURN_IF_ERROR(linearizeSchurAt(values, &first_estimates, &schur));
@@ -438,11 +437,16 @@ Status SmartStereoFactor::linearizeSchurAt(const Values& values, const Values* f
   const Eigen::Matrix3d L_inv = llt.matrixL().solve(Eigen::Matrix3d::Identity());
   out->reset(keys(), dims_);
   for (int i = 0; i < numViews(); ++i) {
+    // Formed in fixed-size temporaries, then copied into the factor's blocks: a product
+    // assigned straight into a dynamic-size block is evaluated with run-time sizes.
     const ViewBlock& blk = s.blocks[i];
-    out->D(i).noalias() = blk.F.transpose() * blk.F;
-    out->d(i).noalias() = blk.F.transpose() * blk.b;
+    const Eigen::Matrix<double, 6, 6> FtF = blk.F.transpose() * blk.F;
+    const Eigen::Matrix<double, 6, 1> Ftb = blk.F.transpose() * blk.b;
     const Eigen::Matrix<double, 6, 3> FtE = blk.F.transpose() * blk.E;
-    out->U(i).noalias() = FtE * L_inv.transpose();
+    const Eigen::Matrix<double, 6, 3> U = FtE * L_inv.transpose();
+    out->D(i) = FtF;
+    out->d(i) = Ftb;
+    out->U(i) = U;
   }
   out->ub().noalias() = (L_inv * Etb).transpose();
   out->c() = btb;

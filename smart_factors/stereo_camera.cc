@@ -2,24 +2,6 @@
 
 namespace canopy {
 
-bool StereoCamera::projectCamera(const StereoCalibration& K, const Eigen::Vector3d& p_c,
-                                 StereoMeasurement* z, Eigen::Matrix3d* d_z_d_p_c) {
-  if (!(p_c.z() > 0.0)) return false;
-  const double d = 1.0 / p_c.z();
-  const double x = p_c.x();
-  const double y = p_c.y();
-  const double ul = K.fx * x + K.skew * y;                 // (u_left - cx)·z
-  const double ur = K.fx * (x - K.baseline) + K.skew * y;  // (u_right - cx)·z
-  (*z) << ul * d + K.cx, ur * d + K.cx, K.fy * y * d + K.cy;
-  if (d_z_d_p_c != nullptr) {
-    const double d2 = d * d;
-    (*d_z_d_p_c) << K.fx * d, K.skew * d, -ul * d2,  //
-        K.fx * d, K.skew * d, -ur * d2,              //
-        0.0, K.fy * d, -K.fy * y * d2;
-  }
-  return true;
-}
-
 bool StereoCamera::project(const Pose3& T_w_b, const Eigen::Vector3d& p_w, StereoMeasurement* z,
                            PoseJacobian* d_z_d_T_w_b, Eigen::Matrix3d* d_z_d_p_w) const {
   // p_b = T_w_b⁻¹ · p_w, p_c = T_c_b · p_b.

@@ -64,11 +64,23 @@ void addPlane(const Pose3& T_w_c, const Eigen::Vector3d& n_c, double d_c, Eigen:
   *Ntd += d_w * n_w;
 }
 
+// p in front of all n cameras (positive depth).
+bool inFrontOfAll(const Pose3* T_w_c, int n, const Eigen::Vector3d& p) {
+  for (int i = 0; i < n; ++i) {
+    if (!(T_w_c[i].transformTo(p, nullptr, nullptr).z() > 0.0)) return false;
+  }
+  return true;
+}
+
 // Gauss-Newton on Σ‖π(p) - z‖² from p (modified in place); stops at a step that would put
 // the point behind a camera, keeping the last point in front. True when it converged (a
-// step below the tolerance).
+// step below the tolerance). The start is in front of every camera (both callers check it);
+// a step is checked where the next iteration projects its point (projectCamera fails behind
+// a camera), the last one after the loop, so each iteration transforms the point into each
+// camera once.
 bool refine(const StereoCalibration& K, const Pose3* T_w_c, const StereoMeasurement* z, int n,
             const TriangulationParams& params, Eigen::Vector3d* p) {
+  Eigen::Vector3d in_front = *p;  // the last point known to be in front of every camera
   for (int it = 0; it < params.max_iterations; ++it) {
     Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
     Eigen::Vector3d g = Eigen::Vector3d::Zero();
@@ -77,7 +89,10 @@ bool refine(const StereoCalibration& K, const Pose3* T_w_c, const StereoMeasurem
       const Eigen::Vector3d p_c = T_w_c[i].transformTo(*p, nullptr, &d_pc_d_pw);
       StereoMeasurement zhat;
       Eigen::Matrix3d d_z_d_pc;
-      if (!StereoCamera::projectCamera(K, p_c, &zhat, &d_z_d_pc)) return false;
+      if (!StereoCamera::projectCamera(K, p_c, &zhat, &d_z_d_pc)) {
+        *p = in_front;
+        return false;
+      }
       Eigen::Matrix3d J = d_z_d_pc * d_pc_d_pw;
       Eigen::Vector3d r = zhat - z[i];
       if (!usesRight(z[i], params)) {
@@ -87,17 +102,19 @@ bool refine(const StereoCalibration& K, const Pose3* T_w_c, const StereoMeasurem
       H.noalias() += J.transpose() * J;
       g.noalias() += J.transpose() * r;
     }
+    in_front = *p;
     const Eigen::LDLT<Eigen::Matrix3d> ldlt(H);
     if (ldlt.info() != Eigen::Success) return false;
     const Eigen::Vector3d step = -ldlt.solve(g);
     if (!step.allFinite()) return false;
-    const Eigen::Vector3d next = *p + step;
-    for (int i = 0; i < n; ++i) {
-      if (!(T_w_c[i].transformTo(next, nullptr, nullptr).z() > 0.0)) return false;
+    *p += step;
+    if (step.norm() <= params.step_tolerance * (1.0 + p->norm())) {
+      if (inFrontOfAll(T_w_c, n, *p)) return true;
+      *p = in_front;
+      return false;
     }
-    *p = next;
-    if (step.norm() <= params.step_tolerance * (1.0 + p->norm())) return true;
   }
+  if (!inFrontOfAll(T_w_c, n, *p)) *p = in_front;
   return false;
 }
 
@@ -125,7 +142,8 @@ bool wellConditioned(const Eigen::Matrix3d& NtN, const TriangulationParams& para
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
   eig.computeDirect(NtN, Eigen::EigenvaluesOnly);
   const Eigen::Vector3d& lambda = eig.eigenvalues();  // ascending
-  return lambda[2] > 0.0 && std::sqrt(std::max(lambda[0], 0.0) / lambda[2]) >= params.rank_tolerance;
+  return lambda[2] > 0.0 &&
+         std::sqrt(std::max(lambda[0], 0.0) / lambda[2]) >= params.rank_tolerance;
 }
 
 }  // namespace
@@ -171,13 +189,11 @@ TriangulationResult triangulate(const StereoCalibration& K, const std::vector<Po
   if (!wellConditioned(NtN, params)) return TriangulationResult{};  // kDegenerate
   Eigen::Vector3d p = NtN.ldlt().solve(-Ntd);
   if (!p.allFinite()) return TriangulationResult{};
-  for (int i = 0; i < n; ++i) {
-    if (!(T_w_c[i].transformTo(p, nullptr, nullptr).z() > 0.0)) {
-      TriangulationResult behind;
-      behind.status = TriangulationStatus::kBehindCamera;
-      behind.point = p;
-      return behind;
-    }
+  if (!inFrontOfAll(T_w_c.data(), n, p)) {
+    TriangulationResult behind;
+    behind.status = TriangulationStatus::kBehindCamera;
+    behind.point = p;
+    return behind;
   }
   refine(K, T_w_c.data(), z.data(), n, params, &p);
   return check(K, T_w_c.data(), z.data(), n, p, params);
@@ -196,11 +212,7 @@ TriangulationResult triangulateFrom(const StereoCalibration& K, const std::vecto
   planeSystem(K, T_w_c.data(), z.data(), n, params, &NtN, &Ntd);
   if (!wellConditioned(NtN, params)) return TriangulationResult{};  // kDegenerate
   Eigen::Vector3d p = p_initial;
-  bool in_front = p.allFinite();
-  for (int i = 0; i < n && in_front; ++i) {
-    in_front = T_w_c[i].transformTo(p, nullptr, nullptr).z() > 0.0;
-  }
-  if (!in_front || params.max_iterations == 0 ||
+  if (!p.allFinite() || !inFrontOfAll(T_w_c.data(), n, p) || params.max_iterations == 0 ||
       !refine(K, T_w_c.data(), z.data(), n, params, &p)) {
     return triangulate(K, T_w_c, z, params);
   }

@@ -52,7 +52,7 @@ struct TriangulationParams {
   // Gauss-Newton refinement: at most this many iterations, stopping early once the step is
   // below step_tolerance·(1 + ‖p‖).
   int max_iterations = 10;
-  double step_tolerance = 1e-12;
+  double step_tolerance = 1e-6;
 };
 
 struct TriangulationResult {

@@ -51,18 +51,6 @@ Eigen::Vector3d Pose3::transformFrom(const Eigen::Vector3d& p,
   return R_ * p + t_;
 }
 
-Eigen::Vector3d Pose3::transformTo(const Eigen::Vector3d& p, Eigen::Matrix<double, 3, 6>* d_Tip_d_T,
-                                   Eigen::Matrix3d* d_Tip_d_p) const {
-  // (T Exp(ξ))⁻¹ p = Exp(-ξ) q with q = T⁻¹ p, ≈ q - ω × q - ρ.
-  const Eigen::Vector3d q = R_.matrix().transpose() * (p - t_);
-  if (d_Tip_d_T != nullptr) {
-    d_Tip_d_T->leftCols<3>() = Rot3::hat(q);
-    d_Tip_d_T->rightCols<3>() = -Eigen::Matrix3d::Identity();
-  }
-  if (d_Tip_d_p != nullptr) *d_Tip_d_p = R_.matrix().transpose();
-  return q;
-}
-
 Pose3 Pose3::between(const Pose3& a, const Pose3& b, Jacobian* d_ab_d_a, Jacobian* d_ab_d_b) {
   const Pose3 ab = a.inverse() * b;
   // (a Exp(δ))⁻¹ b = Exp(-δ) ab = ab · Exp(-Ad_{ab⁻¹} δ);  a⁻¹ (b Exp(δ)) = ab · Exp(δ).

@@ -41,7 +41,7 @@ class Pose3 {
   // T · p with d/dT (right perturbation, 3x6) and d/dp.
   Eigen::Vector3d transformFrom(const Eigen::Vector3d& p, Eigen::Matrix<double, 3, 6>* d_Tp_d_T,
                                 Eigen::Matrix3d* d_Tp_d_p) const;
-  // T⁻¹ · p with d/dT and d/dp.
+  // T⁻¹ · p with d/dT and d/dp (inline: the innermost call of triangulation and projection).
   Eigen::Vector3d transformTo(const Eigen::Vector3d& p, Eigen::Matrix<double, 3, 6>* d_Tip_d_T,
                               Eigen::Matrix3d* d_Tip_d_p) const;
 
@@ -74,5 +74,18 @@ class Pose3 {
   Rot3 R_;
   Eigen::Vector3d t_;
 };
+
+inline Eigen::Vector3d Pose3::transformTo(const Eigen::Vector3d& p,
+                                          Eigen::Matrix<double, 3, 6>* d_Tip_d_T,
+                                          Eigen::Matrix3d* d_Tip_d_p) const {
+  // (T Exp(ξ))⁻¹ p = Exp(-ξ) q with q = T⁻¹ p, ≈ q - ω × q - ρ.
+  const Eigen::Vector3d q = R_.matrix().transpose() * (p - t_);
+  if (d_Tip_d_T != nullptr) {
+    d_Tip_d_T->leftCols<3>() = Rot3::hat(q);
+    d_Tip_d_T->rightCols<3>() = -Eigen::Matrix3d::Identity();
+  }
+  if (d_Tip_d_p != nullptr) *d_Tip_d_p = R_.matrix().transpose();
+  return q;
+}
 
 }  // namespace canopy

@@ -57,15 +57,24 @@ TEST(Triangulation, SingleStereoViewByDisparity) {
 }
 
 // On noisy data the refined point is a stationary point of the reprojection error:
-// Σ Jᵢᵀ rᵢ = 0, and it is no worse than the linear solution.
+// Σ Jᵢᵀ rᵢ = 0 (to round-off when the step tolerance asks for it), and it is no worse than
+// the linear solution. The default tolerance stops within step_tolerance·(1 + ‖p‖) of it.
 TEST(Triangulation, GaussNewtonReachesAStationaryPoint) {
   std::mt19937 rng(9);
   for (int n = 2; n <= 8; ++n) {
     const test::Scene s = test::makeScene(rng, n, 1.0, {0});
     const std::vector<Pose3> T = cameraPoses(s);
     TriangulationParams params;
+    params.step_tolerance = 1e-12;
     const TriangulationResult r = triangulate(s.camera.calibration(), T, s.measured, params);
     ASSERT_TRUE(r.valid());
+    const TriangulationParams defaults;
+    const TriangulationResult r_default =
+        triangulate(s.camera.calibration(), T, s.measured, defaults);
+    ASSERT_TRUE(r_default.valid());
+    EXPECT_LT((r_default.point - r.point).norm(),
+              defaults.step_tolerance * (1.0 + r.point.norm()))
+        << "n " << n;
     TriangulationParams linear_only = params;
     linear_only.max_iterations = 0;
     const TriangulationResult lin = triangulate(s.camera.calibration(), T, s.measured, linear_only);
@@ -94,12 +103,14 @@ TEST(Triangulation, GaussNewtonReachesAStationaryPoint) {
 TEST(Triangulation, FromAPreviousPointEqualsFromScratch) {
   // Warm starts near the answer (the previous linearization's point) and far from it, and
   // starts behind the cameras, which fall back to the linear solution: the same point and
-  // status as triangulate().
+  // status as triangulate() (both refined to round-off here, so that the comparison is of
+  // the points they converge to, not of where the default tolerance stops them).
   std::mt19937 rng(13);
   for (int n = 2; n <= 12; ++n) {
     const test::Scene s = test::makeScene(rng, n, 1.0, {0});
     const std::vector<Pose3> T = cameraPoses(s);
-    const TriangulationParams params;
+    TriangulationParams params;
+    params.step_tolerance = 1e-12;
     const TriangulationResult ref = triangulate(s.camera.calibration(), T, s.measured, params);
     ASSERT_TRUE(ref.valid());
     const Eigen::Vector3d behind = 2.0 * T[0].translation() - ref.point;
