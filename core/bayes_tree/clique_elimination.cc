@@ -86,6 +86,32 @@ void scatterAugmented(const std::vector<Run>& runs, int factor_cols, const Eigen
   (*W)(n, n) += I(factor_cols, factor_cols);
 }
 
+// dst = the symmetric matrix whose lower triangle is src's, in one pass over src: the lower
+// triangle column by column (contiguous), then each tile above the diagonal from its mirror
+// tile already in dst (both in cache), instead of a strided transposed copy of the whole
+// triangle. The marginal of a large clique is most of its memory traffic.
+template <class Src>
+void copySymmetricFromLower(const Src& src, Eigen::MatrixXd* dst) {
+  const int n = static_cast<int>(src.rows());
+  for (int j = 0; j < n; ++j) dst->col(j).tail(n - j) = src.col(j).tail(n - j);
+  constexpr int kTile = 8;
+  for (int j0 = 0; j0 < n; j0 += kTile) {
+    const int bj = std::min(kTile, n - j0);
+    // The diagonal tile's strict upper part.
+    for (int j = j0 + 1; j < j0 + bj; ++j) {
+      dst->col(j).segment(j0, j - j0) = dst->row(j).segment(j0, j - j0).transpose();
+    }
+    for (int i0 = j0 + kTile; i0 < n; i0 += kTile) {
+      const int bi = std::min(kTile, n - i0);
+      if (bi == kTile && bj == kTile) {
+        dst->block<kTile, kTile>(j0, i0) = dst->block<kTile, kTile>(i0, j0).transpose();
+      } else {
+        dst->block(j0, i0, bj, bi) = dst->block(i0, j0, bi, bj).transpose();
+      }
+    }
+  }
+}
+
 // The compact rows [r0, r1) of U_all that one SchurFactor's keys lie in (its keys follow the
 // clique's order, so they are one interval, with the rows of keys it does not touch between),
 // and where its positions start in ScatterWorkspace::schur_pos.
@@ -358,10 +384,9 @@ Status eliminateCholesky(const CliqueLayout& layout, const std::vector<GatheredF
     *marginal = std::monostate();
     return Status::ok();
   }
-  // The Schur complement, in place in W's (S, b) block.
+  // The Schur complement, in place in W's (S, b) block (its lower triangle).
   auto schur = W.bottomRightCorner(ns + 1, ns + 1);
   schur.selfadjointView<Eigen::Lower>().rankUpdate(B, -1.0);
-  schur.triangularView<Eigen::StrictlyUpper>() = schur.transpose();
   thread_local std::vector<Key> sep_keys;
   thread_local std::vector<int> sep_dims;
   separatorOf(layout, &sep_keys, &sep_dims);
@@ -369,7 +394,7 @@ Status eliminateCholesky(const CliqueLayout& layout, const std::vector<GatheredF
   HessianFactor* h = std::get_if<HessianFactor>(marginal);
   if (h == nullptr) h = &marginal->emplace<HessianFactor>();
   h->reset(sep_keys, sep_dims);
-  h->augmentedInformation() = schur;
+  copySymmetricFromLower(schur, &h->augmentedInformation());
   return Status::ok();
 }
 
