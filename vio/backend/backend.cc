@@ -558,7 +558,10 @@ Status Backend::plan(const StereoFrame& frame, bool recovery, Plan* p) const {
           p->added.push_back({o.track_id, p->graph.add(std::move(f).value()), pending});
           continue;
         }
-        if (state.isOk() && *state != SmartStereoFactor::State::kDegenerate) {
+        // Not added: the factor's storage goes back to the pool for the next new track.
+        const bool rejected = state.isOk() && *state != SmartStereoFactor::State::kDegenerate;
+        SmartStereoFactor::recycle(std::move(f).value());
+        if (rejected) {
           p->rejected.push_back(o.track_id);
           continue;
         }
