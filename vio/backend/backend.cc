@@ -427,6 +427,7 @@ void Backend::restartWindow(const StartSigmas& sigmas) {
   slot_track_.clear();
   live_landmarks_ = 0;
   last_kf_pixels_.clear();
+  plan_.triangulation_poses.clear();  // poses of the old window
   window_start_ = next_index_;
   start_sigmas_ = sigmas;
 }
@@ -468,10 +469,46 @@ void Backend::addZeroMotion(std::uint64_t k, FactorGraph* graph) const {
                                                       {3, params_.zero_motion_translation_sigma}}));
 }
 
+void Backend::Plan::clear() {
+  graph = FactorGraph();
+  values.clear();
+  while (!timestamps.empty()) spare_timestamps.push_back(timestamps.extract(timestamps.begin()));
+  added.clear();
+  extended.clear();
+  extended_keys.clear();
+  pending.clear();
+  frozen.clear();
+  converted.clear();
+  remove.clear();
+  landmark_observations.clear();
+  rejected.clear();
+  gated = 0;
+  zero_motion = false;
+  observations.clear();
+  poses.clear();
+}
+
+void Backend::Plan::stamp(Key key, std::int64_t t) {
+  auto it = timestamps.find(key);
+  if (it != timestamps.end()) {
+    it->second = t;
+  } else if (spare_timestamps.empty()) {
+    timestamps.emplace(key, t);
+  } else {
+    KeyTimestamps::node_type node = std::move(spare_timestamps.back());
+    spare_timestamps.pop_back();
+    node.key() = key;
+    node.mapped() = t;
+    timestamps.insert(std::move(node));
+  }
+}
+
 Status Backend::plan(const StereoFrame& frame, bool recovery, Plan* p) const {
   const std::uint64_t k = next_index_;
   const std::int64_t stamp = keyStamp(k, frame.t_ns);
-  p->timestamps = {{X(k), stamp}, {V(k), stamp}, {B(k), stamp}};
+  p->stamp(X(k), stamp);
+  p->stamp(V(k), stamp);
+  p->stamp(B(k), stamp);
 
   // Smart factors on a pose about to leave the window are not extended. With
   // landmark_continuity an observed track's factor becomes its landmark L(track) instead
@@ -513,7 +550,9 @@ Status Backend::plan(const StereoFrame& frame, bool recovery, Plan* p) const {
             CANOPY_RETURN_IF_ERROR(p->values.insert(l, f->point()));
             f->addProjectionFactors(l, &p->graph);
             p->remove.push_back(*track->slot);
-            p->converted.push_back({o.track_id, *track->slot, f->keys()});
+            const std::size_t first = p->poses.size();
+            p->poses.insert(p->poses.end(), f->keys().begin(), f->keys().end());
+            p->converted.push_back({o.track_id, *track->slot, {first, p->poses.size()}});
             if (!planLandmarkObservation(o.track_id, obs, f->point(), p)) ++p->gated;
             continue;
           }
@@ -532,7 +571,8 @@ Status Backend::plan(const StereoFrame& frame, bool recovery, Plan* p) const {
       p->extended.push_back({o.track_id, *track->slot, obs});
       continue;
     }
-    std::vector<StereoObservation> pending;
+    std::vector<StereoObservation>& pending = p->candidate;
+    pending.clear();
     if (track != nullptr && !track->slot) {
       for (const StereoObservation& q : track->pending) {
         if (!leaves(q.pose) && estimate.exists(q.pose)) pending.push_back(q);
@@ -544,8 +584,7 @@ Status Backend::plan(const StereoFrame& frame, bool recovery, Plan* p) const {
           SmartStereoFactor::create(pending, camera_, smart_params_);
       if (f.isOk()) {
         // The poses of the observations: the estimate's, and the prediction for X(k).
-        Values poses;
-        poses.reserve(pending.size());
+        Values& poses = p->triangulation_poses;
         for (const StereoObservation& q : pending) {
           if (q.pose == X(k)) {
             poses.insertOrAssign(q.pose, T_pred);
@@ -555,7 +594,10 @@ Status Backend::plan(const StereoFrame& frame, bool recovery, Plan* p) const {
         }
         Expected<SmartStereoFactor::State> state = (*f)->triangulate(poses);
         if (state.isOk() && *state == SmartStereoFactor::State::kValid) {
-          p->added.push_back({o.track_id, p->graph.add(std::move(f).value()), pending});
+          const std::size_t first = p->observations.size();
+          p->observations.insert(p->observations.end(), pending.begin(), pending.end());
+          p->added.push_back(
+              {o.track_id, p->graph.add(std::move(f).value()), {first, p->observations.size()}});
           continue;
         }
         // Not added: the factor's storage goes back to the pool for the next new track.
@@ -570,8 +612,12 @@ Status Backend::plan(const StereoFrame& frame, bool recovery, Plan* p) const {
       const auto cap = static_cast<std::size_t>(2 * params_.min_track_observations);
       if (pending.size() > cap) pending.erase(pending.begin(), pending.end() - cap);
     }
-    p->pending.push_back({o.track_id, std::move(pending)});
+    const std::size_t first = p->observations.size();
+    p->observations.insert(p->observations.end(), pending.begin(), pending.end());
+    p->pending.push_back({o.track_id, {first, p->observations.size()}});
   }
+  // The leaving poses are never read again (a pending observation of one is dropped above).
+  for (Key key : leaving) p->triangulation_poses.erase(key);
 
   // (a walk over the tracks: only when there are landmarks to stamp)
   if (live_landmarks_ > 0 || !p->converted.empty()) stampLandmarks(leaves, stamp, p);
@@ -623,22 +669,28 @@ void Backend::stampLandmarks(const Leaves& leaves, std::int64_t stamp, Plan* p) 
     return std::any_of(p->landmark_observations.begin(), p->landmark_observations.end(),
                        [id](const auto& o) { return o.first == id; });
   };
-  const auto restamp = [&](std::int64_t id, const std::vector<Key>& poses, bool is_new) {
+  // `poses`: [first, last).
+  const auto restamp = [&](std::int64_t id, const Key* first, const Key* last, bool is_new) {
     std::optional<std::int64_t> t;
-    for (Key pose : poses) {
-      if (!leaves(pose)) {
-        t = stamps.at(pose);
+    for (const Key* pose = first; pose != last; ++pose) {
+      if (!leaves(*pose)) {
+        t = stamps.at(*pose);
         break;
       }
     }
     if (!t && observed_now(id)) t = stamp;
     // A new landmark has a pose that stays (plan() checked it).
     if (!t) return;
-    if (is_new || stamps.at(L(id)) != *t) p->timestamps[L(id)] = *t;
+    if (is_new || stamps.at(L(id)) != *t) p->stamp(L(id), *t);
   };
-  for (const Plan::Converted& c : p->converted) restamp(c.track, c.poses, true);
+  for (const Plan::Converted& c : p->converted) {
+    restamp(c.track, p->poses.data() + c.poses.begin, p->poses.data() + c.poses.end, true);
+  }
   for (const auto& [id, track] : tracks_) {
-    if (track.landmark) restamp(id, track.landmark_poses, false);
+    if (track.landmark) {
+      const std::vector<Key>& poses = track.landmark_poses;
+      restamp(id, poses.data(), poses.data() + poses.size(), false);
+    }
   }
 }
 
@@ -672,7 +724,7 @@ KeyframeOutput Backend::processKeyframe(const StereoFrame& frame) {
     return fail(Status(StatusCode::kFailedPrecondition,
                        "keyframe " + std::to_string(next_index_) + ": injected failure"));
   }
-  Plan p;
+  Plan& p = plan_;
   p.zero_motion = zero_motion;
   FixedLagResult result;
   bool recovered = false;
@@ -785,7 +837,7 @@ Status Backend::planAndUpdate(const StereoFrame& frame, Plan* p, FixedLagResult*
   const std::uint64_t k = next_index_;
   const bool zero_motion = p->zero_motion;
   for (int attempt = 0; attempt < 2; ++attempt) {
-    *p = Plan();
+    p->clear();
     p->zero_motion = zero_motion;
     const Clock::time_point t_plan = Clock::now();
     Status st = plan(frame, attempt == 1, p);
@@ -839,7 +891,7 @@ void Backend::commitTracks(const StereoFrame& frame, const Plan& p, const FixedL
     slot_track_.erase(c.slot);
     t.slot.reset();
     t.landmark = true;
-    t.landmark_poses = c.poses;
+    t.landmark_poses.assign(p.poses.begin() + c.poses.begin, p.poses.begin() + c.poses.end);
     ++live_landmarks_;
     ++stats->new_landmarks;
   }
@@ -868,7 +920,8 @@ void Backend::commitTracks(const StereoFrame& frame, const Plan& p, const FixedL
     slot_track_[slot] = a.track;
     if (params_.keep_history) {
       std::vector<StereoObservation>& h = history_tracks_[a.track];
-      h.insert(h.end(), a.observations.begin(), a.observations.end());
+      h.insert(h.end(), p.observations.begin() + a.observations.begin,
+               p.observations.begin() + a.observations.end);
     }
     ++stats->new_tracks;
   }
@@ -879,7 +932,7 @@ void Backend::commitTracks(const StereoFrame& frame, const Plan& p, const FixedL
   }
   for (const auto& [id, pending] : p.pending) {
     Track& t = tracks_[id];
-    t.pending = pending;
+    t.pending.assign(p.observations.begin() + pending.begin, p.observations.begin() + pending.end);
     t.last_keyframe = k;
   }
   for (std::int64_t id : p.rejected) {

@@ -261,12 +261,16 @@ class Backend {
     NavState state;
     ImuBias bias;
   };
+  // A range [begin, end) of Plan::observations or Plan::poses.
+  struct Range {
+    std::size_t begin = 0, end = 0;
+  };
   // A smart factor created by this keyframe's update: track, index in Plan::graph, and its
   // observations.
   struct Added {
     std::int64_t track = 0;
     FactorSlot index = 0;
-    std::vector<StereoObservation> observations;
+    Range observations;
   };
   // A live smart factor this keyframe's update extends in place by one observation.
   struct Extended {
@@ -276,21 +280,25 @@ class Backend {
   };
   // Everything one keyframe changes, built without touching the state (committed only when
   // the smoother accepted the update). The extensions alone are applied to their factors
-  // just before the update (applyExtensions) and taken back when it fails.
+  // just before the update (applyExtensions) and taken back when it fails. One Plan serves
+  // every keyframe (Backend::plan_): clear() empties it and keeps its storage, so that a
+  // steady-state keyframe allocates nothing here; the variable-length parts of its entries
+  // (observations, poses) are ranges of two flat arrays for the same reason.
   struct Plan {
-    FactorGraph graph;
+    FactorGraph graph;  // moved into the smoother by the update
     Values values;
     KeyTimestamps timestamps;
     std::vector<Added> added;
     std::vector<Extended> extended;
     std::vector<std::pair<FactorSlot, Key>> extended_keys;  // of the applied extensions
-    std::vector<std::pair<std::int64_t, std::vector<StereoObservation>>> pending;
+    // Tracks with observations not in a factor yet after this update: id and observations.
+    std::vector<std::pair<std::int64_t, Range>> pending;
     std::vector<std::int64_t> frozen;    // observed tracks whose factor leaves with the window
     // Tracks whose smart factor becomes L(track) in this update: its slot (removed) and poses.
     struct Converted {
       std::int64_t track = 0;
       FactorSlot slot = 0;
-      std::vector<Key> poses;
+      Range poses;
     };
     std::vector<Converted> converted;
     std::vector<FactorSlot> remove;
@@ -299,6 +307,23 @@ class Backend {
     std::vector<std::int64_t> rejected;  // tracks rejected in this update
     int gated = 0;
     bool zero_motion = false;
+    // The storage of Added::observations and pending (observations), Converted::poses (poses).
+    std::vector<StereoObservation> observations;
+    std::vector<Key> poses;
+
+    // Scratch of plan(), kept across keyframes for its storage (no meaning between uses):
+    // the observations of one track that may become a factor, and the poses its
+    // triangulation reads (pruned of the keys that leave the window; every pose it reads is
+    // assigned before).
+    std::vector<StereoObservation> candidate;
+    Values triangulation_poses;
+    // Nodes of `timestamps` from earlier keyframes, reused by stamp().
+    std::vector<KeyTimestamps::node_type> spare_timestamps;
+
+    // Empties the plan for the next keyframe (or attempt) and keeps its storage.
+    void clear();
+    // timestamps[key] = t, in a spare node when there is one.
+    void stamp(Key key, std::int64_t t);
   };
   // The motion model of the interval to the keyframe being processed.
   struct Interval {
@@ -445,6 +470,7 @@ class Backend {
   NavState current_prediction_;  // of the keyframe being processed
   ImuBias current_bias_;
   Interval interval_;
+  Plan plan_;  // the keyframe's (see Plan)
 
   // keep_history
   std::vector<HistoryKeyframe> history_;
