@@ -423,8 +423,8 @@ void Backend::reset() { *this = Backend(params_, imu_, camera_); }
 void Backend::restartWindow(const StartSigmas& sigmas) {
   newSmoother();
   // The landmarks go with the smoother that held them: the new window starts on smart factors.
-  tracks_.clear();
-  slot_track_.clear();
+  track_nodes_.clear(&tracks_);
+  slot_nodes_.clear(&slot_track_);
   live_landmarks_ = 0;
   last_kf_pixels_.clear();
   plan_.triangulation_poses.clear();  // poses of the old window
@@ -472,7 +472,7 @@ void Backend::addZeroMotion(std::uint64_t k, FactorGraph* graph) const {
 void Backend::Plan::clear() {
   graph = FactorGraph();
   values.clear();
-  while (!timestamps.empty()) spare_timestamps.push_back(timestamps.extract(timestamps.begin()));
+  timestamp_nodes.clear(&timestamps);
   added.clear();
   extended.clear();
   extended_keys.clear();
@@ -489,18 +489,15 @@ void Backend::Plan::clear() {
 }
 
 void Backend::Plan::stamp(Key key, std::int64_t t) {
-  auto it = timestamps.find(key);
-  if (it != timestamps.end()) {
-    it->second = t;
-  } else if (spare_timestamps.empty()) {
-    timestamps.emplace(key, t);
-  } else {
-    KeyTimestamps::node_type node = std::move(spare_timestamps.back());
-    spare_timestamps.pop_back();
-    node.key() = key;
-    node.mapped() = t;
-    timestamps.insert(std::move(node));
-  }
+  timestamp_nodes.findOrInsert(&timestamps, key) = t;
+}
+
+Backend::Track& Backend::findOrAddTrack(std::int64_t id) {
+  Track& t = track_nodes_.findOrInsert(&tracks_, id, &Track::reset);
+  // A track's pending observations: fewer than min_track_observations, or the newest
+  // 2 * min_track_observations of a degenerate one (plan()).
+  t.pending.reserve(static_cast<std::size_t>(2 * params_.min_track_observations));
+  return t;
 }
 
 Status Backend::plan(const StereoFrame& frame, bool recovery, Plan* p) const {
@@ -881,14 +878,16 @@ void Backend::undoExtensions(const Plan& p) {
 void Backend::commitTracks(const StereoFrame& frame, const Plan& p, const FixedLagResult& result,
                            BackendStats* stats) {
   const std::uint64_t k = next_index_;
-  for (FactorSlot s : result.removed_factor_slots) stats->frozen_tracks += slot_track_.erase(s);
+  for (FactorSlot s : result.removed_factor_slots) {
+    stats->frozen_tracks += static_cast<int>(slot_nodes_.erase(&slot_track_, s));
+  }
   for (std::int64_t id : p.frozen) {
     auto it = tracks_.find(id);
     if (it != tracks_.end()) it->second.slot.reset();
   }
   for (const Plan::Converted& c : p.converted) {
-    Track& t = tracks_[c.track];
-    slot_track_.erase(c.slot);
+    Track& t = findOrAddTrack(c.track);
+    slot_nodes_.erase(&slot_track_, c.slot);
     t.slot.reset();
     t.landmark = true;
     t.landmark_poses.assign(p.poses.begin() + c.poses.begin, p.poses.begin() + c.poses.end);
@@ -896,8 +895,9 @@ void Backend::commitTracks(const StereoFrame& frame, const Plan& p, const FixedL
     ++stats->new_landmarks;
   }
   for (const auto& [id, obs] : p.landmark_observations) {
-    tracks_[id].last_keyframe = k;
-    tracks_[id].landmark_poses.push_back(obs.pose);
+    Track& t = findOrAddTrack(id);
+    t.last_keyframe = k;
+    t.landmark_poses.push_back(obs.pose);
     if (params_.keep_history) history_tracks_[id].push_back(obs);
     ++stats->landmark_observations;
   }
@@ -912,12 +912,12 @@ void Backend::commitTracks(const StereoFrame& frame, const Plan& p, const FixedL
     ++stats->marginalized_landmarks;
   }
   for (const Added& a : p.added) {
-    Track& t = tracks_[a.track];
+    Track& t = findOrAddTrack(a.track);
     const FactorSlot slot = result.new_factor_slots[a.index];
     t.slot = slot;
     t.pending.clear();
     t.last_keyframe = k;
-    slot_track_[slot] = a.track;
+    slot_nodes_.findOrInsert(&slot_track_, slot) = a.track;
     if (params_.keep_history) {
       std::vector<StereoObservation>& h = history_tracks_[a.track];
       h.insert(h.end(), p.observations.begin() + a.observations.begin,
@@ -926,17 +926,17 @@ void Backend::commitTracks(const StereoFrame& frame, const Plan& p, const FixedL
     ++stats->new_tracks;
   }
   for (const Extended& e : p.extended) {
-    tracks_[e.track].last_keyframe = k;
+    findOrAddTrack(e.track).last_keyframe = k;
     if (params_.keep_history) history_tracks_[e.track].push_back(e.observation);
     ++stats->extended_tracks;
   }
   for (const auto& [id, pending] : p.pending) {
-    Track& t = tracks_[id];
+    Track& t = findOrAddTrack(id);
     t.pending.assign(p.observations.begin() + pending.begin, p.observations.begin() + pending.end);
     t.last_keyframe = k;
   }
   for (std::int64_t id : p.rejected) {
-    Track& t = tracks_[id];
+    Track& t = findOrAddTrack(id);
     t.rejected = true;
     t.pending.clear();
     t.last_keyframe = k;
@@ -957,7 +957,7 @@ void Backend::commitTracks(const StereoFrame& frame, const Plan& p, const FixedL
     while (gone < poses.size() && !smoother_->estimate().exists(poses[gone])) ++gone;
     poses.erase(poses.begin(), poses.begin() + static_cast<std::ptrdiff_t>(gone));
     if (t.last_keyframe < k && !t.slot && !t.landmark) {
-      it = tracks_.erase(it);
+      it = track_nodes_.erase(&tracks_, it);
     } else {
       ++it;
     }

@@ -65,6 +65,7 @@
 #include "vio/backend/backend_params.h"
 #include "vio/backend/imu_rate.h"
 #include "vio/backend/keyframe_policy.h"
+#include "vio/backend/node_pool.h"
 #include "vio/imu/imu_params.h"
 #include "vio/imu/preintegration.h"
 
@@ -242,7 +243,23 @@ class Backend {
     // Its landmark left the window while the track went on: it continues on smart factors
     // (a key is not brought back once marginalized).
     bool landmark_gone = false;
+
+    // As Track(), keeping the vectors' storage (a reused map node: NodePool).
+    static void reset(Track* t) {
+      std::vector<StereoObservation> pending = std::move(t->pending);
+      std::vector<Key> poses = std::move(t->landmark_poses);
+      *t = Track();
+      pending.clear();
+      poses.clear();
+      t->pending = std::move(pending);
+      t->landmark_poses = std::move(poses);
+    }
   };
+  using TrackMap = std::unordered_map<std::int64_t, Track>;
+  using SlotTrackMap = std::unordered_map<FactorSlot, std::int64_t>;
+  // Map nodes kept for reuse (NodePool): about as many tracks (factors, timestamps) start as
+  // end per keyframe, so a few hundred cover any steady state.
+  static constexpr std::size_t kSpareNodes = 256;
   // Prior standard deviations on the first state of a window.
   struct StartSigmas {
     double rotation = 0.0, position = 0.0, velocity = 0.0, accel_bias = 0.0, gyro_bias = 0.0;
@@ -318,7 +335,7 @@ class Backend {
     std::vector<StereoObservation> candidate;
     Values triangulation_poses;
     // Nodes of `timestamps` from earlier keyframes, reused by stamp().
-    std::vector<KeyTimestamps::node_type> spare_timestamps;
+    NodePool<KeyTimestamps> timestamp_nodes = NodePool<KeyTimestamps>(kSpareNodes);
 
     // Empties the plan for the next keyframe (or attempt) and keeps its storage.
     void clear();
@@ -462,8 +479,13 @@ class Backend {
   KeyframeDecision decideKeyframe(const StereoFrame& frame);
   KeyframePolicy keyframe_policy_;
   ImuPreintegrator kf_rotation_pim_;  // scratch of decideKeyframe: the gyro since the keyframe
-  std::unordered_map<std::int64_t, Track> tracks_;
-  std::unordered_map<FactorSlot, std::int64_t> slot_track_;
+  TrackMap tracks_;
+  SlotTrackMap slot_track_;
+  NodePool<TrackMap> track_nodes_ = NodePool<TrackMap>(kSpareNodes);
+  NodePool<SlotTrackMap> slot_nodes_ = NodePool<SlotTrackMap>(kSpareNodes);
+  // The track of `id`, a new one (in a reused node, with storage reserved for its pending
+  // observations) when there is none.
+  Track& findOrAddTrack(std::int64_t id);
   int live_landmarks_ = 0;  // tracks with landmark set
   ImuPreintegrator pim_;
   ImuRatePropagator rate_;  // the IMU-rate state from the newest keyframe
