@@ -127,7 +127,11 @@ class SmartStereoFactor final : public NonlinearFactor {
   static void recycle(std::unique_ptr<NonlinearFactor> factor);
   // Factors in this thread's pool (for tests).
   static int pooledFactors();
-  static constexpr int kPoolCapacity = 64;
+  // The back end's deletions and creations come in bursts of a few hundred (tracks that
+  // start together leave together): canopy_bench_vio creates 2.7 factors per steady
+  // keyframe from an empty pool with 64 (1.0 with 256; 0.5 with any capacity, when the live
+  // count reaches a new peak). A pooled factor holds view_capacity views (~260 B each).
+  static constexpr int kPoolCapacity = 256;
 
   // This factor with one more observation; kAlreadyExists when `observation.pose` is already
   // observed.
