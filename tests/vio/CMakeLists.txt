@@ -20,6 +20,9 @@ canopy_add_test(vio_backend_alloc_test SOURCES backend_alloc_test.cc LABELS vio 
 # The back end's map-node reuse (vio/backend/node_pool.h), with the allocation counter.
 canopy_add_test(vio_node_pool_test SOURCES node_pool_test.cc LABELS vio unit
                 LIBS canopy::vio canopy_allocation_counter)
+# The back end's frame and output queues (vio/backend/ring_queue.h).
+canopy_add_test(vio_ring_queue_test SOURCES ring_queue_test.cc LABELS vio unit
+                LIBS canopy::vio canopy_allocation_counter)
 canopy_add_test(vio_e2e_test SOURCES e2e_test.cc LABELS vio e2e
                 LIBS canopy_vio_replay canopy::datasets TIMEOUT 300)
 # Keyframe selection (issue 17, section 3): the adaptive policy against the fixed interval on

@@ -261,7 +261,7 @@ Status Backend::addFrame(const StereoFrame& frame) {
                                                     ns(last_frame_t_));
   }
   CANOPY_RETURN_IF_ERROR(validateFrame(frame));
-  frames_.push_back(frame);
+  frames_.push(frame);
   has_frame_ = true;
   last_frame_t_ = frame.t_ns;
   processReadyFrames();
@@ -270,8 +270,7 @@ Status Backend::addFrame(const StereoFrame& frame) {
 
 bool Backend::popOutput(KeyframeOutput* out) {
   if (outputs_.empty()) return false;
-  *out = std::move(outputs_.front());
-  outputs_.pop_front();
+  outputs_.popFront(out);
   return true;
 }
 
@@ -386,8 +385,8 @@ void Backend::processReadyFrames(std::size_t force) {
     if (!covered && !overflow && force == 0) break;
     if (force > 0) --force;
     if (!covered) ++faults_.frames_without_imu;
-    StereoFrame frame = std::move(frames_.front());
-    frames_.pop_front();
+    frames_.popFront(&ready_frame_);
+    StereoFrame& frame = ready_frame_;
     if (!initialized_) {
       if (!tryStaticInit(frame.t_ns)) {
         ++frames_before_init_;
@@ -412,10 +411,10 @@ void Backend::processReadyFrames(std::size_t force) {
 
 void Backend::pushOutput(KeyframeOutput out) {
   if (outputs_.size() >= static_cast<std::size_t>(params_.max_outputs)) {
-    outputs_.pop_front();
+    outputs_.popFront();
     ++faults_.outputs_dropped;
   }
-  outputs_.push_back(std::move(out));
+  outputs_.push(std::move(out));
 }
 
 void Backend::reset() { *this = Backend(params_, imu_, camera_); }

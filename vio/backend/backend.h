@@ -46,7 +46,6 @@
 
 #include <Eigen/Core>
 #include <cstdint>
-#include <deque>
 #include <limits>
 #include <memory>
 #include <optional>
@@ -66,6 +65,7 @@
 #include "vio/backend/imu_rate.h"
 #include "vio/backend/keyframe_policy.h"
 #include "vio/backend/node_pool.h"
+#include "vio/backend/ring_queue.h"
 #include "vio/imu/imu_params.h"
 #include "vio/imu/preintegration.h"
 
@@ -452,11 +452,12 @@ class Backend {
   BackendFaults faults_;
 
   std::vector<ImuSample> imu_buffer_;
-  std::deque<StereoFrame> frames_;
+  RingQueue<StereoFrame> frames_;
+  StereoFrame ready_frame_;  // the frame processReadyFrames() took from frames_
   int frames_before_init_ = 0;
   std::int64_t last_frame_t_ = 0;
   bool has_frame_ = false;
-  std::deque<KeyframeOutput> outputs_;
+  RingQueue<KeyframeOutput> outputs_;
   bool covariance_requested_ = false;
 
   // The newest keyframe.
