@@ -3,16 +3,23 @@
 // at most 40 frames, as canopy_bench_vio's default), driven in memory. Only Backend::addImu
 // and Backend::addFrame are counted (tests/support/allocation_counter.h), from the 50th
 // keyframe output on; the frames are built before. The figure is canopy_bench_vio's
-// vio_allocations.per_keyframe_steady on a shorter run (`--duration 30`; 355 over the bench's
+// vio_allocations.per_keyframe_steady on a shorter run (`--duration 30`; 217 over the bench's
 // default 100 s, where the warm-up weighs less).
 //
-// What still allocates (backtraces of canopy_bench_vio): the
-// keyframe's plan and track bookkeeping in Backend::plan / commitTracks (observation vectors,
-// the track map, the values: ~130), the smart factors that plan() creates and drops
-// (degenerate triangulations: ~23), Isam2's staging and result vectors, the marginalization's
-// linear factors, the smoother's bookkeeping. The bound, 450 per keyframe, holds that (405);
-// before the smart-factor pool (SmartStereoFactor::recycle), canopy_bench_vio --duration 30
-// made 505.
+// What still allocates (heaptrack of canopy_euroc_replay on a 417-keyframe long-track
+// replay, whole run: ~34 per keyframe under the Backend's own code, ~376 inside
+// FixedLagSmoother::update): the smoother (core/: Isam2's staging, elimination and result
+// vectors, Schur / Hessian factors, the marginalization's linear factors, its bookkeeping) is
+// most of it. The back end's remaining share, each held by a core/ API: the keyframe's
+// FactorGraph, moved into the smoother, grows its slot vector anew (~5; FactorGraph has no
+// clear / reserve, and Isam2::update builds an error Status for an empty slot), Values inserts
+// of X/V/B (3) and of one triangulation pose (1; Values cannot reuse its nodes),
+// FixedLagSmoother::keysLeaving's returned vector (~3), CombinedImuFactor::create (~7, the
+// NoiseModel's dynamic matrices), and new smart factors when the pool (256) is empty (~1 per
+// keyframe, 7 allocations each). The bound, 280 per keyframe, holds that (258.5): 405 before
+// the reused Plan, track / slot / timestamp nodes (NodePool), frame and output rings
+// (RingQueue), the larger smart-factor pool and the recycling of factors that do not
+// triangulate; 505 before the smart-factor pool itself.
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -29,7 +36,7 @@ TEST(BackendAllocation, SteadyStateKeyframeAllocatesLessThanTheBound) {
   CANOPY_SKIP_WITHOUT_ALLOCATION_COUNTER();
   constexpr double kDurationS = 30.0;
   constexpr int kWarmup = 50;
-  constexpr double kBoundPerKeyframe = 450.0;
+  constexpr double kBoundPerKeyframe = 280.0;
   datasets::SimulatorConfig config;
   datasets::Simulator sim =
       datasets::Simulator::create(
