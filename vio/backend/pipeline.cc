@@ -21,12 +21,6 @@ Status PipelineParams::validate() const {
   return Status::ok();
 }
 
-template <typename T>
-void Pipeline::Ring<T>::erase(std::size_t i) {
-  for (std::size_t j = i; j > 0; --j) std::swap(at(j), at(j - 1));
-  popFront();
-}
-
 Expected<std::unique_ptr<Pipeline>> Pipeline::create(std::unique_ptr<Backend> backend,
                                                      const PipelineParams& params) {
   if (backend == nullptr) {
@@ -38,10 +32,11 @@ Expected<std::unique_ptr<Pipeline>> Pipeline::create(std::unique_ptr<Backend> ba
 
 Pipeline::Pipeline(std::unique_ptr<Backend> backend, const PipelineParams& params)
     : params_(params), backend_(std::move(backend)), published_(backend_->imuRate()) {
-  imu_.slots.resize(params_.imu_queue_capacity);
-  frames_.slots.resize(params_.frame_queue_capacity);
-  for (StereoFrame& f : frames_.slots) f.observations.reserve(params_.observations_per_frame);
-  outputs_.slots.resize(params_.output_queue_capacity);
+  imu_ = RingQueue<ImuSample>(params_.imu_queue_capacity);
+  frames_ = RingQueue<StereoFrame>(params_.frame_queue_capacity);
+  frames_.forEachSlot(
+      [&](StereoFrame& f) { f.observations.reserve(params_.observations_per_frame); });
+  outputs_ = RingQueue<KeyframeOutput>(params_.output_queue_capacity);
   worker_ = std::thread(&Pipeline::run, this);
 }
 
@@ -70,14 +65,14 @@ Status Pipeline::queueImu(const ImuSample& sample) {
   if (imu_.full()) {
     ++stats_.imu_refused_full;
     return Status(StatusCode::kFailedPrecondition,
-                  "Pipeline::addImu: IMU queue full (" + std::to_string(imu_.slots.size()) +
+                  "Pipeline::addImu: IMU queue full (" + std::to_string(imu_.capacity()) +
                       " samples), sample at " + ns(sample.t_ns) + " refused");
   }
   imu_.pushSlot() = sample;
   has_imu_ = true;
   last_imu_t_ = sample.t_ns;
   ++stats_.imu_accepted;
-  if (imu_.count > stats_.max_imu_queued) stats_.max_imu_queued = imu_.count;
+  if (imu_.size() > stats_.max_imu_queued) stats_.max_imu_queued = imu_.size();
   return Status::ok();
 }
 
@@ -105,7 +100,7 @@ std::size_t Pipeline::frameToDrop() {
     const KeyframeCriteria c = backend_->params().keyframeCriteria();
     bool has_ref = has_keyframe_ref_;
     std::int64_t ref = keyframe_ref_t_;
-    for (std::size_t i = 0; i < frames_.count; ++i) {
+    for (std::size_t i = 0; i < frames_.size(); ++i) {
       const std::int64_t t = frames_.at(i).t_ns;
       if (has_ref && t - ref < c.earliestNs()) {
         ++stats_.frames_dropped_non_keyframe;
@@ -147,13 +142,13 @@ Status Pipeline::queueFrame(const StereoFrame& frame) {
   has_frame_ = true;
   last_frame_t_ = frame.t_ns;
   ++stats_.frames_accepted;
-  if (frames_.count > stats_.max_frames_queued) stats_.max_frames_queued = frames_.count;
+  if (frames_.size() > stats_.max_frames_queued) stats_.max_frames_queued = frames_.size();
   return Status::ok();
 }
 
 bool Pipeline::popOutput(KeyframeOutput* out) {
   std::lock_guard<std::mutex> lock(output_mutex_);
-  if (outputs_.count == 0) return false;
+  if (outputs_.empty()) return false;
   *out = std::move(outputs_.at(0));
   outputs_.popFront();
   return true;
@@ -176,7 +171,7 @@ void Pipeline::deliverOutputs() {
   while (backend_->popOutput(&out)) {
     if (params_.on_output) params_.on_output(out);
     std::uint64_t dropped = 0;
-    if (!outputs_.slots.empty()) {
+    if (outputs_.capacity() > 0) {
       std::lock_guard<std::mutex> lock(output_mutex_);
       if (outputs_.full()) {
         outputs_.popFront();
@@ -197,11 +192,11 @@ void Pipeline::run() {
   frame.observations.reserve(params_.observations_per_frame);
   std::unique_lock<std::mutex> lock(mutex_);
   for (;;) {
-    work_cv_.wait(lock, [&] { return stop_ || imu_.count > 0 || frames_.count > 0 || finish_; });
+    work_cv_.wait(lock, [&] { return stop_ || !imu_.empty() || !frames_.empty() || finish_; });
     if (stop_) break;
     busy_ = true;
     const bool imu_first =
-        imu_.count > 0 && (frames_.count == 0 || imu_.at(0).t_ns <= frames_.at(0).t_ns);
+        !imu_.empty() && (frames_.empty() || imu_.at(0).t_ns <= frames_.at(0).t_ns);
     Status st;
     std::optional<std::optional<std::int64_t>> backend_keyframe;  // set: the Backend's newest
     enum { kImu, kFrame, kFinish } kind;
@@ -211,10 +206,9 @@ void Pipeline::run() {
       imu_.popFront();
       lock.unlock();
       st = backend_->addImu(sample);
-    } else if (frames_.count > 0) {
+    } else if (!frames_.empty()) {
       kind = kFrame;
-      std::swap(frame, frames_.at(0));
-      frames_.popFront();
+      frames_.popFront(&frame);
       handOver(frame.t_ns);
       lock.unlock();
       st = backend_->addFrame(frame);
@@ -247,8 +241,9 @@ void Pipeline::run() {
     if (!st.isOk()) last_error_ = st;
     if (idle()) idle_cv_.notify_all();
   }
-  stats_.discarded_at_stop = imu_.count + frames_.count;
-  imu_.count = frames_.count = 0;
+  stats_.discarded_at_stop = imu_.size() + frames_.size();
+  imu_.clear();
+  frames_.clear();
   idle_cv_.notify_all();
 }
 

@@ -56,6 +56,7 @@
 #include "core/common/status.h"
 #include "vio/backend/backend.h"
 #include "vio/backend/imu_rate.h"
+#include "vio/backend/ring_queue.h"
 
 namespace canopy::vio {
 
@@ -127,23 +128,6 @@ class Pipeline {
   const Backend& backend() const { return *backend_; }
 
  private:
-  // A ring buffer of pre-allocated slots, guarded by the Pipeline's mutex.
-  template <typename T>
-  struct Ring {
-    std::vector<T> slots;
-    std::size_t head = 0, count = 0;
-    T& at(std::size_t i) { return slots[(head + i) % slots.size()]; }
-    const T& at(std::size_t i) const { return slots[(head + i) % slots.size()]; }
-    bool full() const { return count == slots.size(); }
-    T& pushSlot() { return slots[(head + count++) % slots.size()]; }  // not full
-    void popFront() {
-      head = (head + 1) % slots.size();
-      --count;
-    }
-    // Removes element i, keeping the order (slots swapped: their capacity is kept).
-    void erase(std::size_t i);
-  };
-
   Pipeline(std::unique_ptr<Backend> backend, const PipelineParams& params);
   void run();  // the worker
   // add*() under the mutex: the checks and the copy into the queue.
@@ -157,7 +141,7 @@ class Pipeline {
   // published IMU-rate state.
   void deliverOutputs();
   void publishImuRate();
-  bool idle() const { return imu_.count == 0 && frames_.count == 0 && !busy_ && !finish_; }
+  bool idle() const { return imu_.empty() && frames_.empty() && !busy_ && !finish_; }
 
   PipelineParams params_;
   std::unique_ptr<Backend> backend_;
@@ -165,8 +149,10 @@ class Pipeline {
   mutable std::mutex mutex_;            // queues, flags, stats
   std::condition_variable work_cv_;     // the worker waits for input
   std::condition_variable idle_cv_;     // flush() waits for the worker
-  Ring<ImuSample> imu_;
-  Ring<StereoFrame> frames_;
+  // Bounded ring buffers of pre-allocated slots (full() is checked before each push),
+  // guarded by the Pipeline's mutex.
+  RingQueue<ImuSample> imu_;
+  RingQueue<StereoFrame> frames_;
   bool has_imu_ = false, has_frame_ = false;  // the last queued times below are set
   std::int64_t last_imu_t_ = 0, last_frame_t_ = 0;
   // The newest frame known to be a keyframe (see the header): the Backend's newest keyframe
@@ -183,7 +169,7 @@ class Pipeline {
   Status last_error_;
 
   mutable std::mutex output_mutex_;
-  Ring<KeyframeOutput> outputs_;
+  RingQueue<KeyframeOutput> outputs_;
 
   mutable std::mutex rate_mutex_;
   ImuRatePropagator published_;  // the IMU-rate state after the worker's newest sample
