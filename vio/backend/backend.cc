@@ -261,7 +261,7 @@ Status Backend::addFrame(const StereoFrame& frame) {
                                                     ns(last_frame_t_));
   }
   CANOPY_RETURN_IF_ERROR(validateFrame(frame));
-  frames_.push_back(frame);
+  frames_.push(frame);
   has_frame_ = true;
   last_frame_t_ = frame.t_ns;
   processReadyFrames();
@@ -270,8 +270,7 @@ Status Backend::addFrame(const StereoFrame& frame) {
 
 bool Backend::popOutput(KeyframeOutput* out) {
   if (outputs_.empty()) return false;
-  *out = std::move(outputs_.front());
-  outputs_.pop_front();
+  outputs_.popFront(out);
   return true;
 }
 
@@ -386,8 +385,8 @@ void Backend::processReadyFrames(std::size_t force) {
     if (!covered && !overflow && force == 0) break;
     if (force > 0) --force;
     if (!covered) ++faults_.frames_without_imu;
-    StereoFrame frame = std::move(frames_.front());
-    frames_.pop_front();
+    frames_.popFront(&ready_frame_);
+    StereoFrame& frame = ready_frame_;
     if (!initialized_) {
       if (!tryStaticInit(frame.t_ns)) {
         ++frames_before_init_;
@@ -412,10 +411,10 @@ void Backend::processReadyFrames(std::size_t force) {
 
 void Backend::pushOutput(KeyframeOutput out) {
   if (outputs_.size() >= static_cast<std::size_t>(params_.max_outputs)) {
-    outputs_.pop_front();
+    outputs_.popFront();
     ++faults_.outputs_dropped;
   }
-  outputs_.push_back(std::move(out));
+  outputs_.push(std::move(out));
 }
 
 void Backend::reset() { *this = Backend(params_, imu_, camera_); }
@@ -423,10 +422,11 @@ void Backend::reset() { *this = Backend(params_, imu_, camera_); }
 void Backend::restartWindow(const StartSigmas& sigmas) {
   newSmoother();
   // The landmarks go with the smoother that held them: the new window starts on smart factors.
-  tracks_.clear();
-  slot_track_.clear();
+  track_nodes_.clear(&tracks_);
+  slot_nodes_.clear(&slot_track_);
   live_landmarks_ = 0;
   last_kf_pixels_.clear();
+  plan_.triangulation_poses.clear();  // poses of the old window
   window_start_ = next_index_;
   start_sigmas_ = sigmas;
 }
@@ -468,10 +468,43 @@ void Backend::addZeroMotion(std::uint64_t k, FactorGraph* graph) const {
                                                       {3, params_.zero_motion_translation_sigma}}));
 }
 
+void Backend::Plan::clear() {
+  graph = FactorGraph();
+  values.clear();
+  timestamp_nodes.clear(&timestamps);
+  added.clear();
+  extended.clear();
+  extended_keys.clear();
+  pending.clear();
+  frozen.clear();
+  converted.clear();
+  remove.clear();
+  landmark_observations.clear();
+  rejected.clear();
+  gated = 0;
+  zero_motion = false;
+  observations.clear();
+  poses.clear();
+}
+
+void Backend::Plan::stamp(Key key, std::int64_t t) {
+  timestamp_nodes.findOrInsert(&timestamps, key) = t;
+}
+
+Backend::Track& Backend::findOrAddTrack(std::int64_t id) {
+  Track& t = track_nodes_.findOrInsert(&tracks_, id, &Track::reset);
+  // A track's pending observations: fewer than min_track_observations, or the newest
+  // 2 * min_track_observations of a degenerate one (plan()).
+  t.pending.reserve(static_cast<std::size_t>(2 * params_.min_track_observations));
+  return t;
+}
+
 Status Backend::plan(const StereoFrame& frame, bool recovery, Plan* p) const {
   const std::uint64_t k = next_index_;
   const std::int64_t stamp = keyStamp(k, frame.t_ns);
-  p->timestamps = {{X(k), stamp}, {V(k), stamp}, {B(k), stamp}};
+  p->stamp(X(k), stamp);
+  p->stamp(V(k), stamp);
+  p->stamp(B(k), stamp);
 
   // Smart factors on a pose about to leave the window are not extended. With
   // landmark_continuity an observed track's factor becomes its landmark L(track) instead
@@ -513,7 +546,9 @@ Status Backend::plan(const StereoFrame& frame, bool recovery, Plan* p) const {
             CANOPY_RETURN_IF_ERROR(p->values.insert(l, f->point()));
             f->addProjectionFactors(l, &p->graph);
             p->remove.push_back(*track->slot);
-            p->converted.push_back({o.track_id, *track->slot, f->keys()});
+            const std::size_t first = p->poses.size();
+            p->poses.insert(p->poses.end(), f->keys().begin(), f->keys().end());
+            p->converted.push_back({o.track_id, *track->slot, {first, p->poses.size()}});
             if (!planLandmarkObservation(o.track_id, obs, f->point(), p)) ++p->gated;
             continue;
           }
@@ -532,7 +567,8 @@ Status Backend::plan(const StereoFrame& frame, bool recovery, Plan* p) const {
       p->extended.push_back({o.track_id, *track->slot, obs});
       continue;
     }
-    std::vector<StereoObservation> pending;
+    std::vector<StereoObservation>& pending = p->candidate;
+    pending.clear();
     if (track != nullptr && !track->slot) {
       for (const StereoObservation& q : track->pending) {
         if (!leaves(q.pose) && estimate.exists(q.pose)) pending.push_back(q);
@@ -544,8 +580,7 @@ Status Backend::plan(const StereoFrame& frame, bool recovery, Plan* p) const {
           SmartStereoFactor::create(pending, camera_, smart_params_);
       if (f.isOk()) {
         // The poses of the observations: the estimate's, and the prediction for X(k).
-        Values poses;
-        poses.reserve(pending.size());
+        Values& poses = p->triangulation_poses;
         for (const StereoObservation& q : pending) {
           if (q.pose == X(k)) {
             poses.insertOrAssign(q.pose, T_pred);
@@ -555,10 +590,16 @@ Status Backend::plan(const StereoFrame& frame, bool recovery, Plan* p) const {
         }
         Expected<SmartStereoFactor::State> state = (*f)->triangulate(poses);
         if (state.isOk() && *state == SmartStereoFactor::State::kValid) {
-          p->added.push_back({o.track_id, p->graph.add(std::move(f).value()), pending});
+          const std::size_t first = p->observations.size();
+          p->observations.insert(p->observations.end(), pending.begin(), pending.end());
+          p->added.push_back(
+              {o.track_id, p->graph.add(std::move(f).value()), {first, p->observations.size()}});
           continue;
         }
-        if (state.isOk() && *state != SmartStereoFactor::State::kDegenerate) {
+        // Not added: the factor's storage goes back to the pool for the next new track.
+        const bool rejected = state.isOk() && *state != SmartStereoFactor::State::kDegenerate;
+        SmartStereoFactor::recycle(std::move(f).value());
+        if (rejected) {
           p->rejected.push_back(o.track_id);
           continue;
         }
@@ -567,8 +608,12 @@ Status Backend::plan(const StereoFrame& frame, bool recovery, Plan* p) const {
       const auto cap = static_cast<std::size_t>(2 * params_.min_track_observations);
       if (pending.size() > cap) pending.erase(pending.begin(), pending.end() - cap);
     }
-    p->pending.push_back({o.track_id, std::move(pending)});
+    const std::size_t first = p->observations.size();
+    p->observations.insert(p->observations.end(), pending.begin(), pending.end());
+    p->pending.push_back({o.track_id, {first, p->observations.size()}});
   }
+  // The leaving poses are never read again (a pending observation of one is dropped above).
+  for (Key key : leaving) p->triangulation_poses.erase(key);
 
   // (a walk over the tracks: only when there are landmarks to stamp)
   if (live_landmarks_ > 0 || !p->converted.empty()) stampLandmarks(leaves, stamp, p);
@@ -620,22 +665,28 @@ void Backend::stampLandmarks(const Leaves& leaves, std::int64_t stamp, Plan* p) 
     return std::any_of(p->landmark_observations.begin(), p->landmark_observations.end(),
                        [id](const auto& o) { return o.first == id; });
   };
-  const auto restamp = [&](std::int64_t id, const std::vector<Key>& poses, bool is_new) {
+  // `poses`: [first, last).
+  const auto restamp = [&](std::int64_t id, const Key* first, const Key* last, bool is_new) {
     std::optional<std::int64_t> t;
-    for (Key pose : poses) {
-      if (!leaves(pose)) {
-        t = stamps.at(pose);
+    for (const Key* pose = first; pose != last; ++pose) {
+      if (!leaves(*pose)) {
+        t = stamps.at(*pose);
         break;
       }
     }
     if (!t && observed_now(id)) t = stamp;
     // A new landmark has a pose that stays (plan() checked it).
     if (!t) return;
-    if (is_new || stamps.at(L(id)) != *t) p->timestamps[L(id)] = *t;
+    if (is_new || stamps.at(L(id)) != *t) p->stamp(L(id), *t);
   };
-  for (const Plan::Converted& c : p->converted) restamp(c.track, c.poses, true);
+  for (const Plan::Converted& c : p->converted) {
+    restamp(c.track, p->poses.data() + c.poses.begin, p->poses.data() + c.poses.end, true);
+  }
   for (const auto& [id, track] : tracks_) {
-    if (track.landmark) restamp(id, track.landmark_poses, false);
+    if (track.landmark) {
+      const std::vector<Key>& poses = track.landmark_poses;
+      restamp(id, poses.data(), poses.data() + poses.size(), false);
+    }
   }
 }
 
@@ -669,7 +720,7 @@ KeyframeOutput Backend::processKeyframe(const StereoFrame& frame) {
     return fail(Status(StatusCode::kFailedPrecondition,
                        "keyframe " + std::to_string(next_index_) + ": injected failure"));
   }
-  Plan p;
+  Plan& p = plan_;
   p.zero_motion = zero_motion;
   FixedLagResult result;
   bool recovered = false;
@@ -782,7 +833,7 @@ Status Backend::planAndUpdate(const StereoFrame& frame, Plan* p, FixedLagResult*
   const std::uint64_t k = next_index_;
   const bool zero_motion = p->zero_motion;
   for (int attempt = 0; attempt < 2; ++attempt) {
-    *p = Plan();
+    p->clear();
     p->zero_motion = zero_motion;
     const Clock::time_point t_plan = Clock::now();
     Status st = plan(frame, attempt == 1, p);
@@ -826,23 +877,26 @@ void Backend::undoExtensions(const Plan& p) {
 void Backend::commitTracks(const StereoFrame& frame, const Plan& p, const FixedLagResult& result,
                            BackendStats* stats) {
   const std::uint64_t k = next_index_;
-  for (FactorSlot s : result.removed_factor_slots) stats->frozen_tracks += slot_track_.erase(s);
+  for (FactorSlot s : result.removed_factor_slots) {
+    stats->frozen_tracks += static_cast<int>(slot_nodes_.erase(&slot_track_, s));
+  }
   for (std::int64_t id : p.frozen) {
     auto it = tracks_.find(id);
     if (it != tracks_.end()) it->second.slot.reset();
   }
   for (const Plan::Converted& c : p.converted) {
-    Track& t = tracks_[c.track];
-    slot_track_.erase(c.slot);
+    Track& t = findOrAddTrack(c.track);
+    slot_nodes_.erase(&slot_track_, c.slot);
     t.slot.reset();
     t.landmark = true;
-    t.landmark_poses = c.poses;
+    t.landmark_poses.assign(p.poses.begin() + c.poses.begin, p.poses.begin() + c.poses.end);
     ++live_landmarks_;
     ++stats->new_landmarks;
   }
   for (const auto& [id, obs] : p.landmark_observations) {
-    tracks_[id].last_keyframe = k;
-    tracks_[id].landmark_poses.push_back(obs.pose);
+    Track& t = findOrAddTrack(id);
+    t.last_keyframe = k;
+    t.landmark_poses.push_back(obs.pose);
     if (params_.keep_history) history_tracks_[id].push_back(obs);
     ++stats->landmark_observations;
   }
@@ -857,30 +911,31 @@ void Backend::commitTracks(const StereoFrame& frame, const Plan& p, const FixedL
     ++stats->marginalized_landmarks;
   }
   for (const Added& a : p.added) {
-    Track& t = tracks_[a.track];
+    Track& t = findOrAddTrack(a.track);
     const FactorSlot slot = result.new_factor_slots[a.index];
     t.slot = slot;
     t.pending.clear();
     t.last_keyframe = k;
-    slot_track_[slot] = a.track;
+    slot_nodes_.findOrInsert(&slot_track_, slot) = a.track;
     if (params_.keep_history) {
       std::vector<StereoObservation>& h = history_tracks_[a.track];
-      h.insert(h.end(), a.observations.begin(), a.observations.end());
+      h.insert(h.end(), p.observations.begin() + a.observations.begin,
+               p.observations.begin() + a.observations.end);
     }
     ++stats->new_tracks;
   }
   for (const Extended& e : p.extended) {
-    tracks_[e.track].last_keyframe = k;
+    findOrAddTrack(e.track).last_keyframe = k;
     if (params_.keep_history) history_tracks_[e.track].push_back(e.observation);
     ++stats->extended_tracks;
   }
   for (const auto& [id, pending] : p.pending) {
-    Track& t = tracks_[id];
-    t.pending = pending;
+    Track& t = findOrAddTrack(id);
+    t.pending.assign(p.observations.begin() + pending.begin, p.observations.begin() + pending.end);
     t.last_keyframe = k;
   }
   for (std::int64_t id : p.rejected) {
-    Track& t = tracks_[id];
+    Track& t = findOrAddTrack(id);
     t.rejected = true;
     t.pending.clear();
     t.last_keyframe = k;
@@ -901,7 +956,7 @@ void Backend::commitTracks(const StereoFrame& frame, const Plan& p, const FixedL
     while (gone < poses.size() && !smoother_->estimate().exists(poses[gone])) ++gone;
     poses.erase(poses.begin(), poses.begin() + static_cast<std::ptrdiff_t>(gone));
     if (t.last_keyframe < k && !t.slot && !t.landmark) {
-      it = tracks_.erase(it);
+      it = track_nodes_.erase(&tracks_, it);
     } else {
       ++it;
     }

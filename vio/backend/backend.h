@@ -46,7 +46,6 @@
 
 #include <Eigen/Core>
 #include <cstdint>
-#include <deque>
 #include <limits>
 #include <memory>
 #include <optional>
@@ -65,6 +64,8 @@
 #include "vio/backend/backend_params.h"
 #include "vio/backend/imu_rate.h"
 #include "vio/backend/keyframe_policy.h"
+#include "vio/backend/node_pool.h"
+#include "vio/backend/ring_queue.h"
 #include "vio/imu/imu_params.h"
 #include "vio/imu/preintegration.h"
 
@@ -242,7 +243,23 @@ class Backend {
     // Its landmark left the window while the track went on: it continues on smart factors
     // (a key is not brought back once marginalized).
     bool landmark_gone = false;
+
+    // As Track(), keeping the vectors' storage (a reused map node: NodePool).
+    static void reset(Track* t) {
+      std::vector<StereoObservation> pending = std::move(t->pending);
+      std::vector<Key> poses = std::move(t->landmark_poses);
+      *t = Track();
+      pending.clear();
+      poses.clear();
+      t->pending = std::move(pending);
+      t->landmark_poses = std::move(poses);
+    }
   };
+  using TrackMap = std::unordered_map<std::int64_t, Track>;
+  using SlotTrackMap = std::unordered_map<FactorSlot, std::int64_t>;
+  // Map nodes kept for reuse (NodePool): about as many tracks (factors, timestamps) start as
+  // end per keyframe, so a few hundred cover any steady state.
+  static constexpr std::size_t kSpareNodes = 256;
   // Prior standard deviations on the first state of a window.
   struct StartSigmas {
     double rotation = 0.0, position = 0.0, velocity = 0.0, accel_bias = 0.0, gyro_bias = 0.0;
@@ -261,12 +278,16 @@ class Backend {
     NavState state;
     ImuBias bias;
   };
+  // A range [begin, end) of Plan::observations or Plan::poses.
+  struct Range {
+    std::size_t begin = 0, end = 0;
+  };
   // A smart factor created by this keyframe's update: track, index in Plan::graph, and its
   // observations.
   struct Added {
     std::int64_t track = 0;
     FactorSlot index = 0;
-    std::vector<StereoObservation> observations;
+    Range observations;
   };
   // A live smart factor this keyframe's update extends in place by one observation.
   struct Extended {
@@ -276,21 +297,25 @@ class Backend {
   };
   // Everything one keyframe changes, built without touching the state (committed only when
   // the smoother accepted the update). The extensions alone are applied to their factors
-  // just before the update (applyExtensions) and taken back when it fails.
+  // just before the update (applyExtensions) and taken back when it fails. One Plan serves
+  // every keyframe (Backend::plan_): clear() empties it and keeps its storage, so that a
+  // steady-state keyframe allocates nothing here; the variable-length parts of its entries
+  // (observations, poses) are ranges of two flat arrays for the same reason.
   struct Plan {
-    FactorGraph graph;
+    FactorGraph graph;  // moved into the smoother by the update
     Values values;
     KeyTimestamps timestamps;
     std::vector<Added> added;
     std::vector<Extended> extended;
     std::vector<std::pair<FactorSlot, Key>> extended_keys;  // of the applied extensions
-    std::vector<std::pair<std::int64_t, std::vector<StereoObservation>>> pending;
+    // Tracks with observations not in a factor yet after this update: id and observations.
+    std::vector<std::pair<std::int64_t, Range>> pending;
     std::vector<std::int64_t> frozen;    // observed tracks whose factor leaves with the window
     // Tracks whose smart factor becomes L(track) in this update: its slot (removed) and poses.
     struct Converted {
       std::int64_t track = 0;
       FactorSlot slot = 0;
-      std::vector<Key> poses;
+      Range poses;
     };
     std::vector<Converted> converted;
     std::vector<FactorSlot> remove;
@@ -299,6 +324,23 @@ class Backend {
     std::vector<std::int64_t> rejected;  // tracks rejected in this update
     int gated = 0;
     bool zero_motion = false;
+    // The storage of Added::observations and pending (observations), Converted::poses (poses).
+    std::vector<StereoObservation> observations;
+    std::vector<Key> poses;
+
+    // Scratch of plan(), kept across keyframes for its storage (no meaning between uses):
+    // the observations of one track that may become a factor, and the poses its
+    // triangulation reads (pruned of the keys that leave the window; every pose it reads is
+    // assigned before).
+    std::vector<StereoObservation> candidate;
+    Values triangulation_poses;
+    // Nodes of `timestamps` from earlier keyframes, reused by stamp().
+    NodePool<KeyTimestamps> timestamp_nodes = NodePool<KeyTimestamps>(kSpareNodes);
+
+    // Empties the plan for the next keyframe (or attempt) and keeps its storage.
+    void clear();
+    // timestamps[key] = t, in a spare node when there is one.
+    void stamp(Key key, std::int64_t t);
   };
   // The motion model of the interval to the keyframe being processed.
   struct Interval {
@@ -410,11 +452,12 @@ class Backend {
   BackendFaults faults_;
 
   std::vector<ImuSample> imu_buffer_;
-  std::deque<StereoFrame> frames_;
+  RingQueue<StereoFrame> frames_;
+  StereoFrame ready_frame_;  // the frame processReadyFrames() took from frames_
   int frames_before_init_ = 0;
   std::int64_t last_frame_t_ = 0;
   bool has_frame_ = false;
-  std::deque<KeyframeOutput> outputs_;
+  RingQueue<KeyframeOutput> outputs_;
   bool covariance_requested_ = false;
 
   // The newest keyframe.
@@ -437,14 +480,20 @@ class Backend {
   KeyframeDecision decideKeyframe(const StereoFrame& frame);
   KeyframePolicy keyframe_policy_;
   ImuPreintegrator kf_rotation_pim_;  // scratch of decideKeyframe: the gyro since the keyframe
-  std::unordered_map<std::int64_t, Track> tracks_;
-  std::unordered_map<FactorSlot, std::int64_t> slot_track_;
+  TrackMap tracks_;
+  SlotTrackMap slot_track_;
+  NodePool<TrackMap> track_nodes_ = NodePool<TrackMap>(kSpareNodes);
+  NodePool<SlotTrackMap> slot_nodes_ = NodePool<SlotTrackMap>(kSpareNodes);
+  // The track of `id`, a new one (in a reused node, with storage reserved for its pending
+  // observations) when there is none.
+  Track& findOrAddTrack(std::int64_t id);
   int live_landmarks_ = 0;  // tracks with landmark set
   ImuPreintegrator pim_;
   ImuRatePropagator rate_;  // the IMU-rate state from the newest keyframe
   NavState current_prediction_;  // of the keyframe being processed
   ImuBias current_bias_;
   Interval interval_;
+  Plan plan_;  // the keyframe's (see Plan)
 
   // keep_history
   std::vector<HistoryKeyframe> history_;
