@@ -109,7 +109,7 @@ std::unique_ptr<Clique> BayesTree::detach(Clique* clique) {
     const Clique* c = stack.back();
     stack.pop_back();
     --num_cliques_;
-    for (int i = 0; i < c->numFrontals(); ++i) clique_of_.erase(c->frontal(i));
+    for (int i = 0; i < c->numFrontals(); ++i) key_nodes_.erase(&clique_of_, c->frontal(i));
     num_keys_ -= static_cast<std::size_t>(c->numFrontals());
     for (const auto& child : c->children) stack.push_back(child.get());
   }
@@ -119,7 +119,9 @@ std::unique_ptr<Clique> BayesTree::detach(Clique* clique) {
 void BayesTree::registerFrontals(Clique* clique) {
   ++num_cliques_;
   for (int i = 0; i < clique->numFrontals(); ++i) {
-    Clique*& entry = clique_of_[clique->frontal(i)];
+    const auto [it, inserted] = key_nodes_.tryEmplace(&clique_of_, clique->frontal(i));
+    Clique*& entry = it->second;
+    if (inserted) entry = nullptr;  // a kept node holds its last key's clique
     if (entry == nullptr) ++num_keys_;
     entry = clique;
   }
@@ -127,21 +129,23 @@ void BayesTree::registerFrontals(Clique* clique) {
 
 void BayesTree::forget(Key key) {
   auto it = clique_of_.find(key);
-  if (it != clique_of_.end() && it->second == nullptr) clique_of_.erase(it);
+  if (it != clique_of_.end() && it->second == nullptr) key_nodes_.erase(&clique_of_, it);
 }
 
 void solveClique(const Clique& clique, BayesTree::DeltaMap* delta, Eigen::VectorXd* rhs_ws) {
   const CliqueLayout& L = clique.layout;
   const int nf = L.frontalDim();
   const int n = L.dim();
-  // rhs = d - R_FS·δ_S
-  Eigen::VectorXd& rhs = *rhs_ws;
-  rhs = clique.conditional.col(n);
+  // rhs = d - R_FS·δ_S, in the head of the workspace (which only grows: cliques of every size
+  // pass through it).
+  if (rhs_ws->size() < nf) rhs_ws->resize(nf);
+  auto rhs = rhs_ws->head(nf);
+  rhs = clique.conditional.matrix().col(n);
   for (std::size_t k = L.num_frontals; k < L.keys.size(); ++k) {
     const Eigen::VectorXd& ds = delta->at(L.keys[k]);
-    rhs.noalias() -= clique.conditional.middleCols(L.offsets[k], ds.size()) * ds;
+    rhs.noalias() -= clique.conditional.matrix().middleCols(L.offsets[k], ds.size()) * ds;
   }
-  clique.conditional.leftCols(nf).triangularView<Eigen::Upper>().solveInPlace(rhs);
+  clique.conditional.matrix().leftCols(nf).triangularView<Eigen::Upper>().solveInPlace(rhs);
   for (int k = 0; k < L.num_frontals; ++k) {
     (*delta)[L.keys[k]] = rhs.segment(L.offsets[k], L.offsets[k + 1] - L.offsets[k]);
   }
@@ -172,7 +176,7 @@ int BayesTree::backSubstitute(const std::vector<Clique*>& replaced, double thres
     // Remember the frontals' δ to measure the change (size 0: none yet).
     const int nf = c->numFrontals();
     before_size.assign(nf, 0);
-    before.resize(c->layout.frontalDim());
+    if (before.size() < c->layout.frontalDim()) before.resize(c->layout.frontalDim());
     for (int i = 0; i < nf; ++i) {
       auto it = delta->find(c->frontal(i));
       if (it == delta->end()) continue;
@@ -312,7 +316,7 @@ Status BayesTree::jointMarginalCovariance(const std::vector<Key>& keys,
     const Clique& c = *path[step];
     const int nf = c.layout.frontalDim();
     const int ns = c.layout.separatorDim();
-    const auto R = c.conditional.leftCols(nf).triangularView<Eigen::Upper>();
+    const auto R = c.conditional.matrix().leftCols(nf).triangularView<Eigen::Upper>();
     const std::vector<Key> sep(c.layout.keys.begin() + c.layout.num_frontals, c.layout.keys.end());
     offsetsOf(sep, &sep_idx);
     const int nk = static_cast<int>(Sigma.rows());
@@ -322,7 +326,7 @@ Status BayesTree::jointMarginalCovariance(const std::vector<Key>& keys,
     Eigen::MatrixXd Sigma_FF = Rinv * Rinv.transpose();
     Eigen::MatrixXd Sigma_FK = Eigen::MatrixXd::Zero(nf, nk);
     if (ns > 0) {
-      Eigen::MatrixXd G = c.conditional.middleCols(nf, ns);
+      Eigen::MatrixXd G = c.conditional.matrix().middleCols(nf, ns);
       R.solveInPlace(G);
       Eigen::MatrixXd Sigma_SK(ns, nk);
       for (int i = 0; i < ns; ++i) Sigma_SK.row(i) = Sigma.row(sep_idx[i]);

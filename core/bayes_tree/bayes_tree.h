@@ -18,12 +18,13 @@
 #include "core/common/status.h"
 #include "core/graph/key.h"
 #include "core/graph/key_table.h"
+#include "core/graph/node_pool.h"
 
 namespace canopy {
 
 struct Clique {
   CliqueLayout layout;          // frontals then separator
-  Eigen::MatrixXd conditional;  // [R_FF R_FS | d], frontalDim() rows
+  GrowMatrix conditional;       // [R_FF R_FS | d], frontalDim() rows (storage only grows)
   CliqueMarginal marginal;      // on the separator, passed to the parent
   Clique* parent = nullptr;
   std::vector<std::unique_ptr<Clique>> children;
@@ -118,7 +119,9 @@ class BayesTree {
   // first frontal keys (a clique's identity: a key is frontal in one clique only).
   void topOf(const std::vector<Key>& keys) const;
   std::vector<std::unique_ptr<Clique>> roots_;
-  std::unordered_map<Key, Clique*> clique_of_;  // null: in no clique since removeTop()
+  using KeyMap = std::unordered_map<Key, Clique*>;
+  KeyMap clique_of_;  // null: in no clique since removeTop()
+  NodePool<KeyMap> key_nodes_;  // of keys dropped from clique_of_, for the next new keys
   std::size_t num_keys_ = 0;                    // the non-null entries of clique_of_
   int num_cliques_ = 0;
   // Scratch of topOf, removeTop and backSubstitute, kept so that a steady-state update

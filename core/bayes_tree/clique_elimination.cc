@@ -64,8 +64,8 @@ void runsOf(const CliqueLayout& layout, const F& factor, const std::vector<int>&
 // of its keys in `runs`) to the lower triangle of W, in clique order (W's strict upper
 // triangle is never read).
 template <class M>
-void scatterAugmented(const std::vector<Run>& runs, int factor_cols, const Eigen::MatrixXd& I,
-                      M* W) {
+void scatterAugmented(const std::vector<Run>& runs, int factor_cols,
+                      const Eigen::Ref<const Eigen::MatrixXd>& I, M* W) {
   const int n = static_cast<int>(W->rows()) - 1;
   for (const Run& a : runs) {
     for (const Run& b : runs) {
@@ -97,17 +97,21 @@ struct SchurSpan {
 };
 
 // Reused between calls (per thread): key positions, runs, a Jacobian factor's
-// information, and the stacked low-rank parts of the SchurFactors.
+// information, and the stacked low-rank parts of the SchurFactors. The matrices only grow
+// (GrowMatrix): cliques of every size pass through one thread's workspace, and a resized
+// Eigen::MatrixXd would allocate for each of them.
 struct ScatterWorkspace {
   std::vector<int> pos;
   std::vector<Run> runs;
-  Eigen::MatrixXd work;
+  GrowMatrix work;
   std::vector<const SchurFactor*> schurs;
   std::vector<int> compact;  // by clique key: its row offset in U_all, or -1
   std::vector<int> schur_pos;    // the clique positions of every SchurFactor's keys, in turn
   std::vector<SchurSpan> spans;  // one per SchurFactor, ordered by first row
-  Eigen::MatrixXd U_all;     // the U of every SchurFactor, side by side, compact rows
-  Eigen::MatrixXd UUt;       // -U_all·U_allᵀ (lower triangle)
+  GrowMatrix U_all;  // the U of every SchurFactor, side by side, compact rows
+  GrowMatrix UUt;    // -U_all·U_allᵀ (lower triangle)
+  GrowMatrix W;      // eliminateCholesky's augmented Hessian
+  GrowMatrix H_diag;  // its frontal diagonal before the factorization
 };
 
 // The block-diagonal part [D d; dᵀ c] of a SchurFactor, into the lower triangle of W.
@@ -176,8 +180,11 @@ void addSchurLowRank(const CliqueLayout& layout, ScatterWorkspace* ws, M* W) {
   constexpr int kRank = SchurFactor::kRank;
   // Columns in span order. Only the rows of a factor's group are written (zeros where it has
   // no key) and read; the rest of U_all keeps whatever it held.
-  ws->U_all.resize(rows + 1, kRank * static_cast<int>(ws->spans.size()));
-  ws->UUt.setZero(rows + 1, rows + 1);
+  ws->U_all.reshape(rows + 1, kRank * static_cast<int>(ws->spans.size()));
+  ws->UUt.reshape(rows + 1, rows + 1);
+  Eigen::Map<Eigen::MatrixXd> U_all = ws->U_all.matrix();
+  Eigen::Map<Eigen::MatrixXd> UUt = ws->UUt.matrix();
+  UUt.setZero();
   const int num_spans = static_cast<int>(ws->spans.size());
   for (int g = 0; g < num_spans;) {
     const int r1 = ws->spans[g].r1;
@@ -189,17 +196,17 @@ void addSchurLowRank(const CliqueLayout& layout, ScatterWorkspace* ws, M* W) {
       const SchurSpan& span = ws->spans[s];
       const SchurFactor& sf = *ws->schurs[span.factor];
       const int c = kRank * s;
-      ws->U_all.block(r0, c, m, kRank).setZero();
+      U_all.block(r0, c, m, kRank).setZero();
       for (int i = 0; i < sf.numKeys(); ++i) {
-        ws->U_all.block(compact[ws->schur_pos[span.pos_begin + i]], c, sf.dim(i), kRank) = sf.U(i);
+        U_all.block(compact[ws->schur_pos[span.pos_begin + i]], c, sf.dim(i), kRank) = sf.U(i);
       }
-      ws->U_all.block(rows, c, 1, kRank) = sf.ub();
+      U_all.block(rows, c, 1, kRank) = sf.ub();
     }
-    const auto top = ws->U_all.block(r0, kRank * g, m, kRank * (e - g));
-    const auto ub = ws->U_all.block(rows, kRank * g, 1, kRank * (e - g));
-    ws->UUt.block(r0, r0, m, m).template selfadjointView<Eigen::Lower>().rankUpdate(top, -1.0);
-    ws->UUt.block(rows, r0, 1, m).noalias() -= ub * top.transpose();
-    ws->UUt(rows, rows) -= ub.squaredNorm();
+    const auto top = U_all.block(r0, kRank * g, m, kRank * (e - g));
+    const auto ub = U_all.block(rows, kRank * g, 1, kRank * (e - g));
+    UUt.block(r0, r0, m, m).template selfadjointView<Eigen::Lower>().rankUpdate(top, -1.0);
+    UUt.block(rows, r0, 1, m).noalias() -= ub * top.transpose();
+    UUt(rows, rows) -= ub.squaredNorm();
     g = e;
   }
   // Runs of touched keys that are consecutive in the clique: compact and clique offsets
@@ -219,17 +226,17 @@ void addSchurLowRank(const CliqueLayout& layout, ScatterWorkspace* ws, M* W) {
       if (b.clique_offset > a.clique_offset) break;
       if (&a != &b) {
         W->block(a.clique_offset, b.clique_offset, a.dim, b.dim) +=
-            ws->UUt.block(a.factor_offset, b.factor_offset, a.dim, b.dim);
+            UUt.block(a.factor_offset, b.factor_offset, a.dim, b.dim);
         continue;
       }
       for (int c = 0; c < a.dim; ++c) {
         W->col(a.clique_offset + c).segment(a.clique_offset + c, a.dim - c) +=
-            ws->UUt.col(a.factor_offset + c).segment(a.factor_offset + c, a.dim - c);
+            UUt.col(a.factor_offset + c).segment(a.factor_offset + c, a.dim - c);
       }
     }
-    W->block(n, a.clique_offset, 1, a.dim) += ws->UUt.block(rows, a.factor_offset, 1, a.dim);
+    W->block(n, a.clique_offset, 1, a.dim) += UUt.block(rows, a.factor_offset, 1, a.dim);
   }
-  (*W)(n, n) += ws->UUt(rows, rows);
+  (*W)(n, n) += UUt(rows, rows);
 }
 
 // Adds a gathered factor's augmented information to the lower triangle of W. A Jacobian
@@ -247,11 +254,13 @@ void addToAugmented(const CliqueLayout& layout, const GatheredFactor& factor, M*
   if (const JacobianFactor* jf = factor.jacobian) {
     if (jf->rows() == 0) return;
     const int m = jf->cols() + 1;
-    ws->work.setZero(m, m);
-    ws->work.selfadjointView<Eigen::Lower>().rankUpdate(jf->matrix().transpose());
-    ws->work.triangularView<Eigen::StrictlyUpper>() = ws->work.transpose();
+    ws->work.reshape(m, m);
+    Eigen::Map<Eigen::MatrixXd> work = ws->work.matrix();
+    work.setZero();
+    work.selfadjointView<Eigen::Lower>().rankUpdate(jf->matrix().transpose());
+    work.triangularView<Eigen::StrictlyUpper>() = work.transpose();
     runsOf(layout, *jf, ws->pos, &ws->runs);
-    scatterAugmented(ws->runs, jf->cols(), ws->work, W);
+    scatterAugmented(ws->runs, jf->cols(), work, W);
     return;
   }
   runsOf(layout, *factor.hessian, ws->pos, &ws->runs);
@@ -310,25 +319,25 @@ Status notPositiveDefinite(const CliqueLayout& layout, int scalar) {
 }
 
 Status eliminateCholesky(const CliqueLayout& layout, const std::vector<GatheredFactor>& factors,
-                         Eigen::MatrixXd* conditional, CliqueMarginal* marginal) {
+                         GrowMatrix* conditional, CliqueMarginal* marginal) {
   const int n = layout.dim();
   const int nf = layout.frontalDim();
   const int ns = n - nf;
   // The augmented Hessian lives in a per-thread buffer that only grows: a large clique is
   // re-eliminated at most updates, and a fresh allocation of its matrix each time costs an
   // mmap, page faults and an munmap.
-  thread_local std::vector<double> buffer;
-  if (buffer.size() < static_cast<std::size_t>((n + 1) * (n + 1))) buffer.resize((n + 1) * (n + 1));
-  Eigen::Map<Eigen::MatrixXd> W(buffer.data(), n + 1, n + 1);
+  thread_local ScatterWorkspace ws;
+  ws.W.reshape(n + 1, n + 1);
+  Eigen::Map<Eigen::MatrixXd> W = ws.W.matrix();
   // Only W's lower triangle is ever read (its strict upper part keeps whatever the buffer
   // held, and the scatter may add to it harmlessly).
   for (int j = 0; j <= n; ++j) W.col(j).tail(n + 1 - j).setZero();
-  thread_local ScatterWorkspace ws;
   addAllToAugmented(layout, factors, &W, &ws);
   if (!W.diagonal().allFinite()) return nonFinite(layout);
   // Partial Cholesky: W_FF = L·Lᵀ, then [R_FS d] = L⁻¹·[W_SF; W_bF]ᵀ and the Schur
   // complement on (S, b) is W_(S,b)(S,b) - [R_FS d]ᵀ[R_FS d].
-  thread_local Eigen::VectorXd H_diag;
+  ws.H_diag.reshape(nf, 1);
+  Eigen::Map<Eigen::MatrixXd> H_diag = ws.H_diag.matrix();
   H_diag = W.diagonal().head(nf);
   Eigen::Ref<Eigen::MatrixXd> W_FF = W.topLeftCorner(nf, nf);
   Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>, Eigen::Lower> llt(W_FF);
@@ -339,7 +348,7 @@ Status eliminateCholesky(const CliqueLayout& layout, const std::vector<GatheredF
   }
   for (int j = 0; j < nf; ++j) {
     if (!std::isfinite(W(j, j))) return nonFinite(layout);
-    if (!(W(j, j) * W(j, j) >= kPivotTolerance * H_diag[j])) return notPositiveDefinite(layout, j);
+    if (!(W(j, j) * W(j, j) >= kPivotTolerance * H_diag(j))) return notPositiveDefinite(layout, j);
   }
   const auto L = W.topLeftCorner(nf, nf).triangularView<Eigen::Lower>();
   // B = W_(S,b),F (ns+1 x nf); solve B·L⁻ᵀ, i.e. (L⁻¹·Bᵀ)ᵀ.
@@ -351,9 +360,10 @@ Status eliminateCholesky(const CliqueLayout& layout, const std::vector<GatheredF
   for (int j = 0; j < nf; ++j) {
     if (!W.col(j).tail(n + 1 - j).allFinite()) return nonFinite(layout);
   }
-  conditional->resize(nf, n + 1);
-  conditional->leftCols(nf) = W.topLeftCorner(nf, nf).transpose().triangularView<Eigen::Upper>();
-  conditional->rightCols(ns + 1) = B.transpose();
+  conditional->reshape(nf, n + 1);
+  Eigen::Map<Eigen::MatrixXd> C = conditional->matrix();
+  C.leftCols(nf) = W.topLeftCorner(nf, nf).transpose().triangularView<Eigen::Upper>();
+  C.rightCols(ns + 1) = B.transpose();
   if (ns == 0) {
     *marginal = std::monostate();
     return Status::ok();
@@ -374,7 +384,7 @@ Status eliminateCholesky(const CliqueLayout& layout, const std::vector<GatheredF
 }
 
 Status eliminateQr(const CliqueLayout& layout, const std::vector<GatheredFactor>& factors,
-                   Eigen::MatrixXd* conditional, CliqueMarginal* marginal) {
+                   GrowMatrix* conditional, CliqueMarginal* marginal) {
   const int n = layout.dim();
   const int nf = layout.frontalDim();
   const int ns = n - nf;
@@ -429,10 +439,10 @@ Status eliminateQr(const CliqueLayout& layout, const std::vector<GatheredFactor>
       return notPositiveDefinite(layout, j);
     }
   }
-  conditional->resize(nf, n + 1);
+  conditional->reshape(nf, n + 1);
   for (int j = 0; j < nf; ++j) {
     // Positive diagonal, as Cholesky gives: flip the sign of the whole row.
-    conditional->row(j) = R(j, j) < 0.0 ? (-R.row(j)).eval() : R.row(j);
+    conditional->matrix().row(j) = R(j, j) < 0.0 ? (-R.row(j)).eval() : R.row(j);
   }
   if (ns == 0) {
     *marginal = std::monostate();
@@ -453,7 +463,7 @@ Status eliminateQr(const CliqueLayout& layout, const std::vector<GatheredFactor>
 }  // namespace
 
 Status eliminateClique(const CliqueLayout& layout, const std::vector<GatheredFactor>& factors,
-                       Factorization factorization, Eigen::MatrixXd* conditional,
+                       Factorization factorization, GrowMatrix* conditional,
                        CliqueMarginal* marginal) {
   return factorization == Factorization::kCholesky
              ? eliminateCholesky(layout, factors, conditional, marginal)

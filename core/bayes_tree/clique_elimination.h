@@ -20,6 +20,7 @@
 
 #include "core/common/status.h"
 #include "core/graph/key.h"
+#include "core/linear/grow_matrix.h"
 #include "core/linear/hessian_factor.h"
 #include "core/linear/jacobian_factor.h"
 #include "core/linear/schur_factor.h"
@@ -57,14 +58,15 @@ struct CliqueLayout {
 };
 
 // Eliminates the frontals of `layout` from `factors` (each on a subset of layout.keys).
-// On success *conditional is [R_FF R_FS | d] and *marginal the factor on the separator
-// (HessianFactor for Cholesky, JacobianFactor for QR; std::monostate if the separator is
-// empty); a HessianFactor already in *marginal is overwritten in place, keeping its storage.
+// On success *conditional is [R_FF R_FS | d] (in its own storage, which only grows) and
+// *marginal the factor on the separator (HessianFactor for Cholesky, JacobianFactor for QR;
+// std::monostate if the separator is empty); a HessianFactor already in *marginal is
+// overwritten in place, keeping its storage.
 // On failure both are unspecified.
 // kNotPositiveDefinite names the first frontal key whose pivot is not positive: the
 // gathered factors do not determine it.
 Status eliminateClique(const CliqueLayout& layout, const std::vector<GatheredFactor>& factors,
-                       Factorization factorization, Eigen::MatrixXd* conditional,
+                       Factorization factorization, GrowMatrix* conditional,
                        CliqueMarginal* marginal);
 
 }  // namespace canopy

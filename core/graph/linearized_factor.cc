@@ -8,6 +8,7 @@ namespace {
 
 template <class F>
 Status checkPoint(const F& factor, const Values& x0, Values* kept) {
+  kept->reserve(factor.numKeys());  // one bucket array, not a rehash per few keys
   for (int i = 0; i < factor.numKeys(); ++i) {
     const Key k = factor.key(i);
     const Value* v = x0.findValue(k);
@@ -104,7 +105,7 @@ Status LinearizedFactor::error(const Values& values, double* error) const {
     *error = 0.5 * (jf->matrix().leftCols(n) * delta - jf->b()).squaredNorm();
   } else {
     const HessianFactor& hf = std::get<HessianFactor>(linear_);
-    const Eigen::MatrixXd& info = hf.augmentedInformation();
+    const Eigen::Map<const Eigen::MatrixXd> info = hf.augmentedInformation();
     const int n = hf.cols();
     // Clamped at 0: a rank-deficient marginal's f can sit a rounding error below the
     // minimum of its quadratic.
@@ -141,9 +142,9 @@ Status LinearizedFactor::linearizeHessian(const Values& values, HessianFactor* o
   CANOPY_RETURN_IF_ERROR(stackedDelta(values, &delta));
   const HessianFactor& hf = std::get<HessianFactor>(linear_);
   const int n = hf.cols();
-  const Eigen::MatrixXd& info = hf.augmentedInformation();
+  const Eigen::Map<const Eigen::MatrixXd> info = hf.augmentedInformation();
   out->reset(hf.keys(), dimsOf(hf));
-  Eigen::MatrixXd& o = out->augmentedInformation();
+  Eigen::Map<Eigen::MatrixXd> o = out->augmentedInformation();
   o = info;
   // E(δ + ε) = ½(εᵀGε - 2(g - Gδ)ᵀε + f - 2gᵀδ + δᵀGδ).
   const Eigen::VectorXd Gd = info.topLeftCorner(n, n) * delta;

@@ -18,6 +18,7 @@
 #include "core/common/check.h"
 #include "core/common/status.h"
 #include "core/graph/key.h"
+#include "core/graph/node_pool.h"
 #include "core/manifold/manifold_traits.h"
 
 namespace canopy {
@@ -42,6 +43,16 @@ class Values {
   using Map = std::unordered_map<Key, Value>;
   using const_iterator = Map::const_iterator;
 
+  Values() = default;
+  // A copy holds the values, not the kept nodes.
+  Values(const Values& other) : values_(other.values_) {}
+  Values& operator=(const Values& other) {
+    values_ = other.values_;
+    return *this;
+  }
+  Values(Values&&) noexcept = default;
+  Values& operator=(Values&&) noexcept = default;
+
   // kAlreadyExists when `key` has a value.
   template <class T>
   Status insert(Key key, const T& value);
@@ -49,12 +60,21 @@ class Values {
   template <class T>
   Status update(Key key, const T& value);
   // Inserts or replaces, whatever was there.
+  // A new key takes the node of an erased one (erase() keeps them): a sliding window's
+  // values come and go without allocating.
   template <class T>
   void insertOrAssign(Key key, const T& value) {
-    values_.insert_or_assign(key, Value(std::in_place_type<T>, value));
+    Value& slot = spare_.tryEmplace(&values_, key).first->second;
+    if (T* same = std::get_if<T>(&slot)) {
+      *same = value;  // in place (a vector keeps its storage)
+    } else {
+      slot.template emplace<T>(value);
+    }
   }
 
-  void insertOrAssign(Key key, const Value& value) { values_.insert_or_assign(key, value); }
+  void insertOrAssign(Key key, const Value& value) {
+    spare_.tryEmplace(&values_, key).first->second = value;
+  }
 
   // nullptr when the key is missing or holds another type.
   template <class T>
@@ -72,7 +92,12 @@ class Values {
 
   const Value* findValue(Key key) const;
   bool exists(Key key) const { return values_.count(key) != 0; }
-  bool erase(Key key) { return values_.erase(key) != 0; }
+  // Keeps the node for the next new key.
+  bool erase(Key key) {
+    const std::size_t before = values_.size();
+    spare_.erase(&values_, key);
+    return values_.size() != before;
+  }
   std::size_t size() const { return values_.size(); }
   bool empty() const { return values_.empty(); }
   void clear() { values_.clear(); }
@@ -95,6 +120,7 @@ class Values {
   Status wrongType(Key key, const Value& stored, const char* wanted) const;
 
   Map values_;
+  NodePool<Map> spare_;  // nodes of erased keys
 };
 
 // ---- implementation ---------------------------------------------------------------------

@@ -24,4 +24,14 @@ Expected<std::vector<int>> ccolamdOrdering(int num_variables,
                                            const std::vector<std::vector<int>>& factor_variables,
                                            const std::vector<int>& groups);
 
+// The arrays of one ordering, kept by a caller that orders every update (Isam2) so that
+// ordering allocates nothing once they have grown to the largest problem.
+struct OrderingWorkspace {
+  std::vector<int> count, p, i, next, work, cmember;
+};
+// ccolamdOrdering into *order, with the arrays of *ws.
+Status ccolamdOrdering(int num_variables, const std::vector<std::vector<int>>& factor_variables,
+                       const std::vector<int>& groups, OrderingWorkspace* ws,
+                       std::vector<int>* order);
+
 }  // namespace canopy

@@ -41,16 +41,17 @@ void Isam2::doglegStep(Isam2Result* result) {
   double m0 = 0.0;
   for (const Clique* c : cliques) {
     const int n = c->layout.dim();
-    const Eigen::VectorXd Rtd = c->conditional.leftCols(n).transpose() * c->conditional.col(n);
+    const auto C = c->conditional.matrix();
+    const Eigen::VectorXd Rtd = C.leftCols(n).transpose() * C.col(n);
     for (std::size_t k = 0; k < c->layout.keys.size(); ++k) {
       g[c->layout.keys[k]] +=
           Rtd.segment(c->layout.offsets[k], c->layout.offsets[k + 1] - c->layout.offsets[k]);
     }
-    m0 += 0.5 * c->conditional.col(n).squaredNorm();
+    m0 += 0.5 * C.col(n).squaredNorm();
   }
   double Rg2 = 0.0;
   for (const Clique* c : cliques) {
-    Rg2 += (c->conditional.leftCols(c->layout.dim()) * stacked(*c, g)).squaredNorm();
+    Rg2 += (c->conditional.matrix().leftCols(c->layout.dim()) * stacked(*c, g)).squaredNorm();
   }
   const double g2 = squaredNorm(g);
   const BayesTree::DeltaMap sd = combine(Rg2 > 0.0 ? g2 / Rg2 : 0.0, g, 0.0, g);
@@ -60,8 +61,8 @@ void Isam2::doglegStep(Isam2Result* result) {
     double m = 0.0;
     for (const Clique* c : cliques) {
       const int n = c->layout.dim();
-      m += 0.5 *
-           (c->conditional.leftCols(n) * stacked(*c, step) - c->conditional.col(n)).squaredNorm();
+      const auto C = c->conditional.matrix();
+      m += 0.5 * (C.leftCols(n) * stacked(*c, step) - C.col(n)).squaredNorm();
     }
     return m;
   };

@@ -91,7 +91,9 @@ bool Isam2::aboveThreshold(Key key, const Eigen::VectorXd& d) const {
 
 Status Isam2::validate(const FactorGraph& new_factors, const Values& new_values,
                        const Isam2UpdateParams& params) const {
-  std::unordered_set<Key> used_new;
+  // Scratch sets from the reused staging (validate runs before staging starts).
+  KeyTable& used_new = staged_->used_new;
+  used_new.clear(new_values.size());
   for (const auto& [key, value] : new_values) {
     if (theta_.exists(key)) {
       return Status(StatusCode::kAlreadyExists,
@@ -111,20 +113,21 @@ Status Isam2::validate(const FactorGraph& new_factors, const Values& new_values,
     }
     for (Key k : f->keys()) {
       if (new_values.exists(k)) {
-        used_new.insert(k);
+        used_new.insert(k, 0);
       } else if (!theta_.exists(k)) {
         return Status(StatusCode::kNotFound, "new factor " + std::to_string(s) + " uses key " +
                                                  k.toString() + ", which has no value");
       }
     }
   }
-  std::unordered_set<Key> marg;
+  KeyTable& marg = staged_->marg_check;
+  marg.clear(params.marginalize_keys.size());
   for (Key k : params.marginalize_keys) {
     if (!theta_.exists(k) && !new_values.exists(k)) {
       return Status(StatusCode::kNotFound, "cannot marginalize " + k.toString() +
                                                ": it is neither in the solver nor new");
     }
-    if (!marg.insert(k).second) {
+    if (!marg.insert(k, 0).second) {
       return Status(StatusCode::kInvalidArgument,
                     "cannot marginalize " + k.toString() + " twice in one update");
     }
@@ -147,32 +150,41 @@ Status Isam2::validate(const FactorGraph& new_factors, const Values& new_values,
         params.remove_factor_slots.end()) {
       return refuse(StatusCode::kInvalidArgument, "the slot is also removed");
     }
-    if (marg.count(k) != 0) {
+    if (marg.contains(k)) {
       return refuse(StatusCode::kInvalidArgument, "the key is also marginalized");
     }
     if (new_values.exists(k)) {
-      used_new.insert(k);
+      used_new.insert(k, 0);
     } else if (!theta_.exists(k)) {
       return refuse(StatusCode::kNotFound, "the key has no value");
     }
   }
   for (const auto& [key, value] : new_values) {
-    if (used_new.count(key) == 0) {
+    if (!used_new.contains(key)) {
       return Status(StatusCode::kInvalidArgument,
                     "new value for " + key.toString() + " is not used by any new factor");
     }
   }
-  std::unordered_set<FactorSlot> seen;
+  std::vector<char>& seen = staged_->remove_seen;
+  if (seen.size() < graph_.numSlots()) seen.resize(graph_.numSlots(), 0);
+  Status removal = Status::ok();
   for (FactorSlot s : params.remove_factor_slots) {
     if (graph_.at(s) == nullptr) {
-      return Status(StatusCode::kNotFound,
-                    "cannot remove factor slot " + std::to_string(s) + ": it is empty");
+      removal = Status(StatusCode::kNotFound,
+                       "cannot remove factor slot " + std::to_string(s) + ": it is empty");
+      break;
     }
-    if (!seen.insert(s).second) {
-      return Status(StatusCode::kInvalidArgument,
-                    "factor slot " + std::to_string(s) + " is removed twice");
+    if (seen[s] != 0) {
+      removal = Status(StatusCode::kInvalidArgument,
+                       "factor slot " + std::to_string(s) + " is removed twice");
+      break;
     }
+    seen[s] = 1;
   }
+  for (FactorSlot s : params.remove_factor_slots) {
+    if (s < seen.size()) seen[s] = 0;
+  }
+  CANOPY_RETURN_IF_ERROR(removal);
   if (params.unconstrained_group < 0) {
     return Status(
         StatusCode::kInvalidArgument,
@@ -192,12 +204,36 @@ Status Isam2::validate(const FactorGraph& new_factors, const Values& new_values,
   return Status::ok();
 }
 
+void Isam2Result::clear() {
+  Isam2Result fresh;
+  auto keep = [](auto* storage, auto* from) {
+    from->clear();
+    storage->swap(*from);
+  };
+  keep(&fresh.new_factor_slots, &new_factor_slots);
+  keep(&fresh.keys_with_removed_factors, &keys_with_removed_factors);
+  keep(&fresh.unused_keys, &unused_keys);
+  keep(&fresh.marginalized_keys, &marginalized_keys);
+  keep(&fresh.marginal_factor_slots, &marginal_factor_slots);
+  keep(&fresh.marginalized_factor_slots, &marginalized_factor_slots);
+  keep(&fresh.detail, &detail);
+  *this = std::move(fresh);
+}
+
 Isam2Result Isam2::update(FactorGraph&& new_factors, const Values& new_values,
                           const Isam2UpdateParams& params) {
-  const auto t0 = Clock::now();
   Isam2Result result;
+  (void)update(std::move(new_factors), new_values, params, &result);
+  return result;
+}
+
+Status Isam2::update(FactorGraph&& new_factors, const Values& new_values,
+                     const Isam2UpdateParams& params, Isam2Result* result_ptr) {
+  const auto t0 = Clock::now();
+  Isam2Result& result = *result_ptr;
+  result.clear();
   result.status = validate(new_factors, new_values, params);
-  if (!result.status.isOk()) return result;
+  if (!result.status.isOk()) return result.status;
   if (options_.evaluate_nonlinear_error) {
     double e = 0.0;
     if (graph_.error(calculateEstimate(), &e).isOk()) result.error_before = e;
@@ -208,6 +244,9 @@ Isam2Result Isam2::update(FactorGraph&& new_factors, const Values& new_values,
   Staged& staged = *staged_;
   staged.params = &params;
   staged.new_values = &new_values;
+  // The caller's graph is drained: its emptied slots need no free list (which would
+  // allocate in it every update).
+  new_factors.setReuseSlots(false);
   for (FactorSlot s = 0; s < new_factors.numSlots(); ++s) {
     std::unique_ptr<NonlinearFactor> f;
     if (new_factors.remove(s, &f).isOk()) staged.new_factors.push_back(std::move(f));
@@ -228,7 +267,8 @@ Isam2Result Isam2::update(FactorGraph&& new_factors, const Values& new_values,
     const std::unordered_set<Key>* frozen = params.no_relin_keys;
     for (const auto& [key, d] : delta_) {
       if ((frozen == nullptr || frozen->count(key) == 0) && aboveThreshold(key, d)) {
-        staged.relin.insert(key);
+        staged.relin.push_back(key);
+        staged.relin_set.insert(key, 0);
       }
     }
   }
@@ -251,7 +291,7 @@ Isam2Result Isam2::update(FactorGraph&& new_factors, const Values& new_values,
       if (c != nullptr) tree_.recycle(std::move(c));
     }
     staged.clear();
-    return result;
+    return result.status;
   }
   commit(&staged, &result);
   recycleLinear(&staged);
@@ -262,15 +302,31 @@ Isam2Result Isam2::update(FactorGraph&& new_factors, const Values& new_values,
     if (graph_.error(calculateEstimate(), &e).isOk()) result.error_after = e;
   }
   result.seconds_total = secondsSince(t0);
-  return result;
+  return result.status;
 }
 
-CachedLinearization Isam2::takeSpareLinear(CachedLinearization::Form form) {
+CachedLinearization Isam2::takeSpareLinear(const NonlinearFactor& factor) {
+  const CachedLinearization::Form form = detail::linearFormFor(factor, options_.factorization);
   std::vector<CachedLinearization>& spare = linear_spare_[static_cast<int>(form)];
   if (spare.empty()) {
     CachedLinearization fresh;
     fresh.form = form;
     return fresh;
+  }
+  if (form == CachedLinearization::Form::kSchur) {
+    // Schur buffers differ in size as the tracks do (a smart factor grows by a view each
+    // keyframe): the smallest one it fits in, else the largest (which grows least), so that
+    // a steady state reuses them without reallocating, and a small factor does not take
+    // (and keep) a long track's storage.
+    int cols = 0;
+    for (Key k : factor.keys()) cols += theta_.dim(k);
+    std::size_t best = 0;
+    for (std::size_t i = 1; i < spare.size() && spare[best].schur.capacity() != cols; ++i) {
+      const int c = spare[i].schur.capacity();
+      const int b = spare[best].schur.capacity();
+      if (b >= cols ? (c >= cols && c < b) : c > b) best = i;
+    }
+    std::swap(spare[best], spare.back());
   }
   CachedLinearization l = std::move(spare.back());
   spare.pop_back();
@@ -286,8 +342,10 @@ void Isam2::recycleLinear(Staged* staged) {
     if (staged->top_slot_fresh[i]) recycle(&staged->top_slot_linear[i]);
   }
   for (CachedLinearization& l : staged->new_linear) recycle(&l);
+  for (CachedLinearization& l : staged->marginal_linear) recycle(&l);
   staged->top_slot_linear.clear();
   staged->new_linear.clear();
+  staged->marginal_linear.clear();
 }
 
 void Isam2::rollback(Staged* staged) {
@@ -332,7 +390,7 @@ Status Isam2::stageAndEliminate(Staged* st) {
   }
 
   // The affected top: every clique on a path from a marked variable to the root (§C.8).
-  std::vector<Key> top_keys;
+  std::vector<Key>& top_keys = st->top_keys;
   tree_.collectTop(st->marked, &top_keys);
   ws.affected.clear(2 * theta_.size());
   auto affect = [&](Key k) {
@@ -361,11 +419,15 @@ Status Isam2::stageAndEliminate(Staged* st) {
 
   // Orphans: children of top cliques that are not in the top themselves.
   if (!st->full) {
-    std::unordered_set<const Clique*> top;
-    for (Key k : top_keys) top.insert(tree_.cliqueOf(k));
-    for (const Clique* c : top) {
+    // A clique is known by its first frontal key (a key is frontal in one clique only).
+    KeyTable& top = st->top_cliques;
+    top.clear(top_keys.size());
+    for (Key k : top_keys) top.insert(tree_.cliqueOf(k)->frontal(0), 0);
+    for (Key k : top_keys) {
+      const Clique* c = tree_.cliqueOf(k);
+      if (c->frontal(0) != k) continue;  // each top clique once, from its first frontal
       for (const auto& child : c->children) {
-        if (top.count(child.get()) == 0) st->orphans.push_back(child.get());
+        if (!top.contains(child->frontal(0))) st->orphans.push_back(child.get());
       }
     }
     // In key order, not in the set's pointer order: where the cliques were allocated must
@@ -398,18 +460,16 @@ Status Isam2::stageAndEliminate(Staged* st) {
     bool stale = !options_.cache_linearized_factors || s >= linear_valid_.size() ||
                  !linear_valid_[s] ||
                  std::binary_search(st->extended.begin(), st->extended.end(), s);
-    for (Key k : graph_.at(s)->keys()) stale = stale || st->relin.count(k) != 0;
+    for (Key k : graph_.at(s)->keys()) stale = stale || st->relin_set.contains(k);
     if (!stale) continue;
     st->top_slot_fresh[i] = 1;
-    st->top_slot_linear[i] =
-        takeSpareLinear(detail::linearFormFor(*graph_.at(s), options_.factorization));
+    st->top_slot_linear[i] = takeSpareLinear(*graph_.at(s));
     work.push_back(static_cast<int>(i));
   }
   const int num_stale = static_cast<int>(work.size());
   st->new_linear.reserve(st->new_factors.size());
   for (std::size_t i = 0; i < st->new_factors.size(); ++i) {
-    st->new_linear.push_back(
-        takeSpareLinear(detail::linearFormFor(*st->new_factors[i], options_.factorization)));
+    st->new_linear.push_back(takeSpareLinear(*st->new_factors[i]));
     work.push_back(static_cast<int>(i));
   }
   ws.linearize_status.assign(work.size(), Status::ok());
@@ -545,8 +605,10 @@ Status Isam2::eliminateTop(Staged* st) {
   // times (params.order_by_time; also what cliques may not mix) or the variables touched by
   // new factors last, so that they end up near the root where the next update will touch
   // them again (Kaess et al. 2012, §4.1).
-  std::vector<int> groups(n, 0);
-  std::vector<int> user_groups(n, 0);
+  std::vector<int>& groups = st->groups;
+  groups.assign(n, 0);
+  std::vector<int>& user_groups = st->user_groups;
+  user_groups.assign(n, 0);
   for (int v = 0; v < n; ++v) {
     auto it = st->params->constrained_keys.find(vars[v]);
     user_groups[v] =
@@ -561,22 +623,25 @@ Status Isam2::eliminateTop(Staged* st) {
     }
   }
   // CCOLAMD wants groups in [0, n): compress them, keeping their order.
-  std::vector<int> distinct = groups;
+  std::vector<int>& distinct = st->distinct_groups;
+  distinct.assign(groups.begin(), groups.end());
   std::sort(distinct.begin(), distinct.end());
   distinct.erase(std::unique(distinct.begin(), distinct.end()), distinct.end());
   for (int& g : groups) {
     g = static_cast<int>(std::lower_bound(distinct.begin(), distinct.end(), g) - distinct.begin());
   }
-  Expected<std::vector<int>> order = ccolamdOrdering(n, lists, groups);
-  if (!order.isOk()) return order.status();
-  std::vector<int> position(n);
-  for (int p = 0; p < n; ++p) position[(*order)[p]] = p;
+  std::vector<int>& order = st->ccolamd_order;
+  CANOPY_RETURN_IF_ERROR(ccolamdOrdering(n, lists, groups, &st->ordering_ws, &order));
+  std::vector<int>& position = st->position;
+  position.resize(n);
+  for (int p = 0; p < n; ++p) position[order[p]] = p;
   st->order.resize(n);
   for (int v = 0; v < n; ++v) st->order[position[v]] = vars[v];
   for (auto& l : lists) {
     for (int& v : l) v = position[v];
   }
-  std::vector<int> merge_groups(n);
+  std::vector<int>& merge_groups = st->merge_groups;
+  merge_groups.resize(n);
   for (int v = 0; v < n; ++v) merge_groups[position[v]] = user_groups[v];
   eliminateSymbolic(n, lists, &merge_groups, &ws.symbolic_ws, &ws.symbolic);
   const SymbolicBayesTree& symbolic = ws.symbolic;
@@ -673,6 +738,18 @@ void Isam2::removeFromVariableIndex(const std::unordered_set<FactorSlot>& slots,
   std::sort(keys->begin(), keys->end());
 }
 
+std::vector<FactorSlot>& Isam2::indexedSlots(Key key) {
+  const auto [it, inserted] = index_nodes_.tryEmplace(&variable_index_, key);
+  if (inserted) it->second.clear();  // a kept node holds its last key's slots
+  return it->second;
+}
+
+void Isam2::eraseKeyNodes(Key key) {
+  delta_nodes_.erase(&delta_, key);
+  newton_nodes_.erase(&newton_, key);
+  index_nodes_.erase(&variable_index_, key);
+}
+
 void Isam2::deleteFactor(FactorSlot slot) {
   std::unique_ptr<NonlinearFactor> factor;
   (void)graph_.remove(slot, &factor);
@@ -686,7 +763,7 @@ void Isam2::commit(Staged* st, Isam2Result* result) {
     linear_valid_[s] = 0;
     deleteFactor(s);
   }
-  for (const auto& [s, k] : st->params->extended_factor_keys) variable_index_[k].push_back(s);
+  for (const auto& [s, k] : st->params->extended_factor_keys) indexedSlots(k).push_back(s);
   for (std::size_t i = 0; i < st->top_slots.size(); ++i) {
     // Swapped: the replaced linearization's storage goes back to the spare buffers.
     if (st->top_slot_fresh[i]) std::swap(linear_cache_[st->top_slots[i]], st->top_slot_linear[i]);
@@ -694,7 +771,7 @@ void Isam2::commit(Staged* st, Isam2Result* result) {
   }
   for (std::size_t i = 0; i < st->new_factors.size(); ++i) {
     const FactorSlot s = graph_.add(std::move(st->new_factors[i]));
-    for (Key k : graph_.at(s)->keys()) variable_index_[k].push_back(s);
+    for (Key k : graph_.at(s)->keys()) indexedSlots(k).push_back(s);
     if (linear_cache_.size() <= s) {
       linear_cache_.resize(s + 1);
       linear_valid_.resize(s + 1, 0);
@@ -744,14 +821,14 @@ void Isam2::commit(Staged* st, Isam2Result* result) {
     tree_.forget(k);
     theta_.erase(k);
     estimate_.erase(k);
-    delta_.erase(k);
-    newton_.erase(k);
-    variable_index_.erase(k);
+    eraseKeyNodes(k);
   }
   result->unused_keys = st->unused_keys;
   for (Key k : st->new_keys) {
-    delta_[k] = Eigen::VectorXd::Zero(theta_.dim(k));
-    if (dogleg) newton_[k] = delta_[k];
+    // Into a kept node: its vector reallocates only if its size differs.
+    Eigen::VectorXd& d = delta_nodes_.tryEmplace(&delta_, k).first->second;
+    d.setZero(theta_.dim(k));
+    if (dogleg) newton_nodes_.tryEmplace(&newton_, k).first->second = d;
   }
 
   const auto t_back = Clock::now();

@@ -27,6 +27,7 @@
 #include "core/common/thread_pool.h"
 #include "core/graph/factor_graph.h"
 #include "core/graph/key_table.h"
+#include "core/graph/node_pool.h"
 #include "core/graph/values.h"
 #include "core/isam2/isam2_options.h"
 
@@ -70,6 +71,10 @@ class Isam2 {
   // are dropped.
   Isam2Result update(FactorGraph&& new_factors, const Values& new_values,
                      const Isam2UpdateParams& params = Isam2UpdateParams());
+  // The same, into *result (cleared first, its storage reused: a steady-state update with a
+  // reused result allocates nothing for it). Returns result->status.
+  Status update(FactorGraph&& new_factors, const Values& new_values,
+                const Isam2UpdateParams& params, Isam2Result* result);
 
   // Marginalizes `keys` out exactly (seed §C.6, §C.11; GTSAM's marginalizeLeaves without
   // its failure modes). The keys must form leaves of the tree: every clique holding one of
@@ -145,8 +150,9 @@ class Isam2 {
   // True when `keys` are leaves in the sense of marginalizeLeaves; *roots gets the tops of
   // the subtrees to prune. Otherwise *outside gets the frontals of the subtrees below the
   // keys' cliques (what a re-elimination must include).
-  bool findLeafSubtrees(const std::unordered_set<Key>& keys, std::vector<Clique*>* roots,
-                        std::vector<Key>* subtree_keys) const;
+  // `keys` are distinct and in the tree; `key_set` holds them.
+  bool findLeafSubtrees(const std::vector<Key>& keys, const KeyTable& key_set,
+                        std::vector<Clique*>* roots, std::vector<Key>* subtree_keys) const;
   Status stageAndEliminate(Staged* staged);
   Status eliminateTop(Staged* staged);
   // Runs eliminate_one(c) for every new clique on the thread pool, children before parents.
@@ -158,8 +164,9 @@ class Isam2 {
   // Drops `slots` from the variable index; *keys gets the keys they were on, sorted.
   void removeFromVariableIndex(const std::unordered_set<FactorSlot>& slots, std::vector<Key>* keys);
   void rollback(Staged* staged);
-  // A buffer from linear_spare_ for a linearization of `form` (a new one when there is none).
-  CachedLinearization takeSpareLinear(CachedLinearization::Form form);
+  // A buffer from linear_spare_ for the linearization of `factor` (a new one when there is
+  // none of its form).
+  CachedLinearization takeSpareLinear(const NonlinearFactor& factor);
   // The staged update's buffers (the replaced linearizations after a commit, the new ones
   // after a failure) back into linear_spare_.
   void recycleLinear(Staged* staged);
@@ -179,6 +186,10 @@ class Isam2 {
   void doglegStep(Isam2Result* result);
   // Empties `slot` of graph_ (it holds a factor), its factor to removed_factor_sink_.
   void deleteFactor(FactorSlot slot);
+  // The slot list of `key` in the variable index, a new (empty) one when the key had none.
+  std::vector<FactorSlot>& indexedSlots(Key key);
+  // Drops `key` from δ, the Gauss-Newton step and the variable index, keeping their nodes.
+  void eraseKeyNodes(Key key);
 
   Isam2Options options_;
   FactorGraph graph_;
@@ -190,7 +201,21 @@ class Isam2 {
   BayesTree::DeltaMap delta_;   // the step: Gauss-Newton, or the dogleg step
   BayesTree::DeltaMap newton_;  // dogleg only: the Gauss-Newton step (wildfire keeps it)
   double dogleg_delta_ = 0.0;
-  std::unordered_map<Key, std::vector<FactorSlot>> variable_index_;
+  using VariableIndex = std::unordered_map<Key, std::vector<FactorSlot>>;
+  VariableIndex variable_index_;
+  // The nodes of keys that left δ, the Gauss-Newton step and the variable index (with their
+  // vectors' storage), for the keys that come next: a sliding window's keys then allocate
+  // no hash nodes.
+  NodePool<BayesTree::DeltaMap> delta_nodes_, newton_nodes_;
+  NodePool<VariableIndex> index_nodes_;
+  // leafSubtreeKeys' scratch: its keys (as a list and a set), the cliques walked (by first
+  // frontal key, and in order), the walk's stack, the roots found.
+  struct LeafWorkspace {
+    KeyTable seen, keys;
+    std::vector<Key> key_list;
+    std::vector<Clique*> stack, walked, roots;
+  };
+  mutable LeafWorkspace leaf_ws_;
   std::vector<CachedLinearization> linear_cache_;  // by slot
   // Linearization buffers between updates, by CachedLinearization::Form: an update
   // linearizes into buffers taken from here and swaps them with the cache on commit, so the

@@ -16,32 +16,38 @@
 
 namespace canopy {
 
-bool Isam2::findLeafSubtrees(const std::unordered_set<Key>& keys, std::vector<Clique*>* roots,
+bool Isam2::findLeafSubtrees(const std::vector<Key>& keys, const KeyTable& key_set,
+                             std::vector<Clique*>* roots,
                              std::vector<Key>* subtree_keys) const {
   // Every clique in the subtree of a marginalized key's clique must hold only marginalized
-  // frontals. Each subtree is walked once.
-  std::unordered_set<const Clique*> seen;
+  // frontals. Each subtree is walked once. Cliques are known by their first frontal key (a
+  // key is frontal in one clique only).
+  KeyTable& seen = leaf_ws_.seen;
+  seen.clear(keys.size());
+  std::vector<Clique*>& walked = leaf_ws_.walked;
+  walked.clear();
+  std::vector<Clique*>& stack = leaf_ws_.stack;
   bool leaves = true;
   for (Key k : keys) {
     Clique* top = tree_.cliqueOf(k);
-    if (seen.count(top) != 0) continue;
-    std::vector<Clique*> stack = {top};
+    if (seen.contains(top->frontal(0))) continue;
+    stack.assign(1, top);
     while (!stack.empty()) {
       Clique* c = stack.back();
       stack.pop_back();
-      if (c != top && seen.count(c) != 0) continue;  // walked with its subtree already
-      seen.insert(c);
+      // Walked with its subtree already.
+      if (!seen.insert(c->frontal(0), 0).second && c != top) continue;
+      walked.push_back(c);
       for (int i = 0; i < c->numFrontals(); ++i) {
         subtree_keys->push_back(c->frontal(i));
-        leaves = leaves && keys.count(c->frontal(i)) != 0;
+        leaves = leaves && key_set.contains(c->frontal(i));
       }
       for (const auto& child : c->children) stack.push_back(child.get());
     }
   }
   if (!leaves) return false;
-  for (const Clique* c : seen) {
-    if (c->parent == nullptr || seen.count(c->parent) == 0)
-      roots->push_back(const_cast<Clique*>(c));
+  for (Clique* c : walked) {
+    if (c->parent == nullptr || !seen.contains(c->parent->frontal(0))) roots->push_back(c);
   }
   // Deterministic order: by the first frontal key.
   std::sort(roots->begin(), roots->end(),
@@ -50,46 +56,53 @@ bool Isam2::findLeafSubtrees(const std::unordered_set<Key>& keys, std::vector<Cl
 }
 
 bool Isam2::leafSubtreeKeys(const std::vector<Key>& keys, std::vector<Key>* subtree_keys) const {
-  std::unordered_set<Key> set;
+  KeyTable& set = leaf_ws_.keys;
+  set.clear(keys.size());
+  std::vector<Key>& in_solver = leaf_ws_.key_list;  // `keys` in the solver, each once
+  in_solver.clear();
   for (Key k : keys) {
-    if (theta_.exists(k)) set.insert(k);
+    if (theta_.exists(k) && set.insert(k, 0).second) in_solver.push_back(k);
   }
-  std::vector<Clique*> roots;
-  return findLeafSubtrees(set, &roots, subtree_keys);
+  std::vector<Clique*>& roots = leaf_ws_.roots;
+  roots.clear();
+  return findLeafSubtrees(in_solver, set, &roots, subtree_keys);
 }
 
 Status Isam2::marginalizeLeaves(const std::vector<Key>& keys,
                                 std::vector<FactorSlot>* marginal_factor_slots,
                                 std::vector<FactorSlot>* deleted_factor_slots) {
-  std::unordered_set<Key> marg;
+  KeyTable marg;
+  marg.clear(keys.size());
   for (Key k : keys) {
     if (!theta_.exists(k)) {
       return Status(StatusCode::kNotFound,
                     "cannot marginalize " + k.toString() + ": it is not in the solver");
     }
-    if (!marg.insert(k).second) {
+    if (!marg.insert(k, 0).second) {
       return Status(StatusCode::kInvalidArgument,
                     "cannot marginalize " + k.toString() + " twice in one call");
     }
   }
-  if (marg.empty()) return Status::ok();
+  if (keys.empty()) return Status::ok();
 
   Isam2Result result;
   std::vector<Clique*> roots;
   std::vector<Key> subtree_keys;
-  if (findLeafSubtrees(marg, &roots, &subtree_keys)) {
+  if (findLeafSubtrees(keys, marg, &roots, &subtree_keys)) {
     Staged staged;
-    staged.marg.assign(marg.begin(), marg.end());
+    staged.marg = keys;
     std::sort(staged.marg.begin(), staged.marg.end());
-    CANOPY_RETURN_IF_ERROR(stageMarginalization(&staged));
-    commitMarginalization(&staged, {}, &result);
+    const Status st = stageMarginalization(&staged);
+    if (st.isOk()) commitMarginalization(&staged, {}, &result);
+    recycleLinear(&staged);
+    CANOPY_RETURN_IF_ERROR(st);
   } else {
     // Make them leaves in the same transaction: re-eliminate their subtrees and the paths
     // above with the keys in group 0, everything else after (seed §C.11; the case GTSAM
     // #1101/#1638 got wrong), and marginalize them from the tree that leaves.
     Isam2UpdateParams params;
     params.extra_reelim_keys = subtree_keys;
-    for (Key k : marg) params.constrained_keys[k] = 0;
+    for (Key k : keys) params.constrained_keys[k] = 0;
     params.unconstrained_group = 1;
     params.skip_relinearization = true;
     params.marginalize_keys.assign(keys.begin(), keys.end());
@@ -202,12 +215,12 @@ Status Isam2::stageMarginalization(Staged* st) {
     if (!f.isOk()) {
       return Status(f.status().code(), where() + ": " + f.status().message());
     }
-    CachedLinearization linear;
-    const Status ls =
-        detail::linearizeFor(*f.value(), theta_, nullptr, options_.factorization, &linear);
+    // Into a spare buffer (recycleLinear takes it back whether or not the update commits).
+    st->marginal_linear.push_back(takeSpareLinear(*f.value()));
+    const Status ls = detail::linearizeFor(*f.value(), theta_, nullptr, options_.factorization,
+                                           &st->marginal_linear.back());
     if (!ls.isOk()) return Status(ls.code(), where() + " does not linearize: " + ls.message());
     st->marginals.push_back(std::move(f).value());
-    st->marginal_linear.push_back(std::move(linear));
   }
   if (options_.marginalization_fault) {
     CANOPY_RETURN_IF_ERROR(options_.marginalization_fault(st->marg));
@@ -220,9 +233,10 @@ void Isam2::commitMarginalization(Staged* st, const std::vector<Clique*>& fresh,
                                   Isam2Result* result) {
   if (st->marg.empty()) return;
   const auto t0 = std::chrono::steady_clock::now();
-  const std::unordered_set<Key> marg(st->marg.begin(), st->marg.end());
+  const KeyTable& marg = st->marg_set;  // st->marg, as stageMarginalization left it
   // Delete every factor on a marginalized key (their information is in the marginals).
-  std::vector<FactorSlot> dead;
+  std::vector<FactorSlot>& dead = st->marg_dead;
+  dead.clear();
   for (Key k : st->marg) {
     for (FactorSlot s : factorsOf(k)) dead.push_back(s);
   }
@@ -230,7 +244,7 @@ void Isam2::commitMarginalization(Staged* st, const std::vector<Clique*>& fresh,
   dead.erase(std::unique(dead.begin(), dead.end()), dead.end());
   for (FactorSlot s : dead) {
     for (Key k : graph_.at(s)->keys()) {
-      if (marg.count(k) != 0) continue;
+      if (marg.contains(k)) continue;
       auto& slots = variable_index_[k];
       slots.erase(std::remove(slots.begin(), slots.end(), s), slots.end());
     }
@@ -243,28 +257,27 @@ void Isam2::commitMarginalization(Staged* st, const std::vector<Clique*>& fresh,
   for (Key k : st->marg) {
     theta_.erase(k);
     estimate_.erase(k);
-    delta_.erase(k);
-    newton_.erase(k);
-    variable_index_.erase(k);
+    eraseKeyNodes(k);
   }
 
   // The marginals join the graph, their linearization cached: the tree already holds their
   // information (each parent eliminated its child's marginal).
-  std::vector<FactorSlot> added;
+  std::vector<FactorSlot>& added = result->marginal_factor_slots;
+  added.clear();
   for (std::size_t i = 0; i < st->marginals.size(); ++i) {
     const FactorSlot s = graph_.add(std::move(st->marginals[i]));
-    for (Key k : graph_.at(s)->keys()) variable_index_[k].push_back(s);
+    for (Key k : graph_.at(s)->keys()) indexedSlots(k).push_back(s);
     if (linear_cache_.size() <= s) {
       linear_cache_.resize(s + 1);
       linear_valid_.resize(s + 1, 0);
     }
-    linear_cache_[s] = std::move(st->marginal_linear[i]);
+    // Swapped: the slot's previous buffer goes back to the spare buffers (recycleLinear).
+    std::swap(linear_cache_[s], st->marginal_linear[i]);
     linear_valid_[s] = 1;
     added.push_back(s);
   }
   result->marginalized_keys = st->marg;
-  result->marginal_factor_slots = std::move(added);
-  result->marginalized_factor_slots = std::move(dead);
+  result->marginalized_factor_slots = dead;
   result->seconds_marginalize = st->seconds_marginalize + secondsSince(t0);
 }
 

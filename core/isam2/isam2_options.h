@@ -153,6 +153,10 @@ struct Isam2Result {
   // Dogleg only: the trust-region radius after the update and the steps tried.
   double dogleg_delta = 0.0;
   int dogleg_trials = 0;
+
+  // Back to a default-constructed result, the vectors and the map keeping their storage (for
+  // a caller that reuses one result for every update).
+  void clear();
 };
 
 }  // namespace canopy

@@ -7,6 +7,7 @@
 #include <utility>
 #include <vector>
 
+#include "core/inference/ordering.h"
 #include "core/isam2/isam2.h"
 
 namespace canopy {
@@ -21,11 +22,14 @@ struct Isam2::Staged {
   std::vector<Key> new_keys;
   std::unordered_set<FactorSlot> removed;
   std::vector<FactorSlot> extended;  // params->extended_factor_keys' slots, sorted, unique
-  std::unordered_set<Key> relin;
+  std::vector<Key> relin;  // in δ's order
+  KeyTable relin_set;       // relin, as a set
   std::vector<std::pair<Key, Value>> theta_undo;
   std::vector<Key> observed;  // keys of new factors
   std::vector<Key> marked;
   std::vector<Key> affected;
+  std::vector<Key> top_keys;  // frontals of the affected top (stageAndEliminate's)
+  KeyTable top_cliques;       // its cliques, by first frontal key
   bool full = false;
 
   // Linear factors of the top: existing slots (cached or relinearized) and new factors.
@@ -67,6 +71,18 @@ struct Isam2::Staged {
   double seconds_ordering = 0.0;
   double seconds_eliminate = 0.0;
 
+  // eliminateTop's ordering scratch (by variable of the top problem): the ordering groups,
+  // the user's, the distinct ones, CCOLAMD's order and arrays, each variable's position in
+  // the order, the groups by position.
+  std::vector<int> groups, user_groups, distinct_groups, ccolamd_order, position, merge_groups;
+  OrderingWorkspace ordering_ws;
+
+  // validate()'s scratch: the new keys a new factor uses, the keys to marginalize, the
+  // removed slots (by slot, all 0 between uses).
+  KeyTable used_new, marg_check;
+  std::vector<char> remove_seen;
+  std::vector<FactorSlot> marg_dead;  // commitMarginalization's: the factors it deletes
+
   // Back to the state of a fresh Staged, the vectors keeping their capacity (Isam2 reuses
   // one Staged for every update, so that staging allocates nothing in a steady state).
   void clear() {
@@ -77,10 +93,12 @@ struct Isam2::Staged {
     removed.clear();
     extended.clear();
     relin.clear();
+    relin_set.clear();
     theta_undo.clear();
     observed.clear();
     marked.clear();
     affected.clear();
+    top_keys.clear();
     full = false;
     top_slots.clear();
     top_slot_linear.clear();

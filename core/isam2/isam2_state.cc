@@ -150,7 +150,7 @@ void Isam2::writeState(std::ostream* out_ptr) const {
         << c->layout.num_frontals << ":";
     writeKeys(out, c->layout.keys);
     for (int o : c->layout.offsets) out << " " << o;
-    writeMatrix(out, c->conditional);
+    writeMatrix(out, c->conditional.matrix());
     writeMarginal(out, c->marginal);
     out << "\n";
     for (auto it = c->children.rbegin(); it != c->children.rend(); ++it) {

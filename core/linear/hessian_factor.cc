@@ -18,7 +18,7 @@ void HessianFactor::setKeys(const std::vector<Key>& keys, const std::vector<int>
 
 void HessianFactor::reset(const std::vector<Key>& keys, const std::vector<int>& dims) {
   setKeys(keys, dims);
-  info_.resize(cols() + 1, cols() + 1);
+  info_.reshape(cols() + 1, cols() + 1);
 }
 
 HessianFactor::HessianFactor(const JacobianFactor& jf) {
@@ -26,11 +26,12 @@ HessianFactor::HessianFactor(const JacobianFactor& jf) {
   for (int i = 0; i < jf.numKeys(); ++i) dims[i] = jf.dim(i);
   setKeys(jf.keys(), dims);
   const int n = cols() + 1;
-  info_.resize(n, n);
+  info_.reshape(n, n);
+  Eigen::Map<Eigen::MatrixXd> info = info_.matrix();
   // [A b]ᵀ[A b] = [AᵀA Aᵀb; bᵀA bᵀb]: one symmetric rank update of the whole matrix.
-  info_.setZero();
-  info_.selfadjointView<Eigen::Upper>().rankUpdate(jf.matrix().transpose());
-  info_.triangularView<Eigen::StrictlyLower>() = info_.transpose();
+  info.setZero();
+  info.selfadjointView<Eigen::Upper>().rankUpdate(jf.matrix().transpose());
+  info.triangularView<Eigen::StrictlyLower>() = info.transpose();
 }
 
 HessianFactor::HessianFactor(const std::vector<Key>& keys, const std::vector<int>& dims,
@@ -40,11 +41,12 @@ HessianFactor::HessianFactor(const std::vector<Key>& keys, const std::vector<int
   CANOPY_CHECK(G.rows() == n && G.cols() == n && g.size() == n)
       << "HessianFactor: G is " << G.rows() << "x" << G.cols() << ", g has " << g.size()
       << " entries, keys span " << n;
-  info_.resize(n + 1, n + 1);
-  info_.topLeftCorner(n, n) = G;
-  info_.topRightCorner(n, 1) = g;
-  info_.bottomLeftCorner(1, n) = g.transpose();
-  info_(n, n) = f;
+  info_.reshape(n + 1, n + 1);
+  Eigen::Map<Eigen::MatrixXd> info = info_.matrix();
+  info.topLeftCorner(n, n) = G;
+  info.topRightCorner(n, 1) = g;
+  info.bottomLeftCorner(1, n) = g.transpose();
+  info(n, n) = f;
 }
 
 HessianFactor::HessianFactor(const std::vector<Key>& keys, const std::vector<int>& dims,
@@ -53,11 +55,12 @@ HessianFactor::HessianFactor(const std::vector<Key>& keys, const std::vector<int
   CANOPY_CHECK(augmented.rows() == cols() + 1 && augmented.cols() == cols() + 1)
       << "HessianFactor: augmented information is " << augmented.rows() << "x" << augmented.cols()
       << ", keys span " << cols();
-  info_ = augmented;
+  info_.reshape(augmented.rows(), augmented.cols());
+  info_.matrix() = augmented;
 }
 
 void HessianFactor::toJacobian(JacobianFactor* out) const {
-  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(info_);
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(info_.matrix());
   const Eigen::VectorXd& lambda = es.eigenvalues();
   const double tol = 1e-12 * std::max(1.0, lambda.cwiseAbs().maxCoeff());
   int rows = 0;
@@ -82,8 +85,9 @@ double HessianFactor::error(const VectorValues& delta) const {
     }
   }
   const int n = cols();
-  const double quad = x.dot(info_.topLeftCorner(n, n) * x);
-  return 0.5 * (quad - 2.0 * x.dot(info_.topRightCorner(n, 1).col(0)) + f());
+  const auto info = info_.matrix();
+  const double quad = x.dot(info.topLeftCorner(n, n) * x);
+  return 0.5 * (quad - 2.0 * x.dot(info.topRightCorner(n, 1).col(0)) + f());
 }
 
 }  // namespace canopy

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/graph/key.h"
+#include "core/linear/grow_matrix.h"
 #include "core/linear/jacobian_factor.h"
 #include "core/linear/vector_values.h"
 
@@ -17,8 +18,9 @@ namespace canopy {
 class HessianFactor {
  public:
   HessianFactor() = default;
-  // Shape the factor for keys with tangent dimensions `dims`; contents unspecified, storage
-  // reused when the shape is unchanged (for factors that relinearize in place).
+  // Shape the factor for keys with tangent dimensions `dims`; contents unspecified. The
+  // storage only grows: any shape up to the largest so far reuses it (a recycled clique's
+  // marginal, a factor that relinearizes in place).
   void reset(const std::vector<Key>& keys, const std::vector<int>& dims);
   explicit HessianFactor(const JacobianFactor& jf);
   // G and g over keys of dimensions `dims`, f the constant term. G must be symmetric.
@@ -37,17 +39,18 @@ class HessianFactor {
   int cols() const { return offsets_.empty() ? 0 : offsets_.back(); }
 
   // Block (i, j) of G, dim(i) x dim(j).
-  Eigen::Block<const Eigen::MatrixXd> G(int i, int j) const {
-    return info_.block(offsets_[i], offsets_[j], dim(i), dim(j));
+  Eigen::Block<Eigen::Map<const Eigen::MatrixXd>> G(int i, int j) const {
+    return info_.matrix().block(offsets_[i], offsets_[j], dim(i), dim(j));
   }
-  Eigen::Block<const Eigen::MatrixXd> g(int i) const {
-    return info_.block(offsets_[i], cols(), dim(i), 1);
+  Eigen::Block<Eigen::Map<const Eigen::MatrixXd>> g(int i) const {
+    return info_.matrix().block(offsets_[i], cols(), dim(i), 1);
   }
-  double f() const { return info_(cols(), cols()); }
+  double f() const { return info_.matrix()(cols(), cols()); }
   // [G g; gᵀ f], (cols()+1) x (cols()+1).
-  const Eigen::MatrixXd& augmentedInformation() const { return info_; }
-  // Writable [G g; gᵀ f]: the writer keeps it symmetric (both triangles filled).
-  Eigen::MatrixXd& augmentedInformation() { return info_; }
+  Eigen::Map<const Eigen::MatrixXd> augmentedInformation() const { return info_.matrix(); }
+  // Writable [G g; gᵀ f] of the shape reset() gave: the writer keeps it symmetric (both
+  // triangles filled).
+  Eigen::Map<Eigen::MatrixXd> augmentedInformation() { return info_.matrix(); }
 
   // Keys missing from `delta` count as δ = 0.
   double error(const VectorValues& delta) const;
@@ -62,7 +65,7 @@ class HessianFactor {
 
   std::vector<Key> keys_;
   std::vector<int> offsets_;
-  Eigen::MatrixXd info_;
+  GrowMatrix info_;  // [G g; gᵀ f]
 };
 
 }  // namespace canopy

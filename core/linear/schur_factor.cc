@@ -33,7 +33,7 @@ void SchurFactor::setZero() {
 
 void SchurFactor::toHessian(HessianFactor* out) const {
   out->reset(keys_, dims_);
-  Eigen::MatrixXd& info = out->augmentedInformation();
+  Eigen::Map<Eigen::MatrixXd> info = out->augmentedInformation();
   const int n = cols();
   info.noalias() = -U() * U().transpose();
   for (int i = 0; i < numKeys(); ++i) {

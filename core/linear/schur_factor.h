@@ -15,6 +15,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <vector>
 
 #include "core/graph/key.h"
@@ -41,6 +42,11 @@ class SchurFactor {
   int dim(int i) const { return offsets_[i + 1] - offsets_[i]; }
   int offset(int i) const { return offsets_[i]; }
   int cols() const { return offsets_.empty() ? 0 : offsets_.back(); }
+  // The largest cols() a reset() reaches without allocating its matrices (for keys no wider
+  // than the widest so far): for handing a buffer to the factor that fits it best.
+  int capacity() const {
+    return static_cast<int>(std::min<Eigen::Index>(std::min(D_.rows(), d_.size()), U_.rows() - 1));
+  }
 
   // D_i: rows offset(i).., columns 0..dim(i) of a cols() x maxDim matrix.
   Eigen::Block<Eigen::MatrixXd> D(int i) { return D_.block(offsets_[i], 0, dim(i), dim(i)); }

@@ -54,11 +54,34 @@ Status FixedLagSmoother::validate(const Values& new_values, const KeyTimestamps&
   return Status::ok();
 }
 
+void FixedLagResult::clear() {
+  FixedLagResult fresh;
+  auto keep = [](auto* storage, auto* from) {
+    from->clear();
+    storage->swap(*from);
+  };
+  keep(&fresh.new_factor_slots, &new_factor_slots);
+  keep(&fresh.marginalized_keys, &marginalized_keys);
+  keep(&fresh.marginal_factor_slots, &marginal_factor_slots);
+  keep(&fresh.removed_factor_slots, &removed_factor_slots);
+  isam2.clear();
+  std::swap(fresh.isam2, isam2);
+  *this = std::move(fresh);
+}
+
 std::vector<Key> FixedLagSmoother::keysLeaving(const KeyTimestamps& new_timestamps) const {
+  std::vector<Key> keys;
+  collectLeaving(new_timestamps, &keys);
+  return keys;
+}
+
+void FixedLagSmoother::collectLeaving(const KeyTimestamps& new_timestamps,
+                                      std::vector<Key>* keys_out) const {
   std::int64_t latest = latest_;
   for (const auto& [key, t] : new_timestamps) latest = std::max(latest, t);
-  std::vector<Key> keys;
-  if (latest == std::numeric_limits<std::int64_t>::min()) return keys;
+  std::vector<Key>& keys = *keys_out;
+  keys.clear();
+  if (latest == std::numeric_limits<std::int64_t>::min()) return;
   const std::int64_t cutoff = latest - options_.lag_ns;
   // The recorded keys older than the cutoff, oldest first, unless re-stamped; then the new
   // and re-stamped ones (a new timestamp overrides the recorded one).
@@ -69,31 +92,32 @@ std::vector<Key> FixedLagSmoother::keysLeaving(const KeyTimestamps& new_timestam
     if (t < cutoff) keys.push_back(key);
   }
   std::sort(keys.begin(), keys.end());
-  return keys;
 }
 
 void FixedLagSmoother::setTimestamp(Key key, std::int64_t t) {
-  auto [it, inserted] = timestamps_.try_emplace(key, t);
-  if (!inserted) {
-    by_time_.erase({it->second, key});
-    it->second = t;
-  }
-  by_time_.insert({t, key});
+  auto [it, inserted] = timestamp_nodes_.tryEmplace(&timestamps_, key);
+  if (!inserted) time_nodes_.erase(&by_time_, {it->second, key});
+  it->second = t;
+  time_nodes_.insert(&by_time_, {t, key});
 }
 
 void FixedLagSmoother::eraseTimestamp(Key key) {
   auto it = timestamps_.find(key);
   if (it == timestamps_.end()) return;
-  by_time_.erase({it->second, key});
-  timestamps_.erase(it);
+  time_nodes_.erase(&by_time_, {it->second, key});
+  timestamp_nodes_.erase(&timestamps_, it);
 }
 
 void FixedLagSmoother::addMarginalSlot(FactorSlot slot) {
   const std::vector<Key>& keys = isam_.factors().at(slot)->keys();
-  marginal_slots_.emplace(slot, keys);
+  // A kept node's vector takes the keys into its storage.
+  marginal_slot_nodes_.tryEmplace(&marginal_slots_, slot)
+      .first->second.assign(keys.begin(), keys.end());
   for (Key k : keys) {
-    if (marginal_key_refs_[k]++ != 0) continue;
-    marginal_keys_.insert(k);
+    const auto [ref, inserted] = key_ref_nodes_.tryEmplace(&marginal_key_refs_, k);
+    if (inserted) ref->second = 0;
+    if (ref->second++ != 0) continue;
+    marginal_key_nodes_.insert(&marginal_keys_, k);
     // The marginal was taken at θ (Isam2 marginalization): its x₀ for k, and, for a key no
     // marginal touched before, the point every factor on k was last linearized at, so
     // cached linearizations stay valid.
@@ -107,15 +131,15 @@ void FixedLagSmoother::releaseMarginalSlot(FactorSlot slot) {
   auto it = marginal_slots_.find(slot);
   if (it == marginal_slots_.end()) return;
   released_keys_.insert(released_keys_.end(), it->second.begin(), it->second.end());
-  marginal_slots_.erase(it);
+  marginal_slot_nodes_.erase(&marginal_slots_, it);
 }
 
 void FixedLagSmoother::unrefReleasedKeys() {
   for (Key k : released_keys_) {
     auto r = marginal_key_refs_.find(k);
     if (--r->second == 0) {
-      marginal_key_refs_.erase(r);
-      marginal_keys_.erase(k);
+      key_ref_nodes_.erase(&marginal_key_refs_, r);
+      marginal_key_nodes_.erase(&marginal_keys_, k);
       first_estimates_.erase(k);
     }
   }
@@ -126,18 +150,31 @@ FixedLagResult FixedLagSmoother::update(FactorGraph&& new_factors, const Values&
                                         const KeyTimestamps& timestamps,
                                         const std::vector<FactorSlot>& remove_slots,
                                         const std::vector<std::pair<FactorSlot, Key>>& extended_factor_keys) {
-  const auto t0 = Clock::now();
   FixedLagResult result;
+  (void)update(std::move(new_factors), new_values, timestamps, remove_slots, extended_factor_keys,
+               &result);
+  return result;
+}
+
+Status FixedLagSmoother::update(FactorGraph&& new_factors, const Values& new_values,
+                                const KeyTimestamps& timestamps,
+                                const std::vector<FactorSlot>& remove_slots,
+                                const std::vector<std::pair<FactorSlot, Key>>& extended_factor_keys,
+                                FixedLagResult* result_ptr) {
+  const auto t0 = Clock::now();
+  FixedLagResult& result = *result_ptr;
+  result.clear();
   result.status = validate(new_values, timestamps);
-  if (!result.status.isOk()) return result;
+  if (!result.status.isOk()) return result.status;
 
   // The window after this update, and the keys that fall out of it. The staged timestamps
   // are committed only if the update succeeds (undo holds what they replaced).
   std::int64_t latest = latest_;
   for (const auto& [key, t] : timestamps) latest = std::max(latest, t);
-  const std::vector<Key> leaving = keysLeaving(timestamps);
-  std::vector<std::pair<Key, std::optional<std::int64_t>>> undo;
-  undo.reserve(timestamps.size());
+  std::vector<Key>& leaving = leaving_;
+  collectLeaving(timestamps, &leaving);
+  std::vector<std::pair<Key, std::optional<std::int64_t>>>& undo = undo_;
+  undo.clear();
   for (const auto& [key, t] : timestamps) {
     const auto it = timestamps_.find(key);
     undo.emplace_back(key, it == timestamps_.end() ? std::nullopt
@@ -150,11 +187,19 @@ FixedLagResult FixedLagSmoother::update(FactorGraph&& new_factors, const Values&
   // re-elimination. When they are not (a lag change, a re-stamped key), they are put in
   // constrained group 0 and forced into the re-eliminated top with everything below them,
   // whatever the new factors touch (GTSAM #1638), so that they end up in leaf cliques.
-  Isam2UpdateParams params;
-  params.remove_factor_slots = remove_slots;
-  params.extended_factor_keys = extended_factor_keys;
+  // The parameters are a member, reused for their storage: every field the smoother uses is
+  // set here.
+  Isam2UpdateParams& params = params_;
+  params.remove_factor_slots.assign(remove_slots.begin(), remove_slots.end());
+  params.extended_factor_keys.assign(extended_factor_keys.begin(), extended_factor_keys.end());
   params.order_by_time = &timestamps_;
-  std::vector<Key> below;
+  params.constrained_keys.clear();
+  params.unconstrained_group = 0;
+  params.extra_reelim_keys.clear();
+  params.no_relin_keys = nullptr;
+  params.first_estimates = nullptr;
+  std::vector<Key>& below = below_;
+  below.clear();
   if (!leaving.empty() && !isam_.leafSubtreeKeys(leaving, &below)) {
     result.forced_leaves = true;
     for (Key k : leaving) params.constrained_keys[k] = 0;
@@ -177,10 +222,10 @@ FixedLagResult FixedLagSmoother::update(FactorGraph&& new_factors, const Values&
   // The update and the marginalization are one Isam2 transaction: the marginal factors are
   // built from the tree the update is about to leave, before anything is committed, so a
   // failure of either leaves the solver untouched.
-  params.marginalize_keys = leaving;
+  params.marginalize_keys.assign(leaving.begin(), leaving.end());
 
   const auto t_update = Clock::now();
-  result.isam2 = isam_.update(std::move(new_factors), new_values, params);
+  (void)isam_.update(std::move(new_factors), new_values, params, &result.isam2);
   result.seconds_update = secondsSince(t_update) - result.isam2.seconds_marginalize;
   result.seconds_marginalize = result.isam2.seconds_marginalize;
   if (!result.isam2.status.isOk()) {
@@ -192,7 +237,7 @@ FixedLagResult FixedLagSmoother::update(FactorGraph&& new_factors, const Values&
       }
     }
     result.status = result.isam2.status;
-    return result;
+    return result.status;
   }
   // Committed: the smoother's own bookkeeping follows (nothing below can fail).
   latest_ = latest;
@@ -213,7 +258,7 @@ FixedLagResult FixedLagSmoother::update(FactorGraph&& new_factors, const Values&
   last_isam2_ = result.isam2;
   result.cliques = isam_.bayesTree().numCliques();
   result.seconds_total = secondsSince(t0);
-  return result;
+  return result.status;
 }
 
 void FixedLagSmoother::writeState(std::ostream* out_ptr) const {

@@ -17,6 +17,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <optional>
 #include <ostream>
 #include <set>
 #include <utility>
@@ -25,6 +26,7 @@
 #include <vector>
 
 #include "core/graph/factor_graph.h"
+#include "core/graph/node_pool.h"
 #include "core/graph/values.h"
 #include "core/isam2/isam2.h"
 
@@ -74,6 +76,9 @@ struct FixedLagResult {
   double seconds_update = 0.0;
   double seconds_marginalize = 0.0;
   double seconds_total = 0.0;
+
+  // Back to a default-constructed result, the vectors keeping their storage.
+  void clear();
 };
 
 class FixedLagSmoother {
@@ -89,6 +94,12 @@ class FixedLagSmoother {
                         const KeyTimestamps& timestamps,
                         const std::vector<FactorSlot>& remove_slots = {},
                         const std::vector<std::pair<FactorSlot, Key>>& extended_factor_keys = {});
+  // The same, into *result (cleared first, its storage reused: a steady-state update with a
+  // reused result allocates nothing for it). Returns result->status.
+  Status update(FactorGraph&& new_factors, const Values& new_values,
+                const KeyTimestamps& timestamps, const std::vector<FactorSlot>& remove_slots,
+                const std::vector<std::pair<FactorSlot, Key>>& extended_factor_keys,
+                FixedLagResult* result);
 
   // The keys that an update with `new_timestamps` (new keys, or re-stamps of existing
   // ones) will marginalize: those older than (newest - lag), the newest over the recorded
@@ -132,6 +143,8 @@ class FixedLagSmoother {
 
  private:
   Status validate(const Values& new_values, const KeyTimestamps& timestamps) const;
+  // keysLeaving's rule, into *keys (cleared first).
+  void collectLeaving(const KeyTimestamps& new_timestamps, std::vector<Key>* keys) const;
   // timestamps_ and by_time_ together.
   void setTimestamp(Key key, std::int64_t t);
   void eraseTimestamp(Key key);
@@ -144,18 +157,34 @@ class FixedLagSmoother {
 
   FixedLagSmootherOptions options_;
   Isam2 isam_;
+  using TimeIndex = std::set<std::pair<std::int64_t, Key>>;
   KeyTimestamps timestamps_;
-  std::set<std::pair<std::int64_t, Key>> by_time_;  // timestamps_ ordered by time
+  TimeIndex by_time_;  // timestamps_ ordered by time
   std::int64_t latest_;
   Isam2Result last_isam2_;
   // Slots holding marginal factors, with their keys; and each key a marginal factor touches,
   // with the number of marginal factors on it (the keys kFrozen freezes), and under kFej its
   // first estimate (its θ when the first of them was added).
-  std::unordered_map<FactorSlot, std::vector<Key>> marginal_slots_;
-  std::unordered_map<Key, int> marginal_key_refs_;
+  using MarginalSlots = std::unordered_map<FactorSlot, std::vector<Key>>;
+  using KeyRefs = std::unordered_map<Key, int>;
+  MarginalSlots marginal_slots_;
+  KeyRefs marginal_key_refs_;
   std::unordered_set<Key> marginal_keys_;
   Values first_estimates_;
   std::vector<Key> released_keys_;
+  // The nodes of erased entries (and a marginal slot's key storage), for the next ones: the
+  // window's keys and marginals come and go every update without allocating.
+  NodePool<KeyTimestamps> timestamp_nodes_;
+  NodePool<TimeIndex> time_nodes_;
+  NodePool<MarginalSlots> marginal_slot_nodes_;
+  NodePool<KeyRefs> key_ref_nodes_;
+  NodePool<std::unordered_set<Key>> marginal_key_nodes_;
+  // update()'s scratch, kept for its storage: the leaving keys, the timestamps a failure
+  // restores, the keys below the leaving ones, the Isam2 parameters.
+  std::vector<Key> leaving_;
+  std::vector<std::pair<Key, std::optional<std::int64_t>>> undo_;
+  std::vector<Key> below_;
+  Isam2UpdateParams params_;
 };
 
 template <class T>

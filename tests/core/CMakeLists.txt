@@ -22,5 +22,8 @@ canopy_add_test(canopy_test_batch_solver SOURCES batch_solver_test.cc  LABELS co
 # Counts allocations (tests/support/allocation_counter.h).
 canopy_add_test(canopy_test_batch_solver_alloc SOURCES batch_solver_alloc_test.cc
                 LABELS core unit LIBS canopy::datasets canopy_allocation_counter)
+# GrowMatrix and NodePool: the reused storage of steady-state updates (counts allocations).
+canopy_add_test(canopy_test_reused_storage SOURCES reused_storage_test.cc
+                LABELS core unit LIBS canopy_allocation_counter)
 canopy_add_test(canopy_test_yaml SOURCES yaml_test.cc LABELS core unit realdata)
 canopy_add_test(canopy_test_parse_number SOURCES parse_number_test.cc LABELS core unit)

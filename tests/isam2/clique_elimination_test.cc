@@ -21,6 +21,16 @@
 namespace canopy {
 namespace {
 
+// eliminateClique with the conditional copied out of its grow-only storage.
+Status eliminateInto(const CliqueLayout& layout, const std::vector<GatheredFactor>& factors,
+                     Factorization factorization, Eigen::MatrixXd* conditional,
+                     CliqueMarginal* marginal) {
+  GrowMatrix storage;
+  const Status st = eliminateClique(layout, factors, factorization, &storage, marginal);
+  *conditional = storage.matrix();
+  return st;
+}
+
 CliqueLayout makeLayout(const std::vector<Key>& keys, const std::vector<int>& dims, int num_frontals) {
   CliqueLayout L;
   L.keys = keys;
@@ -271,7 +281,7 @@ TEST(CliqueElimination, ConditionalAndMarginalReproduceTheJointQuadratic) {
       SCOPED_TRACE(name + " trial " + std::to_string(trial));
       Eigen::MatrixXd C;
       CliqueMarginal marginal;
-      const Status st = eliminateClique(L, rc.factors.list(), fac, &C, &marginal);
+      const Status st = eliminateInto(L, rc.factors.list(), fac, &C, &marginal);
       ASSERT_TRUE(st.isOk()) << st.toString();
       ASSERT_EQ(C.rows(), nf);
       ASSERT_EQ(C.cols(), n + 1);
@@ -338,8 +348,8 @@ TEST(CliqueElimination, CholeskyAndQrGiveTheSameConditional) {
     const RandomClique rc = randomClique(rng, trial);
     Eigen::MatrixXd C_chol, C_qr;
     CliqueMarginal m_chol, m_qr;
-    ASSERT_TRUE(eliminateClique(rc.layout, rc.factors.list(), Factorization::kCholesky, &C_chol, &m_chol).isOk());
-    ASSERT_TRUE(eliminateClique(rc.layout, rc.factors.list(), Factorization::kQr, &C_qr, &m_qr).isOk());
+    ASSERT_TRUE(eliminateInto(rc.layout, rc.factors.list(), Factorization::kCholesky, &C_chol, &m_chol).isOk());
+    ASSERT_TRUE(eliminateInto(rc.layout, rc.factors.list(), Factorization::kQr, &C_qr, &m_qr).isOk());
     const double scale = std::max(1.0, maxAbs(C_chol));
     EXPECT_LT(maxAbs(C_chol - C_qr), 1e-10 * scale) << "trial " << trial << "\nCholesky\n"
                                                      << C_chol << "\nQR\n" << C_qr;
@@ -400,8 +410,8 @@ TEST(CliqueElimination, SchurFactorEliminatesLikeItsDenseHessian) {
     }
     Eigen::MatrixXd C_schur, C_dense;
     CliqueMarginal m_schur, m_dense;
-    ASSERT_TRUE(eliminateClique(L, schur.list(), Factorization::kCholesky, &C_schur, &m_schur).isOk());
-    ASSERT_TRUE(eliminateClique(L, dense.list(), Factorization::kCholesky, &C_dense, &m_dense).isOk());
+    ASSERT_TRUE(eliminateInto(L, schur.list(), Factorization::kCholesky, &C_schur, &m_schur).isOk());
+    ASSERT_TRUE(eliminateInto(L, dense.list(), Factorization::kCholesky, &C_dense, &m_dense).isOk());
     const double scale = std::max(1.0, maxAbs(C_dense));
     EXPECT_LT(maxAbs(C_schur - C_dense), 1e-9 * scale) << "trial " << trial;
     EXPECT_LT(maxAbs(marginalAugmented(L, m_schur) - marginalAugmented(L, m_dense)), 1e-9 * scale * scale)
@@ -429,11 +439,11 @@ TEST(CliqueElimination, EliminatingInTwoStepsEqualsOneStep) {
       everything.jacobians.push_back(on_s.jacobians[0]);
       Eigen::MatrixXd C_all, C1, C2;
       CliqueMarginal m_all, m1, m2;
-      ASSERT_TRUE(eliminateClique(all, everything.list(), fac, &C_all, &m_all).isOk());
-      ASSERT_TRUE(eliminateClique(first, on_f.list(), fac, &C1, &m1).isOk());
+      ASSERT_TRUE(eliminateInto(all, everything.list(), fac, &C_all, &m_all).isOk());
+      ASSERT_TRUE(eliminateInto(first, on_f.list(), fac, &C1, &m1).isOk());
       std::vector<GatheredFactor> g2 = on_s.list();
       g2.push_back(gathered(m1));
-      ASSERT_TRUE(eliminateClique(second, g2, fac, &C2, &m2).isOk());
+      ASSERT_TRUE(eliminateInto(second, g2, fac, &C2, &m2).isOk());
       EXPECT_LT(maxAbs(C1 - C_all.topRows(5)), 1e-10 * std::max(1.0, maxAbs(C_all))) << "trial " << trial;
       Eigen::MatrixXd C_all_s(4, 5);
       C_all_s << C_all.block(5, 5, 4, 4), C_all.col(9).tail(4);
@@ -449,7 +459,7 @@ void expectNotPositiveDefiniteAt(const CliqueLayout& L, const Gathered& g, Key c
     const std::string name = fac == Factorization::kCholesky ? "Cholesky" : "QR";
     Eigen::MatrixXd C;
     CliqueMarginal marginal;
-    const Status st = eliminateClique(L, g.list(), fac, &C, &marginal);
+    const Status st = eliminateInto(L, g.list(), fac, &C, &marginal);
     EXPECT_EQ(st.code(), StatusCode::kNotPositiveDefinite)
         << name << ", " << what << ": " << st.toString() << "\nconditional\n" << C;
     EXPECT_NE(st.message().find(culprit.toString()), std::string::npos)
@@ -535,7 +545,7 @@ TEST(CliqueElimination, UnanchoredCycleIsNotPositiveDefinite) {
       const Factorization fac = fi == 0 ? Factorization::kCholesky : Factorization::kQr;
       Eigen::MatrixXd C;
       CliqueMarginal marginal;
-      const Status st = eliminateClique(L, g, fac, &C, &marginal);
+      const Status st = eliminateInto(L, g, fac, &C, &marginal);
       if (st.code() != StatusCode::kNotPositiveDefinite) {
         if (++undetected[fi] <= 3) {
           ADD_FAILURE() << (fi == 0 ? "Cholesky" : "QR") << " trial " << trial << ": " << st.toString()

@@ -71,7 +71,7 @@ Snapshot snapshot(const Isam2& isam) {
   s.slots = isam.factors().numSlots();
   s.cliques = isam.bayesTree().numCliques();
   for (const Clique* c : isam.bayesTree().cliquesTopDown()) {
-    s.conditionals[c->frontal(0)] = c->conditional;
+    s.conditionals[c->frontal(0)] = c->conditional.matrix();
     for (int i = 0; i < c->numFrontals(); ++i) s.clique_of[c->frontal(i)] = c;
   }
   return s;
@@ -333,7 +333,7 @@ void closeLoopAndCheckLocality(PoseChain* chain, long k) {
     for (int i = 0; i < c->numFrontals(); ++i) top_keys.insert(c->frontal(i));
   std::map<Key, std::pair<const Clique*, Eigen::MatrixXd>> kept;  // first frontal → clique
   for (const Clique* c : tree.cliquesTopDown()) {
-    if (top.count(c) == 0) kept[c->frontal(0)] = {c, c->conditional};
+    if (top.count(c) == 0) kept[c->frontal(0)] = {c, c->conditional.matrix()};
   }
   const int cliques_before = tree.numCliques();
   // A measurement consistent with the estimate, so that no variable needs relinearizing.
@@ -354,7 +354,7 @@ void closeLoopAndCheckLocality(PoseChain* chain, long k) {
     EXPECT_EQ(now, saved.first) << "clique of " << key << " was rebuilt";
     if (now == saved.first) {
       ++survived;
-      EXPECT_TRUE(now->conditional == saved.second) << "conditional of " << key << " changed";
+      EXPECT_TRUE(now->conditional.matrix() == saved.second) << "conditional of " << key << " changed";
     }
   }
   EXPECT_EQ(survived, static_cast<int>(kept.size()));

@@ -157,7 +157,7 @@ inline Eigen::MatrixXd treeAugmentedHessian(const BayesTree& tree, const std::ma
       for (int d = 0; d < L.offsets[k + 1] - L.offsets[k]; ++d) idx.push_back(offsets.at(L.keys[k]) + d);
     }
     idx.push_back(n);
-    const Eigen::MatrixXd CtC = c->conditional.transpose() * c->conditional;
+    const Eigen::MatrixXd CtC = c->conditional.matrix().transpose() * c->conditional.matrix();
     for (std::size_t i = 0; i < idx.size(); ++i)
       for (std::size_t j = 0; j < idx.size(); ++j) W(idx[i], idx[j]) += CtC(i, j);
   }

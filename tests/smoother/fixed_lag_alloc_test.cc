@@ -1,17 +1,19 @@
 // Heap allocations of a steady-state fixed-lag smoother update (issue 14, STYLE.md §5): on
-// a pose chain with sparse local loop factors (lag 10), the operator new calls made inside
-// FixedLagSmoother::update (the new factors and values are built before counting) are
-// counted by the allocation counter linked into this executable
+// a pose chain with sparse local loop factors (lag 10), the malloc-family calls (operator new
+// and Eigen's and C code's malloc alike) made inside FixedLagSmoother::update (the new
+// factors and values are built before counting, and one FixedLagResult is reused for every
+// update) are counted by the allocation counter linked into this executable
 // (tests/support/allocation_counter.h; skipped under the sanitizers), over 40 updates after a
-// 40-update warm-up. The scratch of an update (its staging, the Bayes tree's walks, key map
-// and back-substitution, the linearization buffers, the cliques themselves, recycled from
-// the removed top) allocates nothing once warm. What still allocates (about 89 per update;
-// itemized by backtrace before the cliques were recycled, at 111): the marginalization of
-// the leaving key (its staging maps and sets, the marginal factor and its linearization,
-// the leaf check: ~29), the result structs' vectors and the smoother's bookkeeping (~35),
-// the ordering's and the top's scratch (~13), hash-map nodes of the new key (~8), and the
-// new cliques' conditional and marginal matrices where their size changed. The bound, 100
-// per update, holds that; before this work the same updates made 179.
+// 40-update warm-up. Once warm, the update's scratch (staging, ordering, the Bayes tree's
+// walks, elimination and back-substitution), the cliques and their conditionals and
+// marginals (grow-only storage, core/linear/grow_matrix.h), the linearization buffers, the
+// hash nodes of the window's keys (θ, the estimate, δ, the variable index, the key map, the
+// timestamps and marginal bookkeeping: core/graph/node_pool.h) and the result allocate
+// nothing. What still allocates, 15.6 per update (10.7 of them operator new) under every
+// policy: the marginal factor of the leaving key, a new LinearizedFactor with its key lists,
+// its copy of the clique's Hessian and its linearization point (a Values with a node per
+// key). The bound, 16 per update, holds that; before this work the same updates made 74-75
+// operator new calls alone (and 179 before the earlier sessions).
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -44,9 +46,15 @@ void countSteadyStateAllocations(MarginalLinearization policy) {
   const NoiseModel odo = NoiseModel::isotropic(6, 0.01).value();
   const NoiseModel loop = NoiseModel::isotropic(6, 0.05).value();
   std::vector<Pose3> truth;
-  constexpr long kBoundPerUpdate = 100;
-  long long counted = 0;
+  constexpr long kBoundPerUpdate = 16;
   int updates = 0;
+  test::beginSpan();
+  test::endSpan();  // cleared; resumed around each steady update
+  // One result for every update (its vectors keep their storage), as a caller that counts
+  // its allocations would keep it.
+  FixedLagResult r;
+  const std::vector<FactorSlot> kNoSlots;
+  const std::vector<std::pair<FactorSlot, Key>> kNoExtensions;
   for (int k = 0; k < kKeyframes; ++k) {
     // A helix: yaw 0.05 rad and 0.3 m forward per keyframe.
     truth.push_back(
@@ -71,24 +79,26 @@ void countSteadyStateAllocations(MarginalLinearization policy) {
     }
     ASSERT_TRUE(values.insert(X(k), guess).isOk());
     const std::unordered_map<Key, std::int64_t> times = {{X(k), k * kPeriod}};
-    const long long before = test::operatorNewCalls();
-    const FixedLagResult r = smoother.update(std::move(graph), values, times);
-    const long long allocations = test::operatorNewCalls() - before;
+    if (k >= kWarmup) test::resumeSpan();  // the steady updates' spans add up
+    (void)smoother.update(std::move(graph), values, times, kNoSlots, kNoExtensions, &r);
+    test::endSpan();
     ASSERT_TRUE(r.status.isOk()) << "keyframe " << k << ": " << r.status.toString();
     if (k < kWarmup) continue;
     ++updates;
-    counted += allocations;
     EXPECT_EQ(r.marginalized_keys.size(), 1u) << "keyframe " << k;  // a steady state
   }
   ASSERT_EQ(updates, kKeyframes - kWarmup);
   EXPECT_EQ(smoother.isam2().checkInvariants(), "");
-  EXPECT_LE(counted, kBoundPerUpdate * updates)
-      << "per update: " << static_cast<double>(counted) / updates;
-  std::printf("{\"test\": \"fixed_lag_alloc\", \"policy\": \"%s\", \"per_update\": %.1f}\n",
-              toString(policy), static_cast<double>(counted) / updates);
+  const test::AllocationSpan counted = test::span();
+  EXPECT_LE(counted.malloc_calls, kBoundPerUpdate * updates)
+      << "per update: " << static_cast<double>(counted.malloc_calls) / updates;
+  std::printf("{\"test\": \"fixed_lag_alloc\", \"policy\": \"%s\", \"per_update\": %.1f, "
+              "\"operator_new_per_update\": %.1f}\n",
+              toString(policy), static_cast<double>(counted.malloc_calls) / updates,
+              static_cast<double>(counted.operator_new_calls) / updates);
 }
 
-TEST(FixedLagAllocation, SteadyStateUpdateAllocatesOnlyItsNewCliquesKeysAndMarginals) {
+TEST(FixedLagAllocation, SteadyStateUpdateAllocatesOnlyItsMarginalFactor) {
   CANOPY_SKIP_WITHOUT_ALLOCATION_COUNTER();
   for (MarginalLinearization policy : {MarginalLinearization::kFrozen,
                                        MarginalLinearization::kFree, MarginalLinearization::kFej}) {

@@ -116,7 +116,7 @@ class Twin {
       Eigen::MatrixXd R = Eigen::MatrixXd::Zero(L.frontalDim(), n);
       for (std::size_t i = 0; i < L.keys.size(); ++i) {
         const int d = L.offsets[i + 1] - L.offsets[i];
-        R.middleCols(offset.at(L.keys[i]), d) = c->conditional.middleCols(L.offsets[i], d);
+        R.middleCols(offset.at(L.keys[i]), d) = c->conditional.matrix().middleCols(L.offsets[i], d);
       }
       H += R.transpose() * R;
     }
