@@ -3,23 +3,22 @@
 // at most 40 frames, as canopy_bench_vio's default), driven in memory. Only Backend::addImu
 // and Backend::addFrame are counted (tests/support/allocation_counter.h), from the 50th
 // keyframe output on; the frames are built before. The figure is canopy_bench_vio's
-// vio_allocations.per_keyframe_steady on a shorter run (`--duration 30`; 217 over the bench's
+// vio_allocations.per_keyframe_steady on a shorter run (`--duration 30`; 53 over the bench's
 // default 100 s, where the warm-up weighs less).
 //
-// What still allocates (heaptrack of canopy_euroc_replay on a 417-keyframe long-track
-// replay, whole run: ~34 per keyframe under the Backend's own code, ~376 inside
-// FixedLagSmoother::update): the smoother (core/: Isam2's staging, elimination and result
-// vectors, Schur / Hessian factors, the marginalization's linear factors, its bookkeeping) is
-// most of it. The back end's remaining share, each held by a core/ API: the keyframe's
-// FactorGraph, moved into the smoother, grows its slot vector anew (~5; FactorGraph has no
-// clear / reserve, and Isam2::update builds an error Status for an empty slot), Values inserts
-// of X/V/B (3) and of one triangulation pose (1; Values cannot reuse its nodes),
-// FixedLagSmoother::keysLeaving's returned vector (~3), CombinedImuFactor::create (~7, the
-// NoiseModel's dynamic matrices), and new smart factors when the pool (256) is empty (~1 per
-// keyframe, 7 allocations each). The bound, 280 per keyframe, holds that (258.5): 405 before
-// the reused Plan, track / slot / timestamp nodes (NodePool), frame and output rings
-// (RingQueue), the larger smart-factor pool and the recycling of factors that do not
-// triangulate; 505 before the smart-factor pool itself.
+// What still allocates (heaptrack of canopy_euroc_replay on 30 s and 90 s of the same
+// simulation, per keyframe of the difference): the marginal factor that each update makes
+// for the leaving keyframe (~20: its LinearizedFactor, key lists, Hessian copy and
+// linearization point), CombinedImuFactor::create (~7: the factor and its NoiseModel's
+// dynamic matrices), the keyframe's FactorGraph, moved into the smoother, growing its slot
+// vector anew (~5), pooled smart factors whose storage grows for a longer track (~4), Values
+// inserts of X/V/B (3), Isam2's marginalization staging (~3), linearization buffers that grow
+// by one view (~2), new tracks' pending observations (~2). The bound, 100 per keyframe, holds
+// that (84 measured): 259 before the smoother's storage was reused (grow-only matrices, map
+// nodes kept for new keys, a caller-owned FixedLagResult), 405 before the reused Plan, track
+// / slot / timestamp nodes (NodePool), frame and output rings (RingQueue), the larger
+// smart-factor pool and the recycling of factors that do not triangulate; 505 before the
+// smart-factor pool itself.
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -36,7 +35,7 @@ TEST(BackendAllocation, SteadyStateKeyframeAllocatesLessThanTheBound) {
   CANOPY_SKIP_WITHOUT_ALLOCATION_COUNTER();
   constexpr double kDurationS = 30.0;
   constexpr int kWarmup = 50;
-  constexpr double kBoundPerKeyframe = 280.0;
+  constexpr double kBoundPerKeyframe = 100.0;
   datasets::SimulatorConfig config;
   datasets::Simulator sim =
       datasets::Simulator::create(

@@ -488,7 +488,7 @@ void Backend::Plan::clear() {
 }
 
 void Backend::Plan::stamp(Key key, std::int64_t t) {
-  timestamp_nodes.findOrInsert(&timestamps, key) = t;
+  timestamp_nodes.tryEmplace(&timestamps, key).first->second = t;
 }
 
 Backend::Track& Backend::findOrAddTrack(std::int64_t id) {
@@ -722,7 +722,7 @@ KeyframeOutput Backend::processKeyframe(const StereoFrame& frame) {
   }
   Plan& p = plan_;
   p.zero_motion = zero_motion;
-  FixedLagResult result;
+  FixedLagResult& result = update_result_;
   bool recovered = false;
   st = planAndUpdate(frame, &p, &result, &recovered, &out.stats);
   if (!st.isOk()) return fail(st);
@@ -841,10 +841,12 @@ Status Backend::planAndUpdate(const StereoFrame& frame, Plan* p, FixedLagResult*
     if (!st.isOk()) return st;
     const Clock::time_point t_update = Clock::now();
     applyExtensions(p);
-    *result = smoother_->update(std::move(p->graph), p->values, p->timestamps, p->remove,
-                                p->extended_keys);
+    const bool updated = smoother_
+                             ->update(std::move(p->graph), p->values, p->timestamps, p->remove,
+                                      p->extended_keys, result)
+                             .isOk();
     stats->seconds_update += secondsSince(t_update);
-    if (result->status.isOk()) {
+    if (updated) {
       *recovered = attempt == 1;
       return Status::ok();
     }
@@ -916,7 +918,7 @@ void Backend::commitTracks(const StereoFrame& frame, const Plan& p, const FixedL
     t.slot = slot;
     t.pending.clear();
     t.last_keyframe = k;
-    slot_nodes_.findOrInsert(&slot_track_, slot) = a.track;
+    slot_nodes_.tryEmplace(&slot_track_, slot).first->second = a.track;
     if (params_.keep_history) {
       std::vector<StereoObservation>& h = history_tracks_[a.track];
       h.insert(h.end(), p.observations.begin() + a.observations.begin,

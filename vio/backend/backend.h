@@ -64,7 +64,7 @@
 #include "vio/backend/backend_params.h"
 #include "vio/backend/imu_rate.h"
 #include "vio/backend/keyframe_policy.h"
-#include "vio/backend/node_pool.h"
+#include "core/graph/node_pool.h"
 #include "vio/backend/ring_queue.h"
 #include "vio/imu/imu_params.h"
 #include "vio/imu/preintegration.h"
@@ -494,6 +494,8 @@ class Backend {
   ImuBias current_bias_;
   Interval interval_;
   Plan plan_;  // the keyframe's (see Plan)
+  // The keyframe's smoother result, kept for its vectors' storage.
+  FixedLagResult update_result_;
 
   // keep_history
   std::vector<HistoryKeyframe> history_;

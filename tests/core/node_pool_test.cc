@@ -1,8 +1,8 @@
-// NodePool (vio/backend/node_pool.h): the back end's track map reuses erased nodes. A reused
+// NodePool (core/graph/node_pool.h) bounded, as the back end's track map uses it. A reused
 // entry equals a new one (no state leaks between tracks), keeps its storage, the map holds
 // what a plain map would after the same operations, no insert allocates once the pool is
 // warm, and the pool keeps no more than its capacity.
-#include "vio/backend/node_pool.h"
+#include "core/graph/node_pool.h"
 
 #include <gtest/gtest.h>
 
@@ -13,7 +13,7 @@
 
 #include "tests/support/allocation_counter.h"
 
-namespace canopy::vio {
+namespace canopy {
 namespace {
 
 // Shaped like Backend's Track: a vector to keep and plain members to reset.
@@ -40,10 +40,10 @@ TEST(NodePool, AReusedEntryEqualsANewOneAndKeepsItsStorage) {
   const int* storage = a.items.data();
   const std::size_t capacity = a.items.capacity();
   EXPECT_EQ(pool.erase(&map, 1), 1u);
-  EXPECT_EQ(pool.spareNodes(), 1u);
+  EXPECT_EQ(pool.size(), 1u);
   EXPECT_TRUE(map.empty());
   Entry& b = pool.findOrInsert(&map, 2, &Entry::reset);  // the node of 1, reset
-  EXPECT_EQ(pool.spareNodes(), 0u);
+  EXPECT_EQ(pool.size(), 0u);
   EXPECT_TRUE(b.items.empty());
   EXPECT_EQ(b.count, 0);
   EXPECT_FALSE(b.flag);
@@ -71,7 +71,7 @@ TEST(NodePool, TheMapHoldsWhatAPlainMapWouldAfterTheSameOperations) {
     const std::int64_t key = next() % 40;
     switch (next() % 3) {
       case 0:
-        pool.findOrInsert(&map, key) = i;
+        pool.tryEmplace(&map, key).first->second = i;
         reference[key] = i;
         break;
       case 1:
@@ -86,11 +86,11 @@ TEST(NodePool, TheMapHoldsWhatAPlainMapWouldAfterTheSameOperations) {
     }
     ASSERT_EQ(map.size(), reference.size());
     for (const auto& [k, v] : reference) ASSERT_EQ(map.at(k), v) << "key " << k << " step " << i;
-    ASSERT_LE(pool.spareNodes(), 8u);
+    ASSERT_LE(pool.size(), 8u);
   }
   pool.clear(&map);
   EXPECT_TRUE(map.empty());
-  EXPECT_EQ(pool.spareNodes(), 8u);  // the capacity, the other nodes freed
+  EXPECT_EQ(pool.size(), 8u);  // the capacity, the other nodes freed
 }
 
 TEST(NodePool, InsertsAfterErasesDoNotAllocate) {
@@ -120,4 +120,4 @@ TEST(NodePool, InsertsAfterErasesDoNotAllocate) {
 }
 
 }  // namespace
-}  // namespace canopy::vio
+}  // namespace canopy
