@@ -13,6 +13,7 @@
 #include <unordered_set>
 
 #include "core/bayes_tree/symbolic_elimination.h"
+#include "core/common/reset_keeping_storage.h"
 #include "core/common/timing.h"
 #include "core/inference/ordering.h"
 #include "core/isam2/isam2_staged.h"
@@ -205,19 +206,10 @@ Status Isam2::validate(const FactorGraph& new_factors, const Values& new_values,
 }
 
 void Isam2Result::clear() {
-  Isam2Result fresh;
-  auto keep = [](auto* storage, auto* from) {
-    from->clear();
-    storage->swap(*from);
-  };
-  keep(&fresh.new_factor_slots, &new_factor_slots);
-  keep(&fresh.keys_with_removed_factors, &keys_with_removed_factors);
-  keep(&fresh.unused_keys, &unused_keys);
-  keep(&fresh.marginalized_keys, &marginalized_keys);
-  keep(&fresh.marginal_factor_slots, &marginal_factor_slots);
-  keep(&fresh.marginalized_factor_slots, &marginalized_factor_slots);
-  keep(&fresh.detail, &detail);
-  *this = std::move(fresh);
+  resetKeepingStorage(this, &Isam2Result::new_factor_slots, &Isam2Result::keys_with_removed_factors,
+                      &Isam2Result::unused_keys, &Isam2Result::marginalized_keys,
+                      &Isam2Result::marginal_factor_slots, &Isam2Result::marginalized_factor_slots,
+                      &Isam2Result::detail);
 }
 
 Isam2Result Isam2::update(FactorGraph&& new_factors, const Values& new_values,

@@ -8,6 +8,7 @@
 #include <string>
 #include <utility>
 
+#include "core/common/reset_keeping_storage.h"
 #include "core/common/timing.h"
 
 namespace canopy {
@@ -55,18 +56,9 @@ Status FixedLagSmoother::validate(const Values& new_values, const KeyTimestamps&
 }
 
 void FixedLagResult::clear() {
-  FixedLagResult fresh;
-  auto keep = [](auto* storage, auto* from) {
-    from->clear();
-    storage->swap(*from);
-  };
-  keep(&fresh.new_factor_slots, &new_factor_slots);
-  keep(&fresh.marginalized_keys, &marginalized_keys);
-  keep(&fresh.marginal_factor_slots, &marginal_factor_slots);
-  keep(&fresh.removed_factor_slots, &removed_factor_slots);
-  isam2.clear();
-  std::swap(fresh.isam2, isam2);
-  *this = std::move(fresh);
+  resetKeepingStorage(this, &FixedLagResult::isam2, &FixedLagResult::new_factor_slots,
+                      &FixedLagResult::marginalized_keys, &FixedLagResult::marginal_factor_slots,
+                      &FixedLagResult::removed_factor_slots);
 }
 
 std::vector<Key> FixedLagSmoother::keysLeaving(const KeyTimestamps& new_timestamps) const {
