@@ -295,6 +295,13 @@ Status SmartStereoFactor::updateTriangulation(const Values& values) const {
   return Status::ok();
 }
 
+Eigen::Matrix<double, 3, 6> SmartStereoFactor::ViewBlock::F() const {
+  Eigen::Matrix<double, 3, 6> F;
+  F.leftCols<3>().noalias() = A * Rot3::hat(q);
+  F.rightCols<3>() = -A;
+  return F;
+}
+
 Status SmartStereoFactor::evaluate(const Values& values, const Values* first_estimates,
                                    bool jacobians, double* error) const {
   CANOPY_RETURN_IF_ERROR(updateTriangulation(values));
@@ -319,13 +326,12 @@ Status SmartStereoFactor::evaluate(const Values& values, const Values* first_est
     }
     const bool here = jacobians && T_bar == nullptr;
     StereoMeasurement zhat;
-    if (!camera_.project(s.T_w_b[i], point_, &zhat, here ? &blk.F : nullptr,
-                         here ? &blk.E : nullptr)) {
+    if (!camera_.projectBody(s.T_w_b[i], point_, &zhat, &blk.q, here ? &blk.A : nullptr)) {
       state_ = State::kBehindCamera;  // the cached point is behind a camera at these poses
       return Status::ok();
     }
     StereoMeasurement zhat_bar;
-    if (T_bar != nullptr && !camera_.project(*T_bar, point_, &zhat_bar, &blk.F, &blk.E)) {
+    if (T_bar != nullptr && !camera_.projectBody(*T_bar, point_, &zhat_bar, &blk.q, &blk.A)) {
       state_ = State::kBehindCamera;  // ... or at the first estimate of this pose
       return Status::ok();
     }
@@ -337,13 +343,12 @@ Status SmartStereoFactor::evaluate(const Values& values, const Values* first_est
     if (!jacobians) continue;
     const double scale = noiseModel().robustScale(sq);
     blk.b = -scale * r;
-    blk.F *= scale * inv_sigma_;
-    blk.E *= scale * inv_sigma_;
-    if (mono) {
-      blk.F.row(1).setZero();
-      blk.E.row(1).setZero();
-    }
-    if (!blk.F.allFinite() || !blk.E.allFinite()) {
+    blk.A *= scale * inv_sigma_;
+    if (mono) blk.A.row(1).setZero();
+    // E = A · d p_b / d p_w = A·R_w_bᵀ, at the pose the Jacobians are taken at.
+    const Pose3& T_jacobian = T_bar != nullptr ? *T_bar : s.T_w_b[i];
+    blk.E.noalias() = blk.A * T_jacobian.rotation().matrix().transpose();
+    if (!blk.A.allFinite() || !blk.q.allFinite() || !blk.E.allFinite()) {
       return Status(StatusCode::kNonFinite,
                     "smart stereo factor on" + keyList(keys()) + ": Jacobian is not finite");
     }
@@ -437,13 +442,33 @@ Status SmartStereoFactor::linearizeSchurAt(const Values& values, const Values* f
   const Eigen::Matrix3d L_inv = llt.matrixL().solve(Eigen::Matrix3d::Identity());
   out->reset(keys(), dims_);
   for (int i = 0; i < numViews(); ++i) {
-    // Formed in fixed-size temporaries, then copied into the factor's blocks: a product
-    // assigned straight into a dynamic-size block is evaluated with run-time sizes.
+    // With F = A·G, G = [H −I], H = hat(q) (ViewBlock) and Hᵀ = −H, every pose block is a
+    // 3x3 product: with M = AᵀA,
+    //   FᵀF = GᵀMG = [−H·MH  −(MH)ᵀ; −MH  M],  Fᵀb = Gᵀ·Aᵀb = [−H·Aᵀb; −Aᵀb],
+    //   U = FᵀE·L⁻ᵀ = Gᵀ·N = [−H·N; −N] with N = AᵀE·L⁻ᵀ,
+    // about half the multiplications of the 3x6 products. Formed in fixed-size temporaries,
+    // then copied into the factor's blocks: a product assigned straight into a dynamic-size
+    // block is evaluated with run-time sizes.
     const ViewBlock& blk = s.blocks[i];
-    const Eigen::Matrix<double, 6, 6> FtF = blk.F.transpose() * blk.F;
-    const Eigen::Matrix<double, 6, 1> Ftb = blk.F.transpose() * blk.b;
-    const Eigen::Matrix<double, 6, 3> FtE = blk.F.transpose() * blk.E;
-    const Eigen::Matrix<double, 6, 3> U = FtE * L_inv.transpose();
+    const Eigen::Matrix3d H = Rot3::hat(blk.q);
+    const Eigen::Matrix3d M = blk.A.transpose() * blk.A;
+    const Eigen::Matrix3d MH = M * H;
+    const Eigen::Vector3d Atb = blk.A.transpose() * blk.b;
+    const Eigen::Matrix3d N = (blk.A.transpose() * blk.E) * L_inv.transpose();
+    Eigen::Matrix<double, 6, 6> FtF;
+    FtF.topLeftCorner<3, 3>().noalias() = -H * MH;
+    // Exactly symmetric, as the product FᵀF was (round-off makes H·MH slightly not).
+    FtF.topLeftCorner<3, 3>().triangularView<Eigen::StrictlyUpper>() =
+        FtF.topLeftCorner<3, 3>().transpose();
+    FtF.topRightCorner<3, 3>() = -MH.transpose();
+    FtF.bottomLeftCorner<3, 3>() = -MH;
+    FtF.bottomRightCorner<3, 3>() = M;
+    Eigen::Matrix<double, 6, 1> Ftb;
+    Ftb.head<3>().noalias() = -H * Atb;
+    Ftb.tail<3>() = -Atb;
+    Eigen::Matrix<double, 6, 3> U;
+    U.topRows<3>().noalias() = -H * N;
+    U.bottomRows<3>() = -N;
     out->D(i) = FtF;
     out->d(i) = Ftb;
     out->U(i) = U;
@@ -483,11 +508,12 @@ Status SmartStereoFactor::linearizeJacobianAt(const Values& values, const Values
   int row = 0;
   for (int i = 0; i < m; ++i) {
     const ViewBlock& blk = s.blocks[i];
+    const Eigen::Matrix<double, 3, 6> F = blk.F();
     const bool mono = isMono(z_[i]);
     for (int k = 0; k < 3; ++k) {
       if (mono && k == 1) continue;
       W.block<1, 3>(row, 0) = blk.E.row(k);
-      W.block<1, 6>(row, 3 + 6 * i) = blk.F.row(k);
+      W.block<1, 6>(row, 3 + 6 * i) = F.row(k);
       W(row, cols - 1) = blk.b[k];
       ++row;
     }

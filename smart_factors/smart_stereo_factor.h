@@ -190,11 +190,16 @@ class SmartStereoFactor final : public NonlinearFactor {
   const SmartStereoParams& params() const { return params_; }
 
  private:
-  // Per view: whitened (and robustly reweighted) blocks of the linear model.
+  // Per view: whitened (and robustly reweighted) blocks of the linear model
+  // F·δT + E·δp = b. The pose block is kept factored, F = A·[hat(q)  −I] with A the
+  // whitened d z / d p_b and q = p_b (StereoCamera::projectBody): the Schur complement's
+  // blocks FᵀF, Fᵀb and FᵀE are then formed from 3x3 products.
   struct ViewBlock {
-    Eigen::Matrix<double, 3, 6> F;
+    Eigen::Matrix3d A;
+    Eigen::Vector3d q;
     Eigen::Matrix3d E;
     Eigen::Vector3d b;
+    Eigen::Matrix<double, 3, 6> F() const;
   };
   // The calling thread's scratch of one evaluation (see the header comment): filled by
   // evaluate(), read by the linearization that called it.
@@ -217,7 +222,7 @@ class SmartStereoFactor final : public NonlinearFactor {
   void assign(const std::vector<StereoObservation>& observations, const StereoCamera& camera,
               const SmartStereoParams& params, NoiseModel noise);
   // Looks up the poses, re-triangulates when needed, and evaluates the whitened residuals
-  // (and blocks F, E, b when `jacobians`, F and E at the poses' first estimates where
+  // (and blocks A, q, E, b when `jacobians`, taken at the poses' first estimates where
   // `first_estimates` is given and holds them); *error gets the factor's error.
   Status evaluate(const Values& values, const Values* first_estimates, bool jacobians,
                   double* error) const;

@@ -2,21 +2,29 @@
 
 namespace canopy {
 
+bool StereoCamera::projectBody(const Pose3& T_w_b, const Eigen::Vector3d& p_w,
+                               StereoMeasurement* z, Eigen::Vector3d* p_b,
+                               Eigen::Matrix3d* d_z_d_p_b) const {
+  *p_b = T_w_b.transformTo(p_w, nullptr, nullptr);
+  // p_c = T_c_b · p_b, so d z / d p_b = d z / d p_c · R_c_b.
+  const Eigen::Matrix3d& R_c_b = T_c_b_.rotation().matrix();
+  const Eigen::Vector3d p_c = R_c_b * *p_b + T_c_b_.translation();
+  Eigen::Matrix3d d_z_d_pc;
+  if (!projectCamera(K_, p_c, z, d_z_d_p_b != nullptr ? &d_z_d_pc : nullptr)) return false;
+  if (d_z_d_p_b != nullptr) d_z_d_p_b->noalias() = d_z_d_pc * R_c_b;
+  return true;
+}
+
 bool StereoCamera::project(const Pose3& T_w_b, const Eigen::Vector3d& p_w, StereoMeasurement* z,
                            PoseJacobian* d_z_d_T_w_b, Eigen::Matrix3d* d_z_d_p_w) const {
-  // p_b = T_w_b⁻¹ · p_w, p_c = T_c_b · p_b.
-  Eigen::Matrix<double, 3, 6> d_pb_d_T;
   const bool want_jacobians = d_z_d_T_w_b != nullptr || d_z_d_p_w != nullptr;
-  const Eigen::Vector3d p_b =
-      T_w_b.transformTo(p_w, d_z_d_T_w_b != nullptr ? &d_pb_d_T : nullptr, nullptr);
-  const Eigen::Matrix3d& R_c_b = T_c_b_.rotation().matrix();
-  const Eigen::Vector3d p_c = R_c_b * p_b + T_c_b_.translation();
-  Eigen::Matrix3d d_z_d_pc;
-  if (!projectCamera(K_, p_c, z, want_jacobians ? &d_z_d_pc : nullptr)) return false;
-  if (!want_jacobians) return true;
-  const Eigen::Matrix3d d_z_d_pb = d_z_d_pc * R_c_b;
-  if (d_z_d_T_w_b != nullptr) d_z_d_T_w_b->noalias() = d_z_d_pb * d_pb_d_T;
-  // d p_b / d p_w = R_w_bᵀ.
+  Eigen::Vector3d p_b;
+  Eigen::Matrix3d d_z_d_pb;
+  if (!projectBody(T_w_b, p_w, z, &p_b, want_jacobians ? &d_z_d_pb : nullptr)) return false;
+  if (d_z_d_T_w_b != nullptr) {
+    d_z_d_T_w_b->leftCols<3>().noalias() = d_z_d_pb * Rot3::hat(p_b);
+    d_z_d_T_w_b->rightCols<3>() = -d_z_d_pb;
+  }
   if (d_z_d_p_w != nullptr) d_z_d_p_w->noalias() = d_z_d_pb * T_w_b.rotation().matrix().transpose();
   return true;
 }

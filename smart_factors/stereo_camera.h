@@ -44,6 +44,13 @@ class StereoCamera {
   // where non-null. false when the point is not in front of the camera.
   bool project(const Pose3& T_w_b, const Eigen::Vector3d& p_w, StereoMeasurement* z,
                PoseJacobian* d_z_d_T_w_b = nullptr, Eigen::Matrix3d* d_z_d_p_w = nullptr) const;
+  // The same projection through the body frame: p_b = T_w_b⁻¹ · p_w and, where non-null,
+  // d z / d p_b. Both Jacobians above factor through it (Pose3::transformTo):
+  //   d z / d T_w_b = d z / d p_b · [hat(p_b)  −I],   d z / d p_w = d z / d p_b · R_w_bᵀ,
+  // so a caller that only needs their products (a smart factor's Schur complement) can work
+  // with 3x3 blocks instead of the 3x6 one.
+  bool projectBody(const Pose3& T_w_b, const Eigen::Vector3d& p_w, StereoMeasurement* z,
+                   Eigen::Vector3d* p_b, Eigen::Matrix3d* d_z_d_p_b = nullptr) const;
 
   // The point in the left camera frame at the depth given by the disparity u_left - u_right,
   // and d p_c / d z. false when the measurement is mono or its disparity is not positive.

@@ -87,6 +87,39 @@ TEST(StereoCamera, ProjectJacobiansThroughBodyToCamera) {
   }
 }
 
+// projectBody: the body-frame point, d z / d p_b against numerical differences, and the
+// factored Jacobians (d z / d p_b · [hat(p_b) −I], d z / d p_b · R_w_bᵀ) equal project()'s.
+TEST(StereoCamera, ProjectBodyFactorsBothJacobians) {
+  const StereoCamera cam = test::sceneCamera();
+  std::mt19937 rng(6);
+  for (int trial = 0; trial < 20; ++trial) {
+    test::Scene s = test::makeScene(rng, 1);
+    const Pose3& T = s.T_w_b[0];
+    StereoMeasurement z;
+    Eigen::Vector3d p_b;
+    Eigen::Matrix3d A;
+    ASSERT_TRUE(cam.projectBody(T, s.landmark, &z, &p_b, &A));
+    EXPECT_LT((p_b - T.inverse() * s.landmark).norm(), 1e-9);
+    StereoMeasurement z_full;
+    StereoCamera::PoseJacobian J_T;
+    Eigen::Matrix3d J_p;
+    ASSERT_TRUE(cam.project(T, s.landmark, &z_full, &J_T, &J_p));
+    EXPECT_EQ(z, z_full);
+    const auto f_b = [&](const Eigen::Vector3d& q) {
+      StereoMeasurement out;
+      Eigen::Vector3d unused;
+      EXPECT_TRUE(cam.projectBody(Pose3(), q, &out, &unused));
+      return out;
+    };
+    EXPECT_TRUE(jacobianMatchesNumerical<Eigen::Vector3d>(A, f_b, p_b, 1e-7));
+    StereoCamera::PoseJacobian factored;
+    factored << A * Rot3::hat(p_b), -A;
+    EXPECT_LT((factored - J_T).cwiseAbs().maxCoeff(), 1e-12 * (1.0 + J_T.cwiseAbs().maxCoeff()));
+    EXPECT_LT((A * T.rotation().matrix().transpose() - J_p).cwiseAbs().maxCoeff(),
+              1e-12 * (1.0 + J_p.cwiseAbs().maxCoeff()));
+  }
+}
+
 TEST(StereoCamera, BackprojectInvertsProjection) {
   const StereoCamera cam = test::sceneCamera();
   std::mt19937 rng(11);
