@@ -28,11 +28,29 @@ int CliqueLayout::find(Key key) const {
 
 namespace {
 
-// The positions in the clique of a factor's keys.
+// The position of `key` in the clique, searched from `start` on and then from the front
+// (-1 when absent).
+int findFrom(const CliqueLayout& layout, Key key, int start) {
+  const int n = static_cast<int>(layout.keys.size());
+  for (int i = start; i < n; ++i) {
+    if (layout.keys[i] == key) return i;
+  }
+  for (int i = 0; i < std::min(start, n); ++i) {
+    if (layout.keys[i] == key) return i;
+  }
+  return -1;
+}
+
+// The positions in the clique of a factor's keys. Each search starts after the previous
+// key's position: a smart factor's poses are in time order, as the window's elimination
+// order mostly is, so most keys are found at the first comparison instead of after a scan
+// of the clique (a clique of a long-track window gathers ~150 factors of ~20 keys).
 void positionsOf(const CliqueLayout& layout, const std::vector<Key>& keys, std::vector<int>* pos) {
   pos->resize(keys.size());
+  int start = 0;
   for (std::size_t k = 0; k < keys.size(); ++k) {
-    (*pos)[k] = layout.find(keys[k]);
+    (*pos)[k] = findFrom(layout, keys[k], start);
+    start = (*pos)[k] + 1;
     // Internal invariant: symbolic elimination put every key of the clique's factors in it.
     CANOPY_CHECK((*pos)[k] >= 0) << "factor key " << keys[k] << " is not in the clique";
   }

@@ -299,26 +299,25 @@ Status Isam2::update(FactorGraph&& new_factors, const Values& new_values,
 
 CachedLinearization Isam2::takeSpareLinear(const NonlinearFactor& factor) {
   const CachedLinearization::Form form = detail::linearFormFor(factor, options_.factorization);
-  std::vector<CachedLinearization>& spare = linear_spare_[static_cast<int>(form)];
-  if (spare.empty()) {
-    CachedLinearization fresh;
-    fresh.form = form;
-    return fresh;
-  }
-  if (form == CachedLinearization::Form::kSchur) {
+  if (form == CachedLinearization::Form::kSchur && !schur_spare_.empty()) {
     // Schur buffers differ in size as the tracks do (a smart factor grows by a view each
     // keyframe): the smallest one it fits in, else the largest (which grows least), so that
     // a steady state reuses them without reallocating, and a small factor does not take
     // (and keep) a long track's storage.
     int cols = 0;
     for (Key k : factor.keys()) cols += theta_.dim(k);
-    std::size_t best = 0;
-    for (std::size_t i = 1; i < spare.size() && spare[best].schur.capacity() != cols; ++i) {
-      const int c = spare[i].schur.capacity();
-      const int b = spare[best].schur.capacity();
-      if (b >= cols ? (c >= cols && c < b) : c > b) best = i;
-    }
-    std::swap(spare[best], spare.back());
+    auto it = schur_spare_.lower_bound(cols);
+    if (it == schur_spare_.end()) it = std::prev(it);
+    SchurSpares::node_type node = schur_spare_.extract(it);
+    CachedLinearization l = std::move(node.mapped());
+    schur_spare_nodes_.push_back(std::move(node));
+    return l;
+  }
+  std::vector<CachedLinearization>& spare = linear_spare_[static_cast<int>(form)];
+  if (form == CachedLinearization::Form::kSchur || spare.empty()) {
+    CachedLinearization fresh;
+    fresh.form = form;
+    return fresh;
   }
   CachedLinearization l = std::move(spare.back());
   spare.pop_back();
@@ -327,7 +326,20 @@ CachedLinearization Isam2::takeSpareLinear(const NonlinearFactor& factor) {
 
 void Isam2::recycleLinear(Staged* staged) {
   auto recycle = [&](CachedLinearization* l) {
-    linear_spare_[static_cast<int>(l->form)].push_back(std::move(*l));
+    if (l->form != CachedLinearization::Form::kSchur) {
+      linear_spare_[static_cast<int>(l->form)].push_back(std::move(*l));
+      return;
+    }
+    const int capacity = l->schur.capacity();
+    if (schur_spare_nodes_.empty()) {
+      schur_spare_.emplace(capacity, std::move(*l));
+      return;
+    }
+    SchurSpares::node_type node = std::move(schur_spare_nodes_.back());
+    schur_spare_nodes_.pop_back();
+    node.key() = capacity;
+    node.mapped() = std::move(*l);
+    schur_spare_.insert(std::move(node));
   };
   // Only the fresh top slots hold a buffer (the others' stay empty).
   for (std::size_t i = 0; i < staged->top_slot_linear.size(); ++i) {

@@ -16,6 +16,7 @@
 #include <Eigen/Core>
 #include <array>
 #include <functional>
+#include <map>
 #include <memory>
 #include <ostream>
 #include <tuple>
@@ -222,8 +223,13 @@ class Isam2 {
   // storage circulates instead of being allocated for every relinearized factor. Kept apart
   // by form, so that a buffer holds the storage of one form only (not, after circulating,
   // an IMU factor's Jacobian beside a smart factor's Schur blocks), and only as many as one
-  // update relinearizes.
+  // update relinearizes. The Schur-form ones, whose sizes differ as the tracks' lengths do,
+  // are kept by capacity (a best fit in O(log n), takeSpareLinear), with the emptied map
+  // nodes kept for the buffers returned later.
   std::array<std::vector<CachedLinearization>, 3> linear_spare_;
+  using SchurSpares = std::multimap<int, CachedLinearization>;
+  SchurSpares schur_spare_;
+  std::vector<SchurSpares::node_type> schur_spare_nodes_;
   std::vector<char> linear_valid_;                 // by slot
   BayesTree tree_;
   long update_count_ = 0;
