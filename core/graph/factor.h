@@ -103,6 +103,14 @@ class NonlinearFactor {
     noise_ = std::move(noise);
     construction_ = Status::ok();
   }
+  // The same with the noise model re-formed in place by the caller (e.g.
+  // NoiseModel::assignCovariance, keeping its storage): no keys, no construction error, and
+  // the model to re-form.
+  NoiseModel* reinitializeInPlace() {
+    keys_.clear();
+    construction_ = Status::ok();
+    return &noise_;
+  }
 
  private:
   std::vector<Key> keys_;

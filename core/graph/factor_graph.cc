@@ -38,6 +38,13 @@ Status FactorGraph::remove(FactorSlot slot, std::unique_ptr<NonlinearFactor>* re
   return Status::ok();
 }
 
+void FactorGraph::clear() {
+  slots_.clear();
+  free_.clear();
+  reuse_slots_ = true;
+  dead_slots_ = 0;
+}
+
 Status FactorGraph::error(const Values& values, double* total) const {
   double sum = 0.0;
   for (FactorSlot s = 0; s < slots_.size(); ++s) {

@@ -44,6 +44,11 @@ class FactorGraph {
   std::size_t size() const { return slots_.size() - free_.size() - dead_slots_; }
   bool empty() const { return size() == 0; }
 
+  // Destroys every factor and empties the graph as a new one (slot reuse on), keeping the
+  // slot list's storage: a graph refilled every update (a keyframe's new factors) then
+  // allocates nothing for its slots once warm.
+  void clear();
+
   // When false, add() always appends (slot numbers grow; GTSAM's findUnusedFactorSlots off).
   void setReuseSlots(bool reuse) { reuse_slots_ = reuse; }
 

@@ -28,6 +28,13 @@ class LinearizedFactor final : public NonlinearFactor {
       JacobianFactor factor, const Values& linearization_point);
   static Expected<std::unique_ptr<LinearizedFactor>> fromHessian(HessianFactor factor,
                                                                  const Values& linearization_point);
+  // Re-fills this factor in place as fromJacobian / fromHessian would make it from a copy of
+  // `factor` (the same checks and statuses), reusing its storage: the key lists, the linear
+  // factor's matrix (when of the same form and no larger than the largest so far) and x₀'s
+  // nodes. Isam2 re-fills the marginal factors that leave the window this way, so that a
+  // steady-state marginalization allocates nothing. On failure the factor is unchanged.
+  Status assign(const JacobianFactor& factor, const Values& linearization_point);
+  Status assign(const HessianFactor& factor, const Values& linearization_point);
 
   Status error(const Values& values, double* error) const override;
   Status linearize(const Values& values, JacobianFactor* out) const override;
@@ -53,10 +60,13 @@ class LinearizedFactor final : public NonlinearFactor {
  private:
   LinearizedFactor(std::vector<Key> keys, int residual_dim,
                    std::variant<JacobianFactor, HessianFactor> linear, Values x0);
-  // δ = x ⊟ x₀ stacked over the keys.
+  template <class F>
+  Status assignLinear(const F& factor, const Values& linearization_point);
+  // δ = x ⊟ x₀ stacked over the keys, into the head of *delta (grown when too short).
   Status stackedDelta(const Values& values, Eigen::VectorXd* delta) const;
 
   std::variant<JacobianFactor, HessianFactor> linear_;
+  std::vector<int> dims_;  // the tangent dimension of each key
   Values x0_;
 };
 

@@ -10,9 +10,20 @@ bool positiveFinite(double x) { return std::isfinite(x) && x > 0.0; }
 
 // Asymmetry of a square matrix relative to its largest entry (scale-free, so that a matrix
 // of tiny entries is judged like any other).
-double asymmetry(const Eigen::MatrixXd& M) {
+double asymmetry(const Eigen::Ref<const Eigen::MatrixXd>& M) {
   const double scale = M.cwiseAbs().maxCoeff();
   return scale > 0.0 ? (M - M.transpose()).cwiseAbs().maxCoeff() / scale : 0.0;
+}
+
+// fromInformation's checks of a square information matrix.
+Status checkInformation(const Eigen::MatrixXd& information) {
+  if (!information.allFinite()) {
+    return Status(StatusCode::kInvalidArgument, "information matrix has NaN or infinite entries");
+  }
+  if (asymmetry(information) > 1e-9) {
+    return Status(StatusCode::kInvalidArgument, "information matrix is not symmetric");
+  }
+  return Status::ok();
 }
 
 }  // namespace
@@ -111,12 +122,7 @@ Expected<NoiseModel> NoiseModel::fromInformation(const Eigen::MatrixXd& informat
   if (n == 0 || information.cols() != n) {
     return Status(StatusCode::kInvalidArgument, "information matrix must be square and non-empty");
   }
-  if (!information.allFinite()) {
-    return Status(StatusCode::kInvalidArgument, "information matrix has NaN or infinite entries");
-  }
-  if (asymmetry(information) > 1e-9) {
-    return Status(StatusCode::kInvalidArgument, "information matrix is not symmetric");
-  }
+  CANOPY_RETURN_IF_ERROR(checkInformation(information));
   Eigen::LLT<Eigen::MatrixXd> llt(information);
   if (llt.info() != Eigen::Success) {
     return Status(StatusCode::kNotPositiveDefinite, "information matrix is not positive definite");
@@ -127,16 +133,41 @@ Expected<NoiseModel> NoiseModel::fromInformation(const Eigen::MatrixXd& informat
 }
 
 Expected<NoiseModel> NoiseModel::fromCovariance(const Eigen::MatrixXd& covariance) {
+  NoiseModel m(Kind::kGaussian, 0);
+  CANOPY_RETURN_IF_ERROR(m.assignCovariance(covariance));
+  return m;
+}
+
+Status NoiseModel::assignCovariance(const Eigen::Ref<const Eigen::MatrixXd>& covariance) {
   const Eigen::Index n = covariance.rows();
   if (n == 0 || covariance.cols() != n || !covariance.allFinite() || asymmetry(covariance) > 1e-9) {
     return Status(StatusCode::kInvalidArgument,
                   "covariance must be square, finite, symmetric and non-empty");
   }
-  Eigen::LLT<Eigen::MatrixXd> llt(covariance);
-  if (llt.info() != Eigen::Success) {
+  // Σ = LLᵀ, Λ = Σ⁻¹ and Λ = UᵀU (R = U) in the calling thread's buffers, which keep their
+  // storage from one model of this size to the next.
+  struct Scratch {
+    Eigen::LLT<Eigen::MatrixXd> covariance, information;
+    Eigen::MatrixXd inverse;
+  };
+  thread_local Scratch scratch;
+  scratch.covariance.compute(covariance);
+  if (scratch.covariance.info() != Eigen::Success) {
     return Status(StatusCode::kNotPositiveDefinite, "covariance matrix is not positive definite");
   }
-  return fromInformation(llt.solve(Eigen::MatrixXd::Identity(n, n)));
+  scratch.inverse = scratch.covariance.solve(Eigen::MatrixXd::Identity(n, n));
+  CANOPY_RETURN_IF_ERROR(checkInformation(scratch.inverse));
+  scratch.information.compute(scratch.inverse);
+  if (scratch.information.info() != Eigen::Success) {
+    return Status(StatusCode::kNotPositiveDefinite, "information matrix is not positive definite");
+  }
+  kind_ = Kind::kGaussian;
+  dim_ = static_cast<int>(n);
+  inv_sigma_ = 1.0;
+  inv_sigmas_.resize(0);
+  sqrt_info_ = scratch.information.matrixU();  // Λ = L·Lᵀ = Uᵀ·U, so R = U
+  robust_ = RobustLoss();
+  return Status::ok();
 }
 
 Expected<NoiseModel> NoiseModel::fromSqrtInformation(const Eigen::MatrixXd& R) {

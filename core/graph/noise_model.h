@@ -51,6 +51,11 @@ class NoiseModel {
   // From an information matrix Σ⁻¹ (symmetric positive definite).
   static Expected<NoiseModel> fromInformation(const Eigen::MatrixXd& information);
   static Expected<NoiseModel> fromCovariance(const Eigen::MatrixXd& covariance);
+  // Makes this model fromCovariance(covariance) in place (the same arithmetic, so the same
+  // bits), reusing its storage: a pooled factor whose noise is re-formed every keyframe (the
+  // IMU factor's 15x15 preintegrated covariance) allocates nothing once warm. The statuses
+  // of fromCovariance; on failure the model is unchanged.
+  Status assignCovariance(const Eigen::Ref<const Eigen::MatrixXd>& covariance);
   // From an upper-triangular square-root information R (RᵀR = Σ⁻¹) with a positive diagonal.
   static Expected<NoiseModel> fromSqrtInformation(const Eigen::MatrixXd& R);
 

@@ -53,7 +53,8 @@ class Values {
   Values(Values&&) noexcept = default;
   Values& operator=(Values&&) noexcept = default;
 
-  // kAlreadyExists when `key` has a value.
+  // kAlreadyExists when `key` has a value. A new key takes the node of an erased one, as in
+  // insertOrAssign.
   template <class T>
   Status insert(Key key, const T& value);
   // Replaces an existing value of the same type: kNotFound / kWrongType otherwise.
@@ -100,7 +101,9 @@ class Values {
   }
   std::size_t size() const { return values_.size(); }
   bool empty() const { return values_.empty(); }
-  void clear() { values_.clear(); }
+  // Erases every value, keeping the nodes for the next new keys (as erase() does): values
+  // refilled every update (a keyframe's new values) allocate nothing once warm.
+  void clear() { spare_.clear(&values_); }
   void reserve(std::size_t n) { values_.reserve(n); }
 
   // Tangent dimension of the value at `key`; 0 when the key is missing.
@@ -128,11 +131,11 @@ class Values {
 template <class T>
 Status Values::insert(Key key, const T& value) {
   assertStorable<T>();
-  const auto [it, inserted] = values_.try_emplace(key, std::in_place_type<T>, value);
-  if (!inserted) {
+  if (const auto it = values_.find(key); it != values_.end()) {
     return Status(StatusCode::kAlreadyExists,
                   "key " + key.toString() + " already has a value (" + typeName(it->second) + ")");
   }
+  insertOrAssign(key, value);
   return Status::ok();
 }
 

@@ -745,7 +745,12 @@ void Isam2::eraseKeyNodes(Key key) {
 void Isam2::deleteFactor(FactorSlot slot) {
   std::unique_ptr<NonlinearFactor> factor;
   (void)graph_.remove(slot, &factor);
-  if (removed_factor_sink_ && factor != nullptr) removed_factor_sink_(std::move(factor));
+  if (slot < own_marginal_.size() && own_marginal_[slot] != 0) {
+    own_marginal_[slot] = 0;
+    keepMarginal(std::move(factor));
+  } else if (removed_factor_sink_ && factor != nullptr) {
+    removed_factor_sink_(std::move(factor));
+  }
 }
 
 void Isam2::commit(Staged* st, Isam2Result* result) {

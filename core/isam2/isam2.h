@@ -27,6 +27,7 @@
 #include "core/common/thread_pool.h"
 #include "core/graph/factor_graph.h"
 #include "core/graph/key_table.h"
+#include "core/graph/linearized_factor.h"
 #include "core/graph/node_pool.h"
 #include "core/graph/values.h"
 #include "core/isam2/isam2_options.h"
@@ -135,7 +136,9 @@ class Isam2 {
   // Where the factors this solver deletes go (removed slots, the factors on marginalized
   // keys) once the update or marginalization that deletes them has committed (a failed one
   // hands nothing over): e.g. a pool that reuses their storage (SmartStereoFactor::recycle).
-  // Without a sink (the default) they are destroyed.
+  // Without a sink (the default) they are destroyed. The marginal factors the solver made
+  // itself (marginal_factor_slots) are not handed over: it keeps them, and re-fills them
+  // with the next marginals (LinearizedFactor::assign).
   using FactorSink = std::function<void(std::unique_ptr<NonlinearFactor>)>;
   void setRemovedFactorSink(FactorSink sink) { removed_factor_sink_ = std::move(sink); }
 
@@ -184,8 +187,11 @@ class Isam2 {
   void refreshEstimate(const Keys& keys);
   // Dogleg step from newton_ into delta_ (§C.12); returns the radius and trials in *result.
   void doglegStep(Isam2Result* result);
-  // Empties `slot` of graph_ (it holds a factor), its factor to removed_factor_sink_.
+  // Empties `slot` of graph_ (it holds a factor), its factor to removed_factor_sink_ (one of
+  // the solver's marginal factors to spare_marginals_).
   void deleteFactor(FactorSlot slot);
+  // A deleted marginal factor of this solver into spare_marginals_ (destroyed when full).
+  void keepMarginal(std::unique_ptr<NonlinearFactor> factor);
   // The slot list of `key` in the variable index, a new (empty) one when the key had none.
   std::vector<FactorSlot>& indexedSlots(Key key);
   // Drops `key` from δ, the Gauss-Newton step and the variable index, keeping their nodes.
@@ -257,6 +263,12 @@ class Isam2 {
   std::unique_ptr<Staged> staged_;    // update()'s, empty between updates
   std::unique_ptr<ThreadPool> pool_;  // with options_.threads > 1
   FactorSink removed_factor_sink_;
+  // By slot: whether the slot holds a marginal factor this solver made. The deleted ones
+  // wait in spare_marginals_ (at most kSpareMarginals) for stageMarginalization to re-fill
+  // them: a sliding window deletes the marginal of one update in the next.
+  std::vector<char> own_marginal_;
+  static constexpr std::size_t kSpareMarginals = 4;
+  std::vector<std::unique_ptr<LinearizedFactor>> spare_marginals_;
 };
 
 }  // namespace canopy

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <memory>
 #include <string>
+#include <type_traits>
 #include <unordered_map>
 #include <unordered_set>
 #include <utility>
@@ -15,6 +16,50 @@
 #include "core/isam2/linearize_for.h"
 
 namespace canopy {
+namespace {
+
+// The marginal `m` a pruned subtree passed up, as a LinearizedFactor at θ into *out: a spare
+// factor re-filled in place when there is one (it goes back to *spare if that fails), else
+// a new one.
+template <class M>
+Status marginalFactor(const M& m, const Values& theta,
+                      std::vector<std::unique_ptr<LinearizedFactor>>* spare,
+                      std::unique_ptr<LinearizedFactor>* out) {
+  if constexpr (std::is_same_v<M, std::monostate>) {
+    return Status(StatusCode::kFailedPrecondition, "the clique passed up no marginal");
+  } else {
+    if (!spare->empty()) {
+      std::unique_ptr<LinearizedFactor> f = std::move(spare->back());
+      spare->pop_back();
+      const Status st = f->assign(m, theta);
+      if (!st.isOk()) {
+        spare->push_back(std::move(f));
+        return st;
+      }
+      *out = std::move(f);
+      return Status::ok();
+    }
+    Expected<std::unique_ptr<LinearizedFactor>> made = [&] {
+      if constexpr (std::is_same_v<M, HessianFactor>) {
+        return LinearizedFactor::fromHessian(m, theta);
+      } else {
+        return LinearizedFactor::fromJacobian(m, theta);
+      }
+    }();
+    if (!made.isOk()) return made.status();
+    *out = std::move(made).value();
+    return Status::ok();
+  }
+}
+
+}  // namespace
+
+void Isam2::keepMarginal(std::unique_ptr<NonlinearFactor> factor) {
+  if (spare_marginals_.size() >= kSpareMarginals) return;
+  if (spare_marginals_.capacity() == 0) spare_marginals_.reserve(kSpareMarginals);
+  // A slot of own_marginal_ holds a LinearizedFactor this solver made (commitMarginalization).
+  spare_marginals_.emplace_back(static_cast<LinearizedFactor*>(factor.release()));
+}
 
 bool Isam2::findLeafSubtrees(const std::vector<Key>& keys, const KeyTable& key_set,
                              std::vector<Clique*>* roots,
@@ -205,22 +250,17 @@ Status Isam2::stageMarginalization(Staged* st) {
     if (p.fresh < 0 && p.kept == nullptr) continue;  // a whole tree of marginalized keys
     const Clique& c = cliqueOf(r);
     auto where = [&] { return "the marginal of the subtree of " + c.frontal(0).toString(); };
-    Expected<std::unique_ptr<LinearizedFactor>> f =
-        std::holds_alternative<HessianFactor>(c.marginal)
-            ? LinearizedFactor::fromHessian(std::get<HessianFactor>(c.marginal), theta_)
-        : std::holds_alternative<JacobianFactor>(c.marginal)
-            ? LinearizedFactor::fromJacobian(std::get<JacobianFactor>(c.marginal), theta_)
-            : Expected<std::unique_ptr<LinearizedFactor>>(
-                  Status(StatusCode::kFailedPrecondition, "the clique passed up no marginal"));
-    if (!f.isOk()) {
-      return Status(f.status().code(), where() + ": " + f.status().message());
-    }
+    std::unique_ptr<LinearizedFactor> f;
+    const Status made = std::visit(
+        [&](const auto& m) { return marginalFactor(m, theta_, &spare_marginals_, &f); },
+        c.marginal);
+    if (!made.isOk()) return Status(made.code(), where() + ": " + made.message());
     // Into a spare buffer (recycleLinear takes it back whether or not the update commits).
-    st->marginal_linear.push_back(takeSpareLinear(*f.value()));
-    const Status ls = detail::linearizeFor(*f.value(), theta_, nullptr, options_.factorization,
+    st->marginal_linear.push_back(takeSpareLinear(*f));
+    const Status ls = detail::linearizeFor(*f, theta_, nullptr, options_.factorization,
                                            &st->marginal_linear.back());
     if (!ls.isOk()) return Status(ls.code(), where() + " does not linearize: " + ls.message());
-    st->marginals.push_back(std::move(f).value());
+    st->marginals.push_back(std::move(f));
   }
   if (options_.marginalization_fault) {
     CANOPY_RETURN_IF_ERROR(options_.marginalization_fault(st->marg));
@@ -271,6 +311,8 @@ void Isam2::commitMarginalization(Staged* st, const std::vector<Clique*>& fresh,
       linear_cache_.resize(s + 1);
       linear_valid_.resize(s + 1, 0);
     }
+    if (own_marginal_.size() <= s) own_marginal_.resize(s + 1, 0);
+    own_marginal_[s] = 1;
     // Swapped: the slot's previous buffer goes back to the spare buffers (recycleLinear).
     std::swap(linear_cache_[s], st->marginal_linear[i]);
     linear_valid_[s] = 1;

@@ -63,12 +63,12 @@ void FixedLagResult::clear() {
 
 std::vector<Key> FixedLagSmoother::keysLeaving(const KeyTimestamps& new_timestamps) const {
   std::vector<Key> keys;
-  collectLeaving(new_timestamps, &keys);
+  keysLeaving(new_timestamps, &keys);
   return keys;
 }
 
-void FixedLagSmoother::collectLeaving(const KeyTimestamps& new_timestamps,
-                                      std::vector<Key>* keys_out) const {
+void FixedLagSmoother::keysLeaving(const KeyTimestamps& new_timestamps,
+                                   std::vector<Key>* keys_out) const {
   std::int64_t latest = latest_;
   for (const auto& [key, t] : new_timestamps) latest = std::max(latest, t);
   std::vector<Key>& keys = *keys_out;
@@ -164,7 +164,7 @@ Status FixedLagSmoother::update(FactorGraph&& new_factors, const Values& new_val
   std::int64_t latest = latest_;
   for (const auto& [key, t] : timestamps) latest = std::max(latest, t);
   std::vector<Key>& leaving = leaving_;
-  collectLeaving(timestamps, &leaving);
+  keysLeaving(timestamps, &leaving);
   std::vector<std::pair<Key, std::optional<std::int64_t>>>& undo = undo_;
   undo.clear();
   for (const auto& [key, t] : timestamps) {

@@ -106,6 +106,8 @@ class FixedLagSmoother {
   // and the new timestamps; sorted. The smoother's one window rule, for callers that
   // prepare for it (e.g. a back end that stops extending factors on leaving keys).
   std::vector<Key> keysLeaving(const KeyTimestamps& new_timestamps) const;
+  // The same into *keys (cleared first, its storage reused).
+  void keysLeaving(const KeyTimestamps& new_timestamps, std::vector<Key>* keys) const;
 
   std::int64_t lag() const { return options_.lag_ns; }
   void setLag(std::int64_t lag_ns) { options_.lag_ns = lag_ns; }
@@ -143,8 +145,6 @@ class FixedLagSmoother {
 
  private:
   Status validate(const Values& new_values, const KeyTimestamps& timestamps) const;
-  // keysLeaving's rule, into *keys (cleared first).
-  void collectLeaving(const KeyTimestamps& new_timestamps, std::vector<Key>* keys) const;
   // timestamps_ and by_time_ together.
   void setTimestamp(Key key, std::int64_t t);
   void eraseTimestamp(Key key);

@@ -38,6 +38,26 @@ TEST(FactorGraph, EmptyGraph) {
   EXPECT_EQ(total, 0.0);
 }
 
+// clear() leaves a graph like a new one (slots from 0 again, reuse on) whatever its state:
+// factors removed, reuse off.
+TEST(FactorGraph, ClearIsANewGraph) {
+  FactorGraph graph;
+  for (int i = 0; i < 4; ++i) graph.add(prior(Key('x', i)));
+  ASSERT_TRUE(graph.remove(1).isOk());
+  graph.setReuseSlots(false);
+  ASSERT_TRUE(graph.remove(2).isOk());
+  graph.clear();
+  EXPECT_TRUE(graph.empty());
+  EXPECT_EQ(graph.size(), 0u);
+  EXPECT_EQ(graph.numSlots(), 0u);
+  EXPECT_EQ(graph.at(0), nullptr);
+  EXPECT_EQ(graph.add(prior(Key('y', 0))), 0u);
+  EXPECT_EQ(graph.add(prior(Key('y', 1))), 1u);
+  ASSERT_TRUE(graph.remove(0).isOk());
+  EXPECT_EQ(graph.add(prior(Key('y', 2))), 0u);  // reuse is on again
+  EXPECT_EQ(graph.size(), 2u);
+}
+
 TEST(FactorGraph, AddGivesConsecutiveStableSlots) {
   FactorGraph graph;
   std::vector<const NonlinearFactor*> raw;

@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Cholesky>
+
 #include <cmath>
 #include <limits>
 #include <random>
@@ -136,6 +138,34 @@ TEST(NoiseModel, FromCovariance) {
     EXPECT_TRUE(matNear(R.transpose() * R * cov, Eigen::MatrixXd::Identity(n, n), 1e-11));
     expectConsistentModel(*m, cov.inverse(), rng);
   }
+}
+
+// assignCovariance re-forms a model in place (the storage of a pooled IMU factor's noise):
+// bit for bit the model of the original formula (R = chol(Σ⁻¹), Σ⁻¹ from the Cholesky factor
+// of Σ), whatever the model held before, and a bad covariance leaves it unchanged.
+TEST(NoiseModel, AssignCovarianceInPlaceIsTheFreshModel) {
+  std::mt19937 rng(11);
+  NoiseModel m = NoiseModel::isotropic(3, 0.5).value();
+  for (int n : {15, 6, 15}) {
+    const Eigen::MatrixXd cov = test::randomSpd(rng, n, 1e-3, 10.0);
+    ASSERT_TRUE(m.assignCovariance(cov).isOk());
+    const Eigen::MatrixXd info = cov.llt().solve(Eigen::MatrixXd::Identity(n, n));
+    const Eigen::MatrixXd R = info.llt().matrixU();
+    EXPECT_EQ(m.kind(), NoiseModel::Kind::kGaussian);
+    EXPECT_EQ(m.dim(), n);
+    EXPECT_FALSE(m.isRobust());
+    EXPECT_EQ(m.sqrtInformation(), R);  // exactly
+    EXPECT_EQ(NoiseModel::fromCovariance(cov).value().sqrtInformation(), R);
+  }
+  const Eigen::MatrixXd before = m.sqrtInformation();
+  Eigen::MatrixXd indefinite = Eigen::MatrixXd::Identity(15, 15);
+  indefinite(3, 3) = -1.0;
+  EXPECT_EQ(m.assignCovariance(indefinite).code(), StatusCode::kNotPositiveDefinite);
+  Eigen::MatrixXd asymmetric = Eigen::MatrixXd::Identity(15, 15);
+  asymmetric(0, 1) = 0.5;
+  EXPECT_EQ(m.assignCovariance(asymmetric).code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(m.dim(), 15);
+  EXPECT_EQ(m.sqrtInformation(), before);
 }
 
 TEST(NoiseModel, FromCovarianceOfRealisticMagnitudes) {

@@ -320,6 +320,47 @@ TEST(CombinedImuFactor, NoiseIsThePreintegratedCovarianceAndLinearizeWhitens) {
   EXPECT_NEAR(error, 0.5 * r.dot(info * r), 1e-8 * error);
 }
 
+// A factor recycle() took back is re-filled by the next create() (the same object), and is
+// then the factor a new one would be: the same keys, noise and linearization, bit for bit.
+// Other factors are not pooled.
+TEST(CombinedImuFactor, RecycledFactorIsReusedAndEqualsANewOne) {
+  std::mt19937 rng(37);
+  while (CombinedImuFactor::pooledFactors() > 0) {  // an empty pool (this thread's)
+    (void)CombinedImuFactor::create(X(0), V(0), B(0), X(1), V(1), B(1),
+                                    randomPreintegration(rng, ImuPreintegrator::Mode::kCombined));
+  }
+  const ImuPreintegrator first = randomPreintegration(rng, ImuPreintegrator::Mode::kCombined);
+  const ImuPreintegrator second = randomPreintegration(rng, ImuPreintegrator::Mode::kCombined);
+  auto old = CombinedImuFactor::create(X(0), V(0), B(0), X(1), V(1), B(1), first);
+  ASSERT_TRUE(old.isOk());
+  const NonlinearFactor* address = old->get();
+  CombinedImuFactor::recycle(std::move(old).value());
+  CombinedImuFactor::recycle(BiasBetweenFactor::create(B(0), B(1), testParams(), 0.1).value());
+  EXPECT_EQ(CombinedImuFactor::pooledFactors(), 1);
+  auto reused = CombinedImuFactor::create(X(5), V(5), B(5), X(6), V(6), B(6), second);
+  ASSERT_TRUE(reused.isOk());
+  EXPECT_EQ(reused->get(), address);
+  EXPECT_EQ(CombinedImuFactor::pooledFactors(), 0);
+  const CombinedImuFactor fresh(X(5), V(5), B(5), X(6), V(6), B(6), second,
+                                NoiseModel::fromCovariance(second.covariance()).value());
+  const CombinedImuFactor& f = **reused;
+  EXPECT_EQ(f.keys(), fresh.keys());
+  EXPECT_TRUE(f.construction().isOk());
+  EXPECT_EQ(f.noiseModel().sqrtInformation(), fresh.noiseModel().sqrtInformation());
+  const States s = randomStates(rng);
+  Values values;
+  ASSERT_TRUE(values.insert(X(5), s.T_i).isOk());
+  ASSERT_TRUE(values.insert(V(5), s.v_i).isOk());
+  ASSERT_TRUE(values.insert(B(5), s.b_i).isOk());
+  ASSERT_TRUE(values.insert(X(6), s.T_j).isOk());
+  ASSERT_TRUE(values.insert(V(6), s.v_j).isOk());
+  ASSERT_TRUE(values.insert(B(6), s.b_j).isOk());
+  JacobianFactor a, b;
+  ASSERT_TRUE(f.linearize(values, &a).isOk());
+  ASSERT_TRUE(fresh.linearize(values, &b).isOk());
+  EXPECT_EQ(a.matrix(), b.matrix());
+}
+
 TEST(ImuFactors, CreateRejectsTheWrongModeAndEmptyPreintegration) {
   const ImuParams params = testParams();
   ImuPreintegrator combined(params),

@@ -9,11 +9,15 @@
 // marginals (grow-only storage, core/linear/grow_matrix.h), the linearization buffers, the
 // hash nodes of the window's keys (θ, the estimate, δ, the variable index, the key map, the
 // timestamps and marginal bookkeeping: core/graph/node_pool.h) and the result allocate
-// nothing. What still allocates, 15.6 per update (10.7 of them operator new) under every
-// policy: the marginal factor of the leaving key, a new LinearizedFactor with its key lists,
-// its copy of the clique's Hessian and its linearization point (a Values with a node per
-// key). The bound, 16 per update, holds that; before this work the same updates made 74-75
-// operator new calls alone (and 179 before the earlier sessions).
+// nothing, and so does the marginal factor of the leaving key: Isam2 keeps the marginal
+// factors that leave with the window and re-fills them in place (LinearizedFactor::assign:
+// key lists, Hessian and linearization point in their old storage). What still allocates,
+// 3.5 per update (2.7 of them operator new) under every policy, is not itemized yet
+// (heaptrack cannot see this executable, which links its own allocation counter). The
+// bound, 4 per update, holds that; before the
+// marginal factors were re-filled it was 16 (15.6 measured: a new LinearizedFactor each
+// update), before this work the same updates made 74-75 operator new calls alone (and 179
+// before the earlier sessions).
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -46,7 +50,7 @@ void countSteadyStateAllocations(MarginalLinearization policy) {
   const NoiseModel odo = NoiseModel::isotropic(6, 0.01).value();
   const NoiseModel loop = NoiseModel::isotropic(6, 0.05).value();
   std::vector<Pose3> truth;
-  constexpr long kBoundPerUpdate = 16;
+  constexpr long kBoundPerUpdate = 4;
   int updates = 0;
   test::beginSpan();
   test::endSpan();  // cleared; resumed around each steady update
@@ -98,7 +102,7 @@ void countSteadyStateAllocations(MarginalLinearization policy) {
               static_cast<double>(counted.operator_new_calls) / updates);
 }
 
-TEST(FixedLagAllocation, SteadyStateUpdateAllocatesOnlyItsMarginalFactor) {
+TEST(FixedLagAllocation, SteadyStateUpdateAllocatesAlmostNothing) {
   CANOPY_SKIP_WITHOUT_ALLOCATION_COUNTER();
   for (MarginalLinearization policy : {MarginalLinearization::kFrozen,
                                        MarginalLinearization::kFree, MarginalLinearization::kFej}) {

@@ -144,7 +144,8 @@ TEST(FixedLagTransaction, FailedMarginalizationChangesNothing) {
 
 // The factors an update deletes (removed slots, the factors on marginalized keys) reach the
 // removed-factor sink (Isam2::setRemovedFactorSink) when, and only when, the update commits:
-// each step hands over exactly the factors that left the graph, and a failed update none.
+// each step hands over exactly the factors that left the graph, and a failed update none;
+// the solver's own marginal factors are the exception (it keeps them to re-fill).
 TEST(FixedLagTransaction, DeletedFactorsReachTheSinkOnlyWhenCommitted) {
   bool fail = false;
   FixedLagSmoother smoother = makeSmoother(&fail);
@@ -158,7 +159,8 @@ TEST(FixedLagTransaction, DeletedFactorsReachTheSinkOnlyWhenCommitted) {
     }
     return factors;
   };
-  int removed = 0, marginalized = 0;
+  int removed = 0, marginalized = 0, own_deleted = 0;
+  std::set<const NonlinearFactor*> own;  // the live marginal factors the solver made
   for (int k = 0; k < 12; ++k) {
     std::vector<FactorSlot> remove;
     if (k == 8) remove.push_back(smoother.isam2().factorsOf(x(k - 1)).back());  // a cross factor
@@ -175,8 +177,14 @@ TEST(FixedLagTransaction, DeletedFactorsReachTheSinkOnlyWhenCommitted) {
     const std::set<const NonlinearFactor*> after = live();
     std::set<const NonlinearFactor*> gone;
     for (const NonlinearFactor* f : before) {
-      if (after.count(f) == 0) gone.insert(f);
+      if (after.count(f) > 0) continue;
+      if (own.erase(f) > 0) {
+        ++own_deleted;  // kept by the solver, not handed over
+      } else {
+        gone.insert(f);
+      }
     }
+    for (FactorSlot s : r.marginal_factor_slots) own.insert(smoother.factors().at(s));
     std::set<const NonlinearFactor*> handed;
     for (const auto& f : sunk) handed.insert(f.get());
     EXPECT_EQ(handed.size(), sunk.size());
@@ -187,6 +195,7 @@ TEST(FixedLagTransaction, DeletedFactorsReachTheSinkOnlyWhenCommitted) {
   }
   EXPECT_EQ(removed, 1);
   EXPECT_GE(marginalized, 4);  // the steps above deleted factors by marginalization too
+  EXPECT_GE(own_deleted, 2);   // and marginal factors of earlier steps
 }
 
 TEST(FixedLagTransaction, Isam2MarginalizeLeavesUndoesItsReelimination) {

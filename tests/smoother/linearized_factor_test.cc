@@ -99,6 +99,61 @@ TEST(LinearizedFactor, HessianFormIsTheFirstOrderModelAlsoWhenRankDeficient) {
   }
 }
 
+// assign() re-fills a factor in place (Isam2's spare marginal factors): afterwards it is the
+// factor fromJacobian / fromHessian makes, bit for bit in what it evaluates, whatever it held
+// before (another form, other keys); a bad input leaves it as it was.
+TEST(LinearizedFactor, AssignIsTheNewFactor) {
+  std::mt19937 rng(13);
+  const Values x0 = point(rng);
+  Values other = x0;
+  const Key c('c', 2);
+  ASSERT_TRUE(other.insert(c, Eigen::Vector3d(0.1, 0.2, 0.3)).isOk());
+  JacobianFactor jc;
+  jc.reset({c}, {3}, 3);
+  jc.matrix() = randomMatrix(rng, 3, 4);
+  auto f = LinearizedFactor::fromJacobian(jc, other);
+  ASSERT_TRUE(f.isOk());
+  const Values x = moved(x0, randomVectorX(rng, 9, 0.3));
+  auto expectSame = [&](const LinearizedFactor& fresh, const LinearizedFactor& filled) {
+    EXPECT_EQ(filled.keys(), fresh.keys());
+    EXPECT_EQ(filled.isHessian(), fresh.isHessian());
+    EXPECT_EQ(filled.noiseModel().dim(), fresh.noiseModel().dim());
+    EXPECT_EQ(filled.linearizationPoint().size(), fresh.linearizationPoint().size());
+    double e0 = 0.0, e1 = 0.0;
+    ASSERT_TRUE(fresh.error(x, &e0).isOk());
+    ASSERT_TRUE(filled.error(x, &e1).isOk());
+    EXPECT_EQ(e1, e0);
+    HessianFactor h0, h1;
+    ASSERT_TRUE(fresh.linearizeHessian(x, &h0).isOk());
+    ASSERT_TRUE(filled.linearizeHessian(x, &h1).isOk());
+    EXPECT_EQ(h1.keys(), h0.keys());
+    EXPECT_EQ(Eigen::MatrixXd(h1.augmentedInformation()),
+              Eigen::MatrixXd(h0.augmentedInformation()));
+    JacobianFactor j0, j1;
+    ASSERT_TRUE(fresh.linearize(x, &j0).isOk());
+    ASSERT_TRUE(filled.linearize(x, &j1).isOk());
+    EXPECT_EQ(j1.matrix(), j0.matrix());
+  };
+  // Hessian into the Jacobian factor on c, then a larger Jacobian, then a Hessian again.
+  const HessianFactor h(randomJacobian(rng, 12));
+  ASSERT_TRUE((*f)->assign(h, x0).isOk());
+  expectSame(*LinearizedFactor::fromHessian(h, x0).value(), **f);
+  const JacobianFactor j = randomJacobian(rng, 8);
+  ASSERT_TRUE((*f)->assign(j, x0).isOk());
+  expectSame(*LinearizedFactor::fromJacobian(j, x0).value(), **f);
+  const HessianFactor h2(randomJacobian(rng, 4));
+  ASSERT_TRUE((*f)->assign(h2, x0).isOk());
+  expectSame(*LinearizedFactor::fromHessian(h2, x0).value(), **f);
+  // Refused: a key without a point, a non-finite factor. Nothing changes.
+  Values missing = x0;
+  missing.erase(p);
+  EXPECT_EQ((*f)->assign(h, missing).code(), StatusCode::kInvalidArgument);
+  JacobianFactor nan = randomJacobian(rng, 3);
+  nan.matrix()(1, 1) = std::nan("");
+  EXPECT_EQ((*f)->assign(nan, x0).code(), StatusCode::kInvalidArgument);
+  expectSame(*LinearizedFactor::fromHessian(h2, x0).value(), **f);
+}
+
 TEST(LinearizedFactor, BadInputIsAStatus) {
   std::mt19937 rng(9);
   const Values x0 = point(rng);

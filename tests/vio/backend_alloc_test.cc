@@ -3,22 +3,24 @@
 // at most 40 frames, as canopy_bench_vio's default), driven in memory. Only Backend::addImu
 // and Backend::addFrame are counted (tests/support/allocation_counter.h), from the 50th
 // keyframe output on; the frames are built before. The figure is canopy_bench_vio's
-// vio_allocations.per_keyframe_steady on a shorter run (`--duration 30`; 53 over the bench's
+// vio_allocations.per_keyframe_steady on a shorter run (`--duration 30`; 23.8 over the bench's
 // default 100 s, where the warm-up weighs less).
 //
 // What still allocates (heaptrack of canopy_euroc_replay on 30 s and 90 s of the same
-// simulation, per keyframe of the difference): the marginal factor that each update makes
-// for the leaving keyframe (~20: its LinearizedFactor, key lists, Hessian copy and
-// linearization point), CombinedImuFactor::create (~7: the factor and its NoiseModel's
-// dynamic matrices), the keyframe's FactorGraph, moved into the smoother, growing its slot
-// vector anew (~5), pooled smart factors whose storage grows for a longer track (~4), Values
-// inserts of X/V/B (3), Isam2's marginalization staging (~3), linearization buffers that grow
-// by one view (~2), new tracks' pending observations (~2). The bound, 100 per keyframe, holds
-// that (84 measured): 259 before the smoother's storage was reused (grow-only matrices, map
-// nodes kept for new keys, a caller-owned FixedLagResult), 405 before the reused Plan, track
-// / slot / timestamp nodes (NodePool), frame and output rings (RingQueue), the larger
-// smart-factor pool and the recycling of factors that do not triangulate; 505 before the
-// smart-factor pool itself.
+// simulation, per keyframe of the difference): smart factors made new when the pool runs
+// dry as the number of live tracks reaches a new peak (~7: the factor and its view storage),
+// Schur linearization buffers that grow by one view (~5), new tracks' nodes and pending
+// observations (~3), recycled cliques' marginals whose keys outgrow their storage (~4, in
+// the clique elimination). No longer: the leaving keyframe's marginal factor (~20; Isam2
+// re-fills the marginal factors that leave the window, LinearizedFactor::assign), the IMU
+// factor and its noise model (~7; CombinedImuFactor::recycle / create, NoiseModel::
+// assignCovariance), the keyframe's FactorGraph slots (~5; FactorGraph::clear), the X/V/B
+// Values nodes (3; Values::clear keeps them) and the leaving keys' list (~3). The bound, 60
+// per keyframe, holds that (54.1 measured; 100 before, 84 measured): 259 before the
+// smoother's storage was reused (grow-only matrices, map nodes kept for new keys, a
+// caller-owned FixedLagResult), 405 before the reused Plan, track / slot / timestamp nodes
+// (NodePool), frame and output rings (RingQueue), the larger smart-factor pool and the
+// recycling of factors that do not triangulate; 505 before the smart-factor pool itself.
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -35,7 +37,7 @@ TEST(BackendAllocation, SteadyStateKeyframeAllocatesLessThanTheBound) {
   CANOPY_SKIP_WITHOUT_ALLOCATION_COUNTER();
   constexpr double kDurationS = 30.0;
   constexpr int kWarmup = 50;
-  constexpr double kBoundPerKeyframe = 100.0;
+  constexpr double kBoundPerKeyframe = 60.0;
   datasets::SimulatorConfig config;
   datasets::Simulator sim =
       datasets::Simulator::create(

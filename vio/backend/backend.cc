@@ -115,7 +115,15 @@ Backend::Backend(const BackendParams& params, const ImuParams& imu, const Stereo
 
 void Backend::newSmoother() {
   smoother_ = std::make_unique<FixedLagSmoother>(smoother_options_);
-  smoother_->setRemovedFactorSink(&SmartStereoFactor::recycle);
+  // The factors the smoother deletes: smart and IMU factors back to their pools, whose
+  // storage the next keyframe's create() reuses; anything else is destroyed.
+  smoother_->setRemovedFactorSink([](std::unique_ptr<NonlinearFactor> f) {
+    if (dynamic_cast<const CombinedImuFactor*>(f.get()) != nullptr) {
+      CombinedImuFactor::recycle(std::move(f));
+    } else {
+      SmartStereoFactor::recycle(std::move(f));
+    }
+  });
 }
 
 Status Backend::initialize(std::int64_t t_ns, const NavState& state, const ImuBias& bias) {
@@ -469,7 +477,7 @@ void Backend::addZeroMotion(std::uint64_t k, FactorGraph* graph) const {
 }
 
 void Backend::Plan::clear() {
-  graph = FactorGraph();
+  graph.clear();
   values.clear();
   timestamp_nodes.clear(&timestamps);
   added.clear();
@@ -513,7 +521,8 @@ Status Backend::plan(const StereoFrame& frame, bool recovery, Plan* p) const {
   // marginalized key and keeps its information, linearized at the current estimate, in the
   // marginal), and its track continues as a new factor. The smoother's own rule says which
   // keys leave; a factor's oldest pose is its first key.
-  const std::vector<Key> leaving = smoother_->keysLeaving(p->timestamps);
+  smoother_->keysLeaving(p->timestamps, &p->leaving);
+  const std::vector<Key>& leaving = p->leaving;
   auto leaves = [&](Key key) { return std::binary_search(leaving.begin(), leaving.end(), key); };
 
   // The smoother's estimate of the window (not copied), and the prediction of X(k).

@@ -302,7 +302,7 @@ class Backend {
   // steady-state keyframe allocates nothing here; the variable-length parts of its entries
   // (observations, poses) are ranges of two flat arrays for the same reason.
   struct Plan {
-    FactorGraph graph;  // moved into the smoother by the update
+    FactorGraph graph;  // drained by the smoother's update (clear() keeps its slot storage)
     Values values;
     KeyTimestamps timestamps;
     std::vector<Added> added;
@@ -334,6 +334,7 @@ class Backend {
     // assigned before).
     std::vector<StereoObservation> candidate;
     Values triangulation_poses;
+    std::vector<Key> leaving;  // FixedLagSmoother::keysLeaving for this keyframe
     // Nodes of `timestamps` from earlier keyframes, reused by stamp().
     NodePool<KeyTimestamps> timestamp_nodes = NodePool<KeyTimestamps>(kSpareNodes);
 

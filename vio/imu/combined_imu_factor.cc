@@ -15,14 +15,43 @@ Expected<std::unique_ptr<CombinedImuFactor>> CombinedImuFactor::create(
                                                        x_j.toString() +
                                                        ": no IMU samples were integrated");
   }
-  Expected<NoiseModel> noise = NoiseModel::fromCovariance(pim.covariance());
-  if (!noise.isOk()) {
-    return Status(noise.status().code(), "CombinedImuFactor " + x_i.toString() + " -> " +
-                                             x_j.toString() + ": " + noise.status().message());
+  auto noiseError = [&](const Status& st) {
+    return Status(st.code(), "CombinedImuFactor " + x_i.toString() + " -> " + x_j.toString() +
+                                 ": " + st.message());
+  };
+  std::vector<std::unique_ptr<CombinedImuFactor>>& pooled = pool();
+  if (!pooled.empty()) {
+    // Re-filled as the constructor fills a new one; on failure it stays in the pool.
+    CombinedImuFactor& f = *pooled.back();
+    const Status st = f.reinitializeInPlace()->assignCovariance(pim.covariance());
+    if (!st.isOk()) return noiseError(st);
+    for (Key k : {x_i, v_i, b_i, x_j, v_j, b_j}) f.appendKey(k);
+    f.pim_ = pim;
+    std::unique_ptr<CombinedImuFactor> taken = std::move(pooled.back());
+    pooled.pop_back();
+    return taken;
   }
+  Expected<NoiseModel> noise = NoiseModel::fromCovariance(pim.covariance());
+  if (!noise.isOk()) return noiseError(noise.status());
   return std::make_unique<CombinedImuFactor>(x_i, v_i, b_i, x_j, v_j, b_j, pim,
                                              std::move(noise).value());
 }
+
+std::vector<std::unique_ptr<CombinedImuFactor>>& CombinedImuFactor::pool() {
+  thread_local std::vector<std::unique_ptr<CombinedImuFactor>> pooled;
+  return pooled;
+}
+
+void CombinedImuFactor::recycle(std::unique_ptr<NonlinearFactor> factor) {
+  auto* imu = dynamic_cast<CombinedImuFactor*>(factor.get());
+  std::vector<std::unique_ptr<CombinedImuFactor>>& pooled = pool();
+  if (imu == nullptr || pooled.size() >= static_cast<std::size_t>(kPoolCapacity)) return;
+  if (pooled.capacity() == 0) pooled.reserve(kPoolCapacity);
+  factor.release();
+  pooled.emplace_back(imu);
+}
+
+int CombinedImuFactor::pooledFactors() { return static_cast<int>(pool().size()); }
 
 CombinedImuFactor::CombinedImuFactor(Key x_i, Key v_i, Key b_i, Key x_j, Key v_j, Key b_j,
                                      const ImuPreintegrator& pim, NoiseModel noise)

@@ -10,6 +10,7 @@
 #pragma once
 
 #include <memory>
+#include <vector>
 
 #include "core/common/expected.h"
 #include "core/graph/fixed_size_factor.h"
@@ -30,6 +31,8 @@ class CombinedImuFactor : public FixedSizeFactor<CombinedImuFactor, 15, Pose3, E
 
   // With the preintegrated covariance as noise. kFailedPrecondition when `pim` is not in
   // Mode::kCombined or holds no samples; kNotPositiveDefinite from the noise model otherwise.
+  // A factor recycle() took back is re-filled in place (its keys' and noise model's storage
+  // kept) before a new one is allocated.
   static Expected<std::unique_ptr<CombinedImuFactor>> create(Key x_i, Key v_i, Key b_i, Key x_j,
                                                              Key v_j, Key b_j,
                                                              const ImuPreintegrator& pim);
@@ -44,7 +47,16 @@ class CombinedImuFactor : public FixedSizeFactor<CombinedImuFactor, 15, Pose3, E
 
   const ImuPreintegrator& preintegrated() const { return pim_; }
 
+  // Takes back a factor a solver deleted (Isam2::setRemovedFactorSink) into a small pool of
+  // the calling thread for create(); anything else (or beyond the pool's capacity) is
+  // destroyed. A sliding window deletes one IMU factor per keyframe and creates one.
+  static void recycle(std::unique_ptr<NonlinearFactor> factor);
+  // Factors in the calling thread's pool (for tests).
+  static int pooledFactors();
+
  private:
+  static constexpr int kPoolCapacity = 4;
+  static std::vector<std::unique_ptr<CombinedImuFactor>>& pool();
   ImuPreintegrator pim_;
 };
 
