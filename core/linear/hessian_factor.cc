@@ -5,12 +5,14 @@
 #include <cmath>
 
 #include "core/common/check.h"
+#include "core/common/grow_capacity.h"
 
 namespace canopy {
 
 void HessianFactor::setKeys(const std::vector<Key>& keys, const std::vector<int>& dims) {
   CANOPY_CHECK(keys.size() == dims.size()) << keys.size() << " keys but " << dims.size() << " dims";
-  keys_ = keys;
+  assignGrowing(keys, &keys_);  // headroom: a recycled clique's marginal often grows a little
+  offsets_.reserve(grownSize(offsets_.capacity(), keys.size() + 1));
   offsets_.resize(keys.size() + 1);
   offsets_[0] = 0;
   for (std::size_t i = 0; i < dims.size(); ++i) offsets_[i + 1] = offsets_[i] + dims[i];

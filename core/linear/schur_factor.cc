@@ -3,13 +3,15 @@
 #include <algorithm>
 
 #include "core/common/check.h"
+#include "core/common/grow_capacity.h"
 
 namespace canopy {
 
 void SchurFactor::reset(const std::vector<Key>& keys, const std::vector<int>& dims) {
   CANOPY_CHECK(keys.size() == dims.size()) << keys.size() << " keys but " << dims.size() << " dims";
-  keys_ = keys;
-  dims_ = dims;
+  assignGrowing(keys, &keys_);
+  assignGrowing(dims, &dims_);
+  offsets_.reserve(grownSize(offsets_.capacity(), keys.size() + 1));
   offsets_.resize(keys.size() + 1);
   offsets_[0] = 0;
   int max_dim = 0;
@@ -17,11 +19,12 @@ void SchurFactor::reset(const std::vector<Key>& keys, const std::vector<int>& di
     offsets_[i + 1] = offsets_[i] + dims[i];
     max_dim = std::max(max_dim, dims[i]);
   }
-  if (D_.rows() < cols() || D_.cols() < max_dim) {
-    D_.resize(std::max<Eigen::Index>(D_.rows(), cols()), std::max<Eigen::Index>(D_.cols(), max_dim));
+  const Eigen::Index n = cols();
+  if (D_.rows() < n || D_.cols() < max_dim) {
+    D_.resize(grownSize(D_.rows(), n), std::max<Eigen::Index>(D_.cols(), max_dim));
   }
-  if (d_.size() < cols()) d_.resize(cols());
-  if (U_.rows() < cols() + 1) U_.resize(cols() + 1, kRank);
+  if (d_.size() < n) d_.resize(grownSize(d_.size(), n));
+  if (U_.rows() < n + 1) U_.resize(grownSize(U_.rows(), n + 1), kRank);
 }
 
 void SchurFactor::setZero() {

@@ -3,20 +3,21 @@
 // at most 40 frames, as canopy_bench_vio's default), driven in memory. Only Backend::addImu
 // and Backend::addFrame are counted (tests/support/allocation_counter.h), from the 50th
 // keyframe output on; the frames are built before. The figure is canopy_bench_vio's
-// vio_allocations.per_keyframe_steady on a shorter run (`--duration 30`; 23.8 over the bench's
+// vio_allocations.per_keyframe_steady on a shorter run (`--duration 30`; 21.5 over the bench's
 // default 100 s, where the warm-up weighs less).
 //
 // What still allocates (heaptrack of canopy_euroc_replay on 30 s and 90 s of the same
 // simulation, per keyframe of the difference): smart factors made new when the pool runs
 // dry as the number of live tracks reaches a new peak (~7: the factor and its view storage),
-// Schur linearization buffers that grow by one view (~5), new tracks' nodes and pending
-// observations (~3), recycled cliques' marginals whose keys outgrow their storage (~4, in
-// the clique elimination). No longer: the leaving keyframe's marginal factor (~20; Isam2
+// new tracks' nodes and pending observations (~3), and storage that grows to a new largest
+// shape: Schur linearization buffers that gain a view, recycled cliques' marginals (both
+// grow with headroom, core/common/grow_capacity.h, so they reallocate every few keyframes
+// rather than at each). No longer: the leaving keyframe's marginal factor (~20; Isam2
 // re-fills the marginal factors that leave the window, LinearizedFactor::assign), the IMU
 // factor and its noise model (~7; CombinedImuFactor::recycle / create, NoiseModel::
 // assignCovariance), the keyframe's FactorGraph slots (~5; FactorGraph::clear), the X/V/B
-// Values nodes (3; Values::clear keeps them) and the leaving keys' list (~3). The bound, 60
-// per keyframe, holds that (54.1 measured; 100 before, 84 measured): 259 before the
+// Values nodes (3; Values::clear keeps them) and the leaving keys' list (~3). The bound, 55
+// per keyframe, holds that (49.5 measured; 100 before, 84 measured): 259 before the
 // smoother's storage was reused (grow-only matrices, map nodes kept for new keys, a
 // caller-owned FixedLagResult), 405 before the reused Plan, track / slot / timestamp nodes
 // (NodePool), frame and output rings (RingQueue), the larger smart-factor pool and the
@@ -37,7 +38,7 @@ TEST(BackendAllocation, SteadyStateKeyframeAllocatesLessThanTheBound) {
   CANOPY_SKIP_WITHOUT_ALLOCATION_COUNTER();
   constexpr double kDurationS = 30.0;
   constexpr int kWarmup = 50;
-  constexpr double kBoundPerKeyframe = 60.0;
+  constexpr double kBoundPerKeyframe = 55.0;
   datasets::SimulatorConfig config;
   datasets::Simulator sim =
       datasets::Simulator::create(
