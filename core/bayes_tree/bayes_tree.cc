@@ -104,7 +104,10 @@ std::unique_ptr<Clique> BayesTree::detach(Clique* clique) {
   std::unique_ptr<Clique> owned = std::move(*it);
   siblings.erase(it);
   owned->parent = nullptr;
-  std::vector<const Clique*> stack = {owned.get()};
+  // The walks' scratch stack (never in use here: detach is not called during a walk), so
+  // that detaching allocates nothing once warm.
+  std::vector<const Clique*>& stack = scratch_.stack;
+  stack.assign(1, owned.get());
   while (!stack.empty()) {
     const Clique* c = stack.back();
     stack.pop_back();

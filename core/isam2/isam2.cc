@@ -13,6 +13,7 @@
 #include <unordered_set>
 
 #include "core/bayes_tree/symbolic_elimination.h"
+#include "core/common/grow_capacity.h"
 #include "core/common/reset_keeping_storage.h"
 #include "core/common/timing.h"
 #include "core/inference/ordering.h"
@@ -674,8 +675,11 @@ Status Isam2::eliminateTop(Staged* st) {
     L.keys.clear();
     L.offsets.clear();
     L.num_frontals = static_cast<int>(sc.frontals.size());
-    L.keys.reserve(sc.frontals.size() + sc.separator.size());
-    L.offsets.reserve(sc.frontals.size() + sc.separator.size() + 1);
+    // With headroom: the recycled cliques come in any order, so a clique's storage is
+    // often another's (grow_capacity.h).
+    const std::size_t num_keys = sc.frontals.size() + sc.separator.size();
+    L.keys.reserve(grownSize(L.keys.capacity(), num_keys));
+    L.offsets.reserve(grownSize(L.offsets.capacity(), num_keys + 1));
     L.offsets.push_back(0);
     auto addKey = [&](int p) {
       L.keys.push_back(st->order[p]);

@@ -56,8 +56,11 @@ Status marginalFactor(const M& m, const Values& theta,
 
 void Isam2::keepMarginal(std::unique_ptr<NonlinearFactor> factor) {
   if (spare_marginals_.size() >= kSpareMarginals) return;
+  // A slot of own_marginal_ holds a LinearizedFactor this solver made (commitMarginalization);
+  // checked all the same (one cast per leaving marginal), so that a stale mark can never
+  // turn another factor into one.
+  if (dynamic_cast<LinearizedFactor*>(factor.get()) == nullptr) return;
   if (spare_marginals_.capacity() == 0) spare_marginals_.reserve(kSpareMarginals);
-  // A slot of own_marginal_ holds a LinearizedFactor this solver made (commitMarginalization).
   spare_marginals_.emplace_back(static_cast<LinearizedFactor*>(factor.release()));
 }
 
