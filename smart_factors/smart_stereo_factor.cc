@@ -7,6 +7,8 @@
 #include <string>
 #include <utility>
 
+#include "core/graph/factor_pool.h"
+
 namespace canopy {
 namespace {
 
@@ -109,17 +111,11 @@ Expected<std::unique_ptr<SmartStereoFactor>> SmartStereoFactor::create(
 }
 
 std::vector<std::unique_ptr<SmartStereoFactor>>& SmartStereoFactor::pool() {
-  thread_local std::vector<std::unique_ptr<SmartStereoFactor>> pooled;
-  return pooled;
+  return factorPool<SmartStereoFactor>();
 }
 
 void SmartStereoFactor::recycle(std::unique_ptr<NonlinearFactor> factor) {
-  auto* smart = dynamic_cast<SmartStereoFactor*>(factor.get());
-  std::vector<std::unique_ptr<SmartStereoFactor>>& pooled = pool();
-  if (smart == nullptr || pooled.size() >= static_cast<std::size_t>(kPoolCapacity)) return;
-  if (pooled.capacity() == 0) pooled.reserve(kPoolCapacity);
-  factor.release();
-  pooled.emplace_back(smart);
+  recycleIntoPool<SmartStereoFactor>(std::move(factor), kPoolCapacity);
 }
 
 int SmartStereoFactor::pooledFactors() { return static_cast<int>(pool().size()); }

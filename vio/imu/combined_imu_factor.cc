@@ -1,5 +1,7 @@
 #include "vio/imu/combined_imu_factor.h"
 
+#include "core/graph/factor_pool.h"
+
 namespace canopy::vio {
 
 Expected<std::unique_ptr<CombinedImuFactor>> CombinedImuFactor::create(
@@ -38,17 +40,11 @@ Expected<std::unique_ptr<CombinedImuFactor>> CombinedImuFactor::create(
 }
 
 std::vector<std::unique_ptr<CombinedImuFactor>>& CombinedImuFactor::pool() {
-  thread_local std::vector<std::unique_ptr<CombinedImuFactor>> pooled;
-  return pooled;
+  return factorPool<CombinedImuFactor>();
 }
 
 void CombinedImuFactor::recycle(std::unique_ptr<NonlinearFactor> factor) {
-  auto* imu = dynamic_cast<CombinedImuFactor*>(factor.get());
-  std::vector<std::unique_ptr<CombinedImuFactor>>& pooled = pool();
-  if (imu == nullptr || pooled.size() >= static_cast<std::size_t>(kPoolCapacity)) return;
-  if (pooled.capacity() == 0) pooled.reserve(kPoolCapacity);
-  factor.release();
-  pooled.emplace_back(imu);
+  recycleIntoPool<CombinedImuFactor>(std::move(factor), kPoolCapacity);
 }
 
 int CombinedImuFactor::pooledFactors() { return static_cast<int>(pool().size()); }
